@@ -1,0 +1,5 @@
+//! `cargo xtask`: the commands users type.
+
+fn main() {
+    println!("urt-dobc xtask: not yet wired");
+}
