@@ -1,0 +1,255 @@
+//! The nonlinear multiple point-mass plant (spec 1, paper eq. 6) and its feed-forward (spec 2).
+
+use crate::error::ModelError;
+use crate::linear::ErrorModel;
+use crate::params::{TrackParams, TrainParams, validate_rho};
+use crate::track::TrackResistance;
+
+/// n power units coupled by springs, with Davis and additional resistance and actuator health ρ.
+///
+/// All constants are precomputed in [`TrainModel::new`]; [`TrainModel::derivative`] and
+/// [`TrainModel::feedforward`] are allocation-free loops over slices.
+///
+/// ```
+/// use train_model::{TrainModel, TrainParams, TrackParams};
+/// let train: TrainParams = serde_json::from_str(r#"{"masses_kg": [95800, 95600, 95800],
+///     "davis_a": 2.031, "davis_b": 0.0622, "davis_c": 0.00187,
+///     "coupler_stiffness": 80000, "spacing_m": 46.6}"#).unwrap();
+/// let track: TrackParams = serde_json::from_str(r#"{"curve_length_m": 1000,
+///     "curve_angle_rad": 2.0943951, "slope_rad": 0.0087266, "tunnel_length_m": 5000}"#).unwrap();
+/// let model = TrainModel::new(&train, &track, &[1.0, 0.8, 0.6]).unwrap();
+///
+/// // At the spec-2 equilibrium (u = u_e/ρ, relaxed couplers, v_i = v_r) with the additional
+/// // resistance cancelled by O_i = -f_a,i, every unit moves at constant speed.
+/// let (v_r, n) = (15.0, model.n());
+/// let mut u_e = vec![0.0; n];
+/// model.feedforward(v_r, 0.0, true, &mut u_e);
+/// let u: Vec<f64> = u_e.iter().zip(model.rho()).map(|(u, r)| u / r).collect();
+/// let o: Vec<f64> = (0..n).map(|i| -model.additional_resistance(i, 0.0)).collect();
+/// let mut state = model.initial_state();
+/// state[n..].fill(v_r);
+/// let mut ds = vec![0.0; 2 * n];
+/// model.derivative(0.0, &state, &u, &o, &mut ds);
+/// assert!(ds[n..].iter().all(|a| a.abs() < 1e-12));
+///
+/// let em = model.error_model(v_r);
+/// assert_eq!(em.A.nrows(), 2 * n);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainModel {
+    n: usize,
+    masses: Vec<f64>,
+    inv_m: Vec<f64>,
+    total_mass: f64,
+    davis_a: Vec<f64>,
+    davis_b: Vec<f64>,
+    davis_c: f64,
+    kappa: f64,
+    spacing: f64,
+    g: f64,
+    rho: Vec<f64>,
+    /// m_i·b_i.
+    m_b: Vec<f64>,
+    /// m_i·a_i, plus f_a,i when the track is constant.
+    const_force: Vec<f64>,
+    /// M·c_1.
+    drag: f64,
+    track: TrackResistance,
+}
+
+impl TrainModel {
+    /// Validates the parameters (errors name `train.…`, `track.…`, `faults.rho…`) and
+    /// precomputes the constants. `rho` is the true actuator health ρ ∈ (0, 1], one per unit.
+    pub fn new(train: &TrainParams, track: &TrackParams, rho: &[f64]) -> Result<Self, ModelError> {
+        train.validate()?;
+        track.validate()?;
+        let n = train.n();
+        validate_rho("faults.rho", rho, n)?;
+        let masses = train.masses_kg.clone();
+        let total_mass = train.total_mass();
+        let davis_a: Vec<f64> = (0..n).map(|i| train.davis_a.get(i)).collect();
+        let davis_b: Vec<f64> = (0..n).map(|i| train.davis_b.get(i)).collect();
+        let track = TrackResistance::new(track, train.g);
+        let per_kg = if track.is_constant() {
+            track.base()
+        } else {
+            0.0
+        };
+        let const_force = (0..n).map(|i| masses[i] * (davis_a[i] + per_kg)).collect();
+        Ok(Self {
+            n,
+            inv_m: masses.iter().map(|m| 1.0 / m).collect(),
+            m_b: (0..n).map(|i| masses[i] * davis_b[i]).collect(),
+            const_force,
+            drag: total_mass * train.davis_c,
+            masses,
+            total_mass,
+            davis_a,
+            davis_b,
+            davis_c: train.davis_c,
+            kappa: train.coupler_stiffness,
+            spacing: train.spacing_m,
+            g: train.g,
+            rho: rho.to_vec(),
+            track,
+        })
+    }
+
+    /// Number of power units n.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Unit masses m_i [kg].
+    pub fn masses(&self) -> &[f64] {
+        &self.masses
+    }
+
+    /// Whole-train mass M [kg].
+    pub fn total_mass(&self) -> f64 {
+        self.total_mass
+    }
+
+    /// Relaxed coupler spacing S [m].
+    pub fn spacing(&self) -> f64 {
+        self.spacing
+    }
+
+    /// Coupler stiffness κ [N/m].
+    pub fn kappa(&self) -> f64 {
+        self.kappa
+    }
+
+    /// Gravitational acceleration g [m/s²].
+    pub fn g(&self) -> f64 {
+        self.g
+    }
+
+    /// Davis a_i per unit [N/kg].
+    pub fn davis_a(&self) -> &[f64] {
+        &self.davis_a
+    }
+
+    /// Davis b_i per unit [N·s/(m·kg)].
+    pub fn davis_b(&self) -> &[f64] {
+        &self.davis_b
+    }
+
+    /// Davis c_1 [N·s²/(m²·kg)].
+    pub fn davis_c(&self) -> f64 {
+        self.davis_c
+    }
+
+    /// True actuator health ρ_i.
+    pub fn rho(&self) -> &[f64] {
+        &self.rho
+    }
+
+    /// Additional resistance f_a,i [N] felt by unit `i` (0-based) at position `x_i` [m]
+    /// (spec 1; position-dependent only when the track has segments).
+    #[inline]
+    pub fn additional_resistance(&self, i: usize, x_i: f64) -> f64 {
+        self.masses[i] * self.track.per_kg(x_i)
+    }
+
+    /// The paper's initial state: x_i = −(i−1)·S (unit 1 at 0), v_i = 0; layout as in
+    /// [`TrainModel::derivative`].
+    pub fn initial_state(&self) -> Vec<f64> {
+        let mut s = vec![0.0; 2 * self.n];
+        for i in 0..self.n {
+            s[i] = -(i as f64) * self.spacing;
+        }
+        s
+    }
+
+    /// Plant dynamics, spec 1 (paper eq. 6 with ρ and O restored):
+    ///
+    /// m_i v̇_i = ρ_i u_i − F_i + F_{i−1} − m_i a_i − m_i b_i v_i − [i=1]·M c_1 v_1² − f_a,i(x_i) − O_i,
+    /// ẋ_i = v_i, with F_i = κ (x_i − x_{i+1} − S), F_0 = F_n = 0.
+    ///
+    /// `state = [x_1..x_n, v_1..v_n]` (absolute positions, unit 1 in front), `command` = u
+    /// (before ρ) [N], `disturbance` = O_i(t) [N]. Writes d(state)/dt into `dstate`. The model is
+    /// time-invariant; `t` is accepted for the integrator's convenience.
+    ///
+    /// # Panics
+    /// If the slices do not have lengths 2n, n, n, 2n (a programming error, not user input).
+    #[inline]
+    pub fn derivative(
+        &self,
+        t: f64,
+        state: &[f64],
+        command: &[f64],
+        disturbance: &[f64],
+        dstate: &mut [f64],
+    ) {
+        let _ = t;
+        let n = self.n;
+        let (x, v) = state.split_at(n);
+        let (dx, dv) = dstate.split_at_mut(n);
+        let (u, o) = (&command[..n], &disturbance[..n]);
+        dx.copy_from_slice(v);
+        let varying = !self.track.is_constant();
+        let mut f_prev = 0.0;
+        for i in 0..n {
+            let f_i = if i + 1 < n {
+                self.kappa * (x[i] - x[i + 1] - self.spacing)
+            } else {
+                0.0
+            };
+            let mut force =
+                self.rho[i] * u[i] - f_i + f_prev - self.const_force[i] - self.m_b[i] * v[i] - o[i];
+            if varying {
+                force -= self.masses[i] * self.track.per_kg(x[i]);
+            }
+            if i == 0 {
+                force -= self.drag * v[0] * v[0];
+            }
+            dv[i] = force * self.inv_m[i];
+            f_prev = f_i;
+        }
+    }
+
+    /// Feed-forward (equilibrium) force of spec 2 (paper eq. 9):
+    /// u_e,i = m_i a_i + m_i b_i v_r + [i=1]·M c_1 v_r² + m_i a_r,
+    /// where the last term (ours) is included only when `include_accel` (scenarios: on).
+    ///
+    /// # Panics
+    /// If `u_e.len() != n`.
+    #[inline]
+    pub fn feedforward(&self, v_r: f64, a_r: f64, include_accel: bool, u_e: &mut [f64]) {
+        let u_e = &mut u_e[..self.n];
+        let a_r = if include_accel { a_r } else { 0.0 };
+        for i in 0..self.n {
+            u_e[i] = self.masses[i] * (self.davis_a[i] + a_r) + self.m_b[i] * v_r;
+        }
+        u_e[0] += self.drag * v_r * v_r;
+        debug_assert_eq!(u_e.len(), self.n);
+    }
+
+    /// Linear error model at design speed v* (spec 3, paper eqs. 10–12).
+    pub fn error_model(&self, v_star: f64) -> ErrorModel {
+        ErrorModel::new(&self.masses, self.kappa, &self.davis_b, self.drag, v_star)
+    }
+
+    /// Absolute state from the error state X of spec 2 (x_i = x̃_i + x_r − (i−1)S,
+    /// v_i = ṽ_i + v_r). No allocation.
+    #[inline]
+    pub fn state_from_error(&self, x_r: f64, v_r: f64, error: &[f64], state: &mut [f64]) {
+        let n = self.n;
+        for i in 0..n {
+            state[i] = error[i] + x_r - (i as f64) * self.spacing;
+            state[n + i] = error[n + i] + v_r;
+        }
+    }
+
+    /// Error state X of spec 2 from the absolute state: x̃_i = x_i − x_r + (i−1)S,
+    /// ṽ_i = v_i − v_r. No allocation.
+    #[inline]
+    pub fn error_from_state(&self, x_r: f64, v_r: f64, state: &[f64], error: &mut [f64]) {
+        let n = self.n;
+        for i in 0..n {
+            error[i] = state[i] - x_r + (i as f64) * self.spacing;
+            error[n + i] = state[n + i] - v_r;
+        }
+    }
+}
