@@ -1,0 +1,46 @@
+//! Which switching term the observer uses (spec section 5).
+
+/// The observer's strategy: the switching term `c·sat(ê/δ)` of eq. 13 and where `ê` comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Strategy {
+    /// Traditional DOBC (paper refs [20, 27]): no switching term, `c = 0`.
+    Tdobc,
+    /// The paper's IDOBC with `ê = e = d̂ − d` **taken from the truth** (an oracle).
+    ///
+    /// Not realizable on a real plant: `e` needs the unknown `d`. It exists to reproduce the
+    /// paper. The caller supplies `e` as `e_true` on every evaluation.
+    IdobcOracle {
+        /// Switching gain `c ≥ 0` (units of d per second).
+        c: f64,
+        /// Saturation width `δ > 0` (units of d).
+        delta: f64,
+    },
+    /// Realizable IDOBC: `ê = −ℓ·B⁺(X − X̂)` from a state predictor `X̂` (spec section 5).
+    IdobcCausal {
+        /// Switching gain `c ≥ 0` (units of d per second).
+        c: f64,
+        /// Saturation width `δ > 0` (units of d).
+        delta: f64,
+        /// Predictor gain `ℓ > 0` [1/s]: bandwidth of the filter whose lag is `ê − e`.
+        ell: f64,
+    },
+}
+
+impl Strategy {
+    /// Short stable name as used in reports: `"tdobc"`, `"idobc_oracle"`, `"idobc_causal"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Strategy::Tdobc => "tdobc",
+            Strategy::IdobcOracle { .. } => "idobc_oracle",
+            Strategy::IdobcCausal { .. } => "idobc_causal",
+        }
+    }
+
+    /// The switching gain `c` (0 for [`Strategy::Tdobc`]).
+    pub fn c(&self) -> f64 {
+        match *self {
+            Strategy::Tdobc => 0.0,
+            Strategy::IdobcOracle { c, .. } | Strategy::IdobcCausal { c, .. } => c,
+        }
+    }
+}
