@@ -25,15 +25,15 @@ pub enum ModelError {
     Unreachable {
         /// Profile kind as in the JSON `kind` field (`trapezoid`, `jerk_limited`).
         kind: &'static str,
-        /// Requested distance D [m].
+        /// Requested distance D \[m\].
         distance_m: f64,
-        /// Requested duration T [s].
+        /// Requested duration T \[s\].
         duration_s: f64,
         /// The limits in force, e.g. `accel_mps2 = 0.8`.
         limits: String,
-        /// Largest distance reachable in `duration_s` under the limits [m].
+        /// Largest distance reachable in `duration_s` under the limits \[m\].
         max_distance_m: f64,
-        /// Shortest duration that reaches `distance_m` under the limits [s].
+        /// Shortest duration that reaches `distance_m` under the limits \[s\].
         min_duration_s: f64,
         /// Another way out, e.g. `, or accel_mps2 >= 1.2` (may be empty).
         alternative: String,

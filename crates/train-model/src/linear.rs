@@ -4,7 +4,7 @@ use faer::Mat;
 
 /// Ẋ = A X + B w + B d at a design speed v* (spec 3).
 ///
-/// A = [[0, I], [A21, A22]], B = [[0], [M⁻¹]], with A21 = −κ·M⁻¹·T (T the path-graph
+/// `A = [[0, I], [A21, A22]]`, `B = [[0], [M⁻¹]]`, with A21 = −κ·M⁻¹·T (T the path-graph
 /// Laplacian) and A22 = −diag(b_1 + 2·M·c_1·v*/m_1, b_2, …, b_n).
 #[derive(Clone, Debug)]
 pub struct ErrorModel {

@@ -100,42 +100,42 @@ impl TrainModel {
         self.n
     }
 
-    /// Unit masses m_i [kg].
+    /// Unit masses m_i \[kg\].
     pub fn masses(&self) -> &[f64] {
         &self.masses
     }
 
-    /// Whole-train mass M [kg].
+    /// Whole-train mass M \[kg\].
     pub fn total_mass(&self) -> f64 {
         self.total_mass
     }
 
-    /// Relaxed coupler spacing S [m].
+    /// Relaxed coupler spacing S \[m\].
     pub fn spacing(&self) -> f64 {
         self.spacing
     }
 
-    /// Coupler stiffness κ [N/m].
+    /// Coupler stiffness κ \[N/m\].
     pub fn kappa(&self) -> f64 {
         self.kappa
     }
 
-    /// Gravitational acceleration g [m/s²].
+    /// Gravitational acceleration g \[m/s²\].
     pub fn g(&self) -> f64 {
         self.g
     }
 
-    /// Davis a_i per unit [N/kg].
+    /// Davis a_i per unit \[N/kg\].
     pub fn davis_a(&self) -> &[f64] {
         &self.davis_a
     }
 
-    /// Davis b_i per unit [N·s/(m·kg)].
+    /// Davis b_i per unit \[N·s/(m·kg)\].
     pub fn davis_b(&self) -> &[f64] {
         &self.davis_b
     }
 
-    /// Davis c_1 [N·s²/(m²·kg)].
+    /// Davis c_1 \[N·s²/(m²·kg)\].
     pub fn davis_c(&self) -> f64 {
         self.davis_c
     }
@@ -145,7 +145,7 @@ impl TrainModel {
         &self.rho
     }
 
-    /// Additional resistance f_a,i [N] felt by unit `i` (0-based) at position `x_i` [m]
+    /// Additional resistance f_a,i \[N\] felt by unit `i` (0-based) at position `x_i` \[m\]
     /// (spec 1; position-dependent only when the track has segments).
     #[inline]
     pub fn additional_resistance(&self, i: usize, x_i: f64) -> f64 {
@@ -168,7 +168,7 @@ impl TrainModel {
     /// ẋ_i = v_i, with F_i = κ (x_i − x_{i+1} − S), F_0 = F_n = 0.
     ///
     /// `state = [x_1..x_n, v_1..v_n]` (absolute positions, unit 1 in front), `command` = u
-    /// (before ρ) [N], `disturbance` = O_i(t) [N]. Writes d(state)/dt into `dstate`. The model is
+    /// (before ρ) \[N\], `disturbance` = O_i(t) \[N\]. Writes d(state)/dt into `dstate`. The model is
     /// time-invariant; `t` is accepted for the integrator's convenience.
     ///
     /// # Panics

@@ -84,7 +84,10 @@ impl<'de> Deserialize<'de> for PerUnit {
             fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<PerUnit, E> {
                 Ok(PerUnit::Scalar(v as f64))
             }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<PerUnit, A::Error> {
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<PerUnit, A::Error> {
                 let mut out = Vec::with_capacity(seq.size_hint().unwrap_or(0));
                 while let Some(v) = seq.next_element::<f64>()? {
                     out.push(v);
@@ -104,20 +107,20 @@ fn check_non_negative(field: &dyn Fn() -> String, v: f64) -> Result<(), ModelErr
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainParams {
-    /// Mass m_i of each power unit [kg], unit 1 (front) first; n is the length.
+    /// Mass m_i of each power unit \[kg\], unit 1 (front) first; n is the length.
     pub masses_kg: Vec<f64>,
-    /// Davis coefficient a_i [N/kg], literal paper units (spec 1).
+    /// Davis coefficient a_i \[N/kg\], literal paper units (spec 1).
     pub davis_a: PerUnit,
-    /// Davis coefficient b_i [N·s/(m·kg)], literal paper units (spec 1).
+    /// Davis coefficient b_i \[N·s/(m·kg)\], literal paper units (spec 1).
     pub davis_b: PerUnit,
-    /// Davis coefficient c_1 [N·s²/(m²·kg)] of the aerodynamic drag, which acts on unit 1 with
+    /// Davis coefficient c_1 \[N·s²/(m²·kg)\] of the aerodynamic drag, which acts on unit 1 with
     /// the whole train's mass (spec 1).
     pub davis_c: f64,
-    /// Coupler stiffness κ [N/m].
+    /// Coupler stiffness κ \[N/m\].
     pub coupler_stiffness: f64,
-    /// Relaxed spacing S between neighbouring units [m].
+    /// Relaxed spacing S between neighbouring units \[m\].
     pub spacing_m: f64,
-    /// Gravitational acceleration g [m/s²]; default 9.8 as in the paper.
+    /// Gravitational acceleration g \[m/s²\]; default 9.8 as in the paper.
     #[serde(default = "default_g")]
     pub g: f64,
 }
@@ -128,7 +131,7 @@ impl TrainParams {
         self.masses_kg.len()
     }
 
-    /// Whole-train mass M = Σ m_i [kg].
+    /// Whole-train mass M = Σ m_i \[kg\].
     pub fn total_mass(&self) -> f64 {
         self.masses_kg.iter().sum()
     }
@@ -174,20 +177,20 @@ impl TrainParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrackSegment {
-    /// Start of the segment [m] (inclusive).
+    /// Start of the segment \[m\] (inclusive).
     pub start_m: f64,
-    /// End of the segment [m] (exclusive); must be > `start_m`.
+    /// End of the segment \[m\] (exclusive); must be > `start_m`.
     pub end_m: f64,
-    /// Curve length l_r [m] on this stretch.
+    /// Curve length l_r \[m\] on this stretch.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub curve_length_m: Option<f64>,
-    /// Curve centre angle α [rad] on this stretch (0: straight).
+    /// Curve centre angle α \[rad\] on this stretch (0: straight).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub curve_angle_rad: Option<f64>,
-    /// Slope angle θ [rad] on this stretch (> 0 uphill, < 0 downhill).
+    /// Slope angle θ \[rad\] on this stretch (> 0 uphill, < 0 downhill).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slope_rad: Option<f64>,
-    /// Tunnel length l_s [m] on this stretch (0: open air).
+    /// Tunnel length l_s \[m\] on this stretch (0: open air).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tunnel_length_m: Option<f64>,
 }
@@ -196,13 +199,13 @@ pub struct TrackSegment {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrackParams {
-    /// Curve length l_r [m].
+    /// Curve length l_r \[m\].
     pub curve_length_m: f64,
-    /// Curve centre angle α [rad].
+    /// Curve centre angle α \[rad\].
     pub curve_angle_rad: f64,
-    /// Slope angle θ [rad] (> 0 uphill).
+    /// Slope angle θ \[rad\] (> 0 uphill).
     pub slope_rad: f64,
-    /// Tunnel length l_s [m] (0: open air).
+    /// Tunnel length l_s \[m\] (0: open air).
     pub tunnel_length_m: f64,
     /// Position-dependent stretches that override the values above; ordered, non-overlapping.
     /// Default: none (the paper's constant track).
@@ -294,22 +297,22 @@ impl TrackParams {
 pub enum ProfileParams {
     /// Symmetric trapezoid: accelerate at `accel_mps2`, cruise, brake at `accel_mps2`.
     Trapezoid {
-        /// Distance D [m].
+        /// Distance D \[m\].
         distance_m: f64,
-        /// Duration T [s].
+        /// Duration T \[s\].
         duration_s: f64,
-        /// Acceleration and braking magnitude a [m/s²].
+        /// Acceleration and braking magnitude a \[m/s²\].
         accel_mps2: f64,
     },
     /// Symmetric S-curve with acceleration limit and jerk limit; continuous acceleration.
     JerkLimited {
-        /// Distance D [m].
+        /// Distance D \[m\].
         distance_m: f64,
-        /// Duration T [s].
+        /// Duration T \[s\].
         duration_s: f64,
-        /// Acceleration and braking limit a [m/s²].
+        /// Acceleration and braking limit a \[m/s²\].
         accel_mps2: f64,
-        /// Jerk limit j [m/s³].
+        /// Jerk limit j \[m/s³\].
         jerk_mps3: f64,
     },
 }

@@ -11,11 +11,11 @@ use crate::params::ProfileParams;
 /// Target position, speed and acceleration of unit 1 at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reference {
-    /// x_r [m].
+    /// x_r \[m\].
     pub x: f64,
-    /// v_r [m/s].
+    /// v_r \[m/s\].
     pub v: f64,
-    /// a_r [m/s²].
+    /// a_r \[m/s²\].
     pub a: f64,
 }
 
@@ -75,17 +75,17 @@ impl Trapezoid {
         })
     }
 
-    /// Cruise speed v_c [m/s].
+    /// Cruise speed v_c \[m/s\].
     pub fn cruise_speed(&self) -> f64 {
         self.cruise
     }
 
-    /// Duration of the acceleration phase v_c/a [s].
+    /// Duration of the acceleration phase v_c/a \[s\].
     pub fn accel_time(&self) -> f64 {
         self.t_accel
     }
 
-    /// Acceleration magnitude a [m/s²].
+    /// Acceleration magnitude a \[m/s²\].
     pub fn accel(&self) -> f64 {
         self.accel
     }
@@ -172,7 +172,7 @@ impl JerkLimited {
             j * t * t / 16.0
         };
         let d_max = v_max * t / 2.0;
-        if !(d <= d_max) {
+        if d > d_max {
             // Shortest T: the pulse-only profile, D = v·t_a(v).
             let v_knee_dist = v_knee * pulse_time(v_knee, a, j);
             let v_min_t = if d >= v_knee_dist {
@@ -230,32 +230,32 @@ impl JerkLimited {
         })
     }
 
-    /// Cruise speed v_c [m/s].
+    /// Cruise speed v_c \[m/s\].
     pub fn cruise_speed(&self) -> f64 {
         self.cruise
     }
 
-    /// Duration of the whole acceleration pulse [s].
+    /// Duration of the whole acceleration pulse \[s\].
     pub fn accel_time(&self) -> f64 {
         self.t_accel
     }
 
-    /// Duration of each jerk ramp within the pulse [s].
+    /// Duration of each jerk ramp within the pulse \[s\].
     pub fn jerk_time(&self) -> f64 {
         self.t_jerk
     }
 
-    /// Peak acceleration reached (≤ the acceleration limit) [m/s²].
+    /// Peak acceleration reached (≤ the acceleration limit) \[m/s²\].
     pub fn peak_accel(&self) -> f64 {
         self.a_peak
     }
 
-    /// Acceleration limit a [m/s²].
+    /// Acceleration limit a \[m/s²\].
     pub fn accel(&self) -> f64 {
         self.accel
     }
 
-    /// Jerk limit j [m/s³].
+    /// Jerk limit j \[m/s³\].
     pub fn jerk(&self) -> f64 {
         self.jerk
     }
@@ -318,7 +318,7 @@ fn symmetric_sample(
             v: 0.0,
             a: 0.0,
         }
-    } else if !(t > 0.0) {
+    } else if t <= 0.0 || t.is_nan() {
         // t ≤ 0 (and NaN): at rest at the start, X(0) = 0 side.
         Reference::REST
     } else if t < t_accel {
@@ -386,7 +386,7 @@ impl Profile {
         }
     }
 
-    /// Duration T [s].
+    /// Duration T \[s\].
     pub fn duration(&self) -> f64 {
         match self {
             Profile::Trapezoid(p) => p.duration,
@@ -394,7 +394,7 @@ impl Profile {
         }
     }
 
-    /// Distance D [m].
+    /// Distance D \[m\].
     pub fn distance(&self) -> f64 {
         match self {
             Profile::Trapezoid(p) => p.distance,
@@ -402,7 +402,7 @@ impl Profile {
         }
     }
 
-    /// Cruise speed v_c [m/s] (the paper case's design speed v*).
+    /// Cruise speed v_c \[m/s\] (the paper case's design speed v*).
     pub fn cruise_speed(&self) -> f64 {
         match self {
             Profile::Trapezoid(p) => p.cruise,

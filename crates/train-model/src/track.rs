@@ -3,7 +3,7 @@
 use crate::params::TrackParams;
 use crate::resistance::additional_resistance;
 
-/// Additional resistance per kg of unit mass [N/kg] as a function of position.
+/// Additional resistance per kg of unit mass \[N/kg\] as a function of position.
 ///
 /// f_a,i = m_i·k(x_i), because every term of paper eq. (5) is proportional to m_i. Built once
 /// from validated [`TrackParams`].
@@ -56,12 +56,12 @@ impl TrackResistance {
         self.starts.is_empty()
     }
 
-    /// Per-kg resistance of the base track [N/kg].
+    /// Per-kg resistance of the base track \[N/kg\].
     pub fn base(&self) -> f64 {
         self.base
     }
 
-    /// Per-kg additional resistance at position `x` [N/kg]. Binary search, no allocation.
+    /// Per-kg additional resistance at position `x` \[N/kg\]. Binary search, no allocation.
     #[inline]
     pub fn per_kg(&self, x: f64) -> f64 {
         // Index of the last segment with start <= x.

@@ -6,7 +6,9 @@ use train_model::{PerUnit, TrackParams, TrackSegment, TrainModel, TrainParams};
 
 fn train(n: usize, per_unit: bool) -> TrainParams {
     // Unequal masses and (optionally) per-unit Davis coefficients so that a row/column mix-up shows.
-    let masses: Vec<f64> = (0..n).map(|i| 95_800.0 - 700.0 * i as f64 + 150.0 * (i % 2) as f64).collect();
+    let masses: Vec<f64> = (0..n)
+        .map(|i| 95_800.0 - 700.0 * i as f64 + 150.0 * (i % 2) as f64)
+        .collect();
     let (a, b) = if per_unit {
         (
             PerUnit::Each((0..n).map(|i| 2.031 + 0.01 * i as f64).collect()),
@@ -28,7 +30,15 @@ fn train(n: usize, per_unit: bool) -> TrainParams {
 
 /// Error dynamics f(X) = dX/dt at x_r, v_r = v*, a_r = 0 with command u_e/ρ (so w = 0) and
 /// O = −f_a (so d = 0): then X = 0 is an equilibrium and the Jacobian at 0 must be A.
-fn error_rhs(model: &TrainModel, x_r: f64, v_star: f64, u: &[f64], o: &[f64], X: &[f64], out: &mut [f64]) {
+fn error_rhs(
+    model: &TrainModel,
+    x_r: f64,
+    v_star: f64,
+    u: &[f64],
+    o: &[f64],
+    X: &[f64],
+    out: &mut [f64],
+) {
     let n = model.n();
     let mut state = vec![0.0; 2 * n];
     model.state_from_error(x_r, v_star, X, &mut state);
@@ -58,7 +68,10 @@ fn check(n: usize, v_star: f64, per_unit: bool, track: &TrackParams, x_r: f64) {
     let mut f0 = vec![0.0; 2 * n];
     error_rhs(&model, x_r, v_star, &u, &o, &zero, &mut f0);
     for (k, f) in f0.iter().enumerate() {
-        assert!(f.abs() < 1e-12, "n={n}: f(0)[{k}] = {f}, expected equilibrium");
+        assert!(
+            f.abs() < 1e-12,
+            "n={n}: f(0)[{k}] = {f}, expected equilibrium"
+        );
     }
 
     // Step per state: the plant is affine in x and in v except for the drag M·c·v₁², so central

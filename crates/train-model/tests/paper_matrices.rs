@@ -50,20 +50,36 @@ fn paper_error_model_entry_by_entry() {
         }
     }
     // B = [[0], [diag(1/m_i)]]: 1/95800 = 1.0438413361169103e-5, 1/95600 = 1.0460251046025105e-5.
-    let inv = [1.0438413361169103e-5, 1.0460251046025105e-5, 1.0438413361169103e-5];
+    let inv = [
+        1.0438413361169103e-5,
+        1.0460251046025105e-5,
+        1.0438413361169103e-5,
+    ];
     for i in 0..6 {
         for j in 0..3 {
             let want = if i == 3 + j { inv[j] } else { 0.0 };
-            assert!(close(em.B[(i, j)], want), "B[{i}][{j}] = {}, hand value {want}", em.B[(i, j)]);
+            assert!(
+                close(em.B[(i, j)], want),
+                "B[{i}][{j}] = {}, hand value {want}",
+                em.B[(i, j)]
+            );
         }
     }
     // Bρ = B·diag(1, 0.8, 0.6): 0.8/95600 = 8.368200836820084e-6, 0.6/95800 = 6.263048016701462e-6.
     let b_rho = em.B_rho(&PAPER_RHO);
-    let want_rho = [1.0438413361169103e-5, 8.368200836820084e-6, 6.263048016701462e-6];
+    let want_rho = [
+        1.0438413361169103e-5,
+        8.368200836820084e-6,
+        6.263048016701462e-6,
+    ];
     for i in 0..6 {
         for j in 0..3 {
             let want = if i == 3 + j { want_rho[j] } else { 0.0 };
-            assert!(close(b_rho[(i, j)], want), "Bρ[{i}][{j}] = {}, hand value {want}", b_rho[(i, j)]);
+            assert!(
+                close(b_rho[(i, j)], want),
+                "Bρ[{i}][{j}] = {}, hand value {want}",
+                b_rho[(i, j)]
+            );
         }
     }
 }
@@ -80,12 +96,22 @@ fn paper_feedforward_by_hand() {
     model.feedforward(10.0, 0.5, true, &mut u_e);
     let want = [355_763.8, 301_426.8, 302_057.4];
     for i in 0..3 {
-        assert!((u_e[i] - want[i]).abs() < 1e-8, "u_e[{i}] = {}, hand {}", u_e[i], want[i]);
+        assert!(
+            (u_e[i] - want[i]).abs() < 1e-8,
+            "u_e[{i}] = {}, hand {}",
+            u_e[i],
+            want[i]
+        );
     }
     // Without the acceleration term (paper eq. 9): subtract m_i·0.5.
     model.feedforward(10.0, 0.5, false, &mut u_e);
     let want = [307_863.8, 253_626.8, 254_157.4];
     for i in 0..3 {
-        assert!((u_e[i] - want[i]).abs() < 1e-8, "u_e[{i}] = {}, hand {}", u_e[i], want[i]);
+        assert!(
+            (u_e[i] - want[i]).abs() < 1e-8,
+            "u_e[{i}] = {}, hand {}",
+            u_e[i],
+            want[i]
+        );
     }
 }

@@ -1,4 +1,5 @@
 //! Shared fixtures: the paper case of spec 8/9.
+#![allow(missing_docs)]
 #![allow(dead_code)]
 
 use train_model::{PerUnit, TrackParams, TrainParams};
