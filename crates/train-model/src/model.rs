@@ -184,28 +184,37 @@ impl TrainModel {
     ) {
         let _ = t;
         let n = self.n;
-        let (x, v) = state.split_at(n);
-        let (dx, dv) = dstate.split_at_mut(n);
+        let (x, v) = state[..2 * n].split_at(n);
+        let (dx, dv) = dstate[..2 * n].split_at_mut(n);
         let (u, o) = (&command[..n], &disturbance[..n]);
-        dx.copy_from_slice(v);
+        // A plain loop: for a handful of units a memcpy call costs more than the copy.
+        for (d, &vi) in dx.iter_mut().zip(v) {
+            *d = vi;
+        }
+        // Slices re-cut to n so that the optimizer drops the bounds checks in the loop.
+        let (rho, c0, m_b, inv_m) = (
+            &self.rho[..n],
+            &self.const_force[..n],
+            &self.m_b[..n],
+            &self.inv_m[..n],
+        );
         let varying = !self.track.is_constant();
         let mut f_prev = 0.0;
+        // Aerodynamic drag acts on unit 1 only.
+        let mut drag = self.drag * v[0] * v[0];
         for i in 0..n {
             let f_i = if i + 1 < n {
                 self.kappa * (x[i] - x[i + 1] - self.spacing)
             } else {
                 0.0
             };
-            let mut force =
-                self.rho[i] * u[i] - f_i + f_prev - self.const_force[i] - self.m_b[i] * v[i] - o[i];
+            let mut force = rho[i] * u[i] - f_i + f_prev - c0[i] - m_b[i] * v[i] - o[i] - drag;
             if varying {
                 force -= self.masses[i] * self.track.per_kg(x[i]);
             }
-            if i == 0 {
-                force -= self.drag * v[0] * v[0];
-            }
-            dv[i] = force * self.inv_m[i];
+            dv[i] = force * inv_m[i];
             f_prev = f_i;
+            drag = 0.0;
         }
     }
 
