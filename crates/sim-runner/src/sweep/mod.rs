@@ -1,1 +1,38 @@
-//! TODO(sweep)
+//! Monte Carlo sweeps: many runs of one scenario over (seed × fault vector × strategy),
+//! deterministic for any thread count, resumable after a kill, and shardable across machines.
+//!
+//! The core is generic: [`run_sweep`] takes a [`SweepConfig`] and any `Fn(&RunKey) -> RunRecordBody`
+//! and handles scheduling, the run journal, resume, sharding and the summary; the wiring to the
+//! simulator (one `Prepared` per fault vector, `Prepared::run` per key) is a thin closure.
+//!
+//! A sweep directory holds:
+//! - `manifest.json`: the scenario (name and hash) and the sweep arguments, written first
+//!   (atomically). Resuming with other arguments, or merging shards of different sweeps, is an error.
+//! - `runs.jsonl`: one compact JSON [`RunRecord`] per finished run, appended and flushed as each
+//!   finishes (completion order). A torn last line (a kill mid-write) is cut off and redone on resume.
+//! - `summary.json`: see [`summarize`] (written atomically at the end; a function of the set of
+//!   runs only, so byte-identical across thread counts, resumes and shard merges).
+//!
+//! Runs are numbered seed-major, `index = (seed · n_rho + rho_index) · n_strategies + strategy_index`
+//! (see [`SweepConfig::key`]); shard `I/N` does the runs with index mod N = I, which spreads every
+//! seed, fault vector and strategy evenly over the shards.
+
+mod args;
+mod error;
+mod files;
+mod merge;
+mod plan;
+mod record;
+mod run;
+mod summary;
+
+pub use args::{MAX_GRID_VECTORS, Shard, parse_rho_list, rho_axis, rho_grid};
+pub use error::SweepError;
+pub use files::{
+    FORMAT, MANIFEST, Manifest, RUNS, SUMMARY, read_manifest, read_runs, write_atomic,
+};
+pub use merge::merge;
+pub use plan::{RunKey, ScenarioId, SweepConfig, fnv1a64_hex};
+pub use record::{RunRecord, RunRecordBody};
+pub use run::{NoProgress, SweepOutcome, SweepProgress, preflight, run_sweep};
+pub use summary::{SUMMARY_FORMAT, flatten_numeric, nearest_rank, summarize};

@@ -1,0 +1,294 @@
+//! The files of a sweep directory: atomic writes, `manifest.json`, and the append-only `runs.jsonl`.
+
+use super::args::Shard;
+use super::error::SweepError;
+use super::plan::{ScenarioId, SweepConfig};
+use super::record::RunRecord;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fs::{self, File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Name of the manifest file in a sweep directory.
+pub const MANIFEST: &str = "manifest.json";
+/// Name of the run journal in a sweep directory.
+pub const RUNS: &str = "runs.jsonl";
+/// Name of the summary file in a sweep directory.
+pub const SUMMARY: &str = "summary.json";
+/// The manifest's format tag.
+pub const FORMAT: &str = "urt-dobc-sweep/1";
+
+const TMP_PREFIX: &str = ".tmp-";
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same directory, synced, then
+/// renamed over `path`, so a reader (or a crash) sees either the old file or the whole new one.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!("{TMP_PREFIX}{}-{name}", std::process::id()));
+    let result = (|| {
+        let mut f = File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result.map_err(SweepError::io(path))
+}
+
+/// `manifest.json`: what the sweep in a directory is. Written first; a resumed or merged sweep must match it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// [`FORMAT`].
+    pub format: String,
+    /// The scenario.
+    pub scenario: ScenarioId,
+    /// Seeds `0..seeds`.
+    pub seeds: u64,
+    /// Fault vectors.
+    pub rho: Vec<Vec<f64>>,
+    /// Strategy names.
+    pub strategies: Vec<String>,
+    /// This directory's shard.
+    pub shard: Shard,
+    /// Runs of the whole sweep (all shards).
+    pub total_runs: u64,
+}
+
+impl Manifest {
+    /// The manifest of a configuration (threads and the output path are not part of it).
+    pub fn of(config: &SweepConfig) -> Result<Manifest, SweepError> {
+        Ok(Manifest {
+            format: FORMAT.to_string(),
+            scenario: config.scenario.clone(),
+            seeds: config.seeds,
+            rho: config.rho.clone(),
+            strategies: config.strategies.clone(),
+            shard: config.shard,
+            total_runs: config.total_runs()?,
+        })
+    }
+
+    /// The manifest as the bytes written to `manifest.json`. Manifests are compared on these bytes,
+    /// never on re-parsed floats.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut s = serde_json::to_string_pretty(self).expect("a Manifest always serializes");
+        s.push('\n');
+        s.into_bytes()
+    }
+
+    /// The sweep arguments as compact JSON, for error messages.
+    pub fn args_line(&self) -> String {
+        serde_json::json!({
+            "seeds": self.seeds, "rho": self.rho, "strategies": self.strategies, "shard": self.shard.to_string(),
+        })
+        .to_string()
+    }
+}
+
+/// What [`inspect_dir`] found at a sweep's output path.
+#[derive(Debug)]
+pub enum DirState {
+    /// Nothing there (or an empty directory, or only leftovers of an interrupted atomic write).
+    Fresh,
+    /// A directory holding this very sweep.
+    Resume,
+}
+
+/// Checks, without writing anything, that `config.out` is free or holds the same sweep.
+pub fn inspect_dir(config: &SweepConfig) -> Result<DirState, SweepError> {
+    let dir = &config.out;
+    let expected = Manifest::of(config)?;
+    match fs::metadata(dir) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(DirState::Fresh),
+        Err(e) => {
+            return Err(SweepError::Io {
+                path: dir.clone(),
+                source: e,
+            });
+        }
+        Ok(m) if !m.is_dir() => {
+            return Err(SweepError::NotASweepDir {
+                path: dir.clone(),
+                message: "exists and is not a directory".into(),
+            });
+        }
+        Ok(_) => {}
+    }
+    let manifest_path = dir.join(MANIFEST);
+    match fs::read(&manifest_path) {
+        Ok(bytes) => {
+            if bytes == expected.to_bytes() {
+                Ok(DirState::Resume)
+            } else {
+                Err(other_sweep(dir, &bytes))
+            }
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let foreign = fs::read_dir(dir)
+                .map_err(SweepError::io(dir))?
+                .filter_map(Result::ok)
+                .any(|e| !e.file_name().to_string_lossy().starts_with(TMP_PREFIX));
+            if foreign {
+                Err(SweepError::NotASweepDir {
+                    path: dir.clone(),
+                    message: format!(
+                        "exists, is not empty and has no {MANIFEST}; use another --out or delete it"
+                    ),
+                })
+            } else {
+                Ok(DirState::Fresh)
+            }
+        }
+        Err(e) => Err(SweepError::Io {
+            path: manifest_path,
+            source: e,
+        }),
+    }
+}
+
+fn other_sweep(dir: &Path, bytes: &[u8]) -> SweepError {
+    match serde_json::from_slice::<Manifest>(bytes) {
+        Ok(m) => SweepError::OtherSweep {
+            dir: dir.to_path_buf(),
+            scenario: format!("{:?} (hash {})", m.scenario.name, m.scenario.hash),
+            args: m.args_line(),
+        },
+        Err(e) => SweepError::NotASweepDir {
+            path: dir.join(MANIFEST),
+            message: format!(
+                "is not a sweep manifest of this version ({e}); use another --out or delete it"
+            ),
+        },
+    }
+}
+
+/// Reads and checks a manifest file (format tag, consistent sizes, a valid shard).
+pub fn read_manifest(dir: &Path) -> Result<Manifest, SweepError> {
+    let path = dir.join(MANIFEST);
+    let bytes = fs::read(&path).map_err(SweepError::io(&path))?;
+    let bad = |message: String| SweepError::NotASweepDir {
+        path: path.clone(),
+        message,
+    };
+    let m: Manifest = serde_json::from_slice(&bytes)
+        .map_err(|e| bad(format!("is not a sweep manifest ({e})")))?;
+    if m.format != FORMAT {
+        return Err(bad(format!(
+            "has format {:?}, expected {FORMAT:?}",
+            m.format
+        )));
+    }
+    let config = config_of(&m, dir);
+    config
+        .validate()
+        .map_err(|e| bad(format!("is inconsistent: {e}")))?;
+    if config.total_runs()? != m.total_runs {
+        return Err(bad(format!(
+            "total_runs {} differs from seeds × rho × strategies",
+            m.total_runs
+        )));
+    }
+    Ok(m)
+}
+
+/// Reads `runs.jsonl` of `dir`. With `repair`, a torn last line (no newline: the process was
+/// killed while writing it) is cut off, truncating the file to its last complete line, so the run
+/// is done again; without, a torn line is an error. Every record must belong to `manifest`'s
+/// shard, match its key, and appear once.
+pub fn read_runs(
+    dir: &Path,
+    manifest: &Manifest,
+    repair: bool,
+) -> Result<BTreeMap<u64, RunRecord>, SweepError> {
+    let path = dir.join(RUNS);
+    let mut bytes = match fs::read(&path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+        Err(e) => return Err(SweepError::Io { path, source: e }),
+    };
+    let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
+    if complete < bytes.len() {
+        if !repair {
+            return Err(SweepError::Corrupt {
+                path,
+                line: bytes[..complete].iter().filter(|&&b| b == b'\n').count() + 1,
+                message:
+                    "torn last line (an interrupted run); resume the sweep of this directory first"
+                        .into(),
+            });
+        }
+        let f = OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .map_err(SweepError::io(&path))?;
+        f.set_len(complete as u64).map_err(SweepError::io(&path))?;
+        f.sync_all().map_err(SweepError::io(&path))?;
+        bytes.truncate(complete);
+    }
+    let config = config_of(manifest, dir);
+    let mut runs = BTreeMap::new();
+    for (k, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        if line.is_empty() {
+            continue;
+        }
+        let corrupt = |message: String| SweepError::Corrupt {
+            path: path.clone(),
+            line: k + 1,
+            message,
+        };
+        let rec: RunRecord =
+            serde_json::from_slice(line).map_err(|e| corrupt(format!("not a run record: {e}")))?;
+        if rec.index >= manifest.total_runs || !manifest.shard.contains(rec.index) {
+            return Err(corrupt(format!(
+                "run {} does not belong to shard {}",
+                rec.index, manifest.shard
+            )));
+        }
+        let key = config.key(rec.index);
+        if key.seed != rec.seed || key.rho_index != rec.rho_index || key.strategy != rec.strategy {
+            return Err(corrupt(format!(
+                "run {} does not match its key (seed, rho_index, strategy)",
+                rec.index
+            )));
+        }
+        let index = rec.index;
+        if runs.insert(index, rec).is_some() {
+            return Err(corrupt(format!("run {index} appears twice")));
+        }
+    }
+    Ok(runs)
+}
+
+/// A configuration equivalent to a manifest (for key computations).
+pub(crate) fn config_of(m: &Manifest, dir: &Path) -> SweepConfig {
+    SweepConfig {
+        scenario: m.scenario.clone(),
+        seeds: m.seeds,
+        rho: m.rho.clone(),
+        strategies: m.strategies.clone(),
+        shard: m.shard,
+        threads: 1,
+        out: PathBuf::from(dir),
+    }
+}
+
+/// Opens `runs.jsonl` for appending finished runs.
+pub(crate) fn open_journal(dir: &Path) -> Result<File, SweepError> {
+    let path = dir.join(RUNS);
+    OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .map_err(SweepError::io(&path))
+}

@@ -1,0 +1,167 @@
+//! What a sweep is: its configuration, and the run keys it enumerates.
+//!
+//! The runs of a sweep are numbered in a fixed order, seed slowest, then fault vector, then
+//! strategy: `index = (seed · n_rho + rho_index) · n_strategies + strategy_index`, with seeds
+//! `0..seeds`. A run's result depends only on its key, so any schedule gives the same runs.
+
+use super::args::Shard;
+use super::error::SweepError;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// The scenario a sweep belongs to: its name and a hash of its canonical JSON.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioId {
+    /// The scenario's `name`.
+    pub name: String,
+    /// [`fnv1a64_hex`] of the scenario's canonical JSON (or of its file's bytes).
+    pub hash: String,
+}
+
+/// 64-bit FNV-1a of `bytes`, as 16 lowercase hex digits: the scenario fingerprint in a manifest.
+///
+/// ```
+/// assert_eq!(sim_runner::sweep::fnv1a64_hex(b""), "cbf29ce484222325");
+/// ```
+pub fn fnv1a64_hex(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// Everything a sweep needs besides the run function.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepConfig {
+    /// The scenario swept.
+    pub scenario: ScenarioId,
+    /// Number of seeds; the seeds are `0..seeds`.
+    pub seeds: u64,
+    /// The fault vectors ρ (each of the scenario's length n).
+    pub rho: Vec<Vec<f64>>,
+    /// The strategy names, in run-index order (e.g. `["tdobc", "idobc_oracle", "idobc_causal"]`).
+    pub strategies: Vec<String>,
+    /// Which slice of the runs this process does.
+    pub shard: Shard,
+    /// Worker threads of the local rayon pool (results do not depend on it).
+    pub threads: usize,
+    /// The output directory (`manifest.json`, `runs.jsonl`, `summary.json`).
+    pub out: PathBuf,
+}
+
+/// The identity of one run: what its result depends on, and nothing else.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunKey {
+    /// Position in the sweep's fixed order (see the module docs).
+    pub index: u64,
+    /// The run's seed (its disturbance draw).
+    pub seed: u64,
+    /// Index into [`SweepConfig::rho`].
+    pub rho_index: usize,
+    /// The fault vector, `SweepConfig::rho[rho_index]`.
+    pub rho: Vec<f64>,
+    /// Index into [`SweepConfig::strategies`].
+    pub strategy_index: usize,
+    /// The strategy's name.
+    pub strategy: String,
+}
+
+impl SweepConfig {
+    /// Checks the configuration: at least one seed, fault vector and strategy; all vectors of one
+    /// length with entries in (0, 1]; distinct strategy names; at least one thread.
+    pub fn validate(&self) -> Result<(), SweepError> {
+        if self.seeds == 0 {
+            return Err(SweepError::arg("--seeds", "must be at least 1"));
+        }
+        if self.rho.is_empty() {
+            return Err(SweepError::arg("--rho", "no fault vector"));
+        }
+        let n = self.rho[0].len();
+        for (k, r) in self.rho.iter().enumerate() {
+            if r.len() != n || n == 0 {
+                return Err(SweepError::arg(
+                    "--rho",
+                    format!("vector {} has {} entries, expected {n}", k + 1, r.len()),
+                ));
+            }
+            if let Some(v) = r
+                .iter()
+                .find(|v| !(v.is_finite() && **v > 0.0 && **v <= 1.0))
+            {
+                return Err(SweepError::arg(
+                    "--rho",
+                    format!("vector {} has entry {v}, outside (0, 1]", k + 1),
+                ));
+            }
+        }
+        if self.strategies.is_empty() {
+            return Err(SweepError::arg("strategies", "no strategy"));
+        }
+        for (i, s) in self.strategies.iter().enumerate() {
+            if self.strategies[..i].contains(s) {
+                return Err(SweepError::arg(
+                    "strategies",
+                    format!("{s:?} appears twice"),
+                ));
+            }
+        }
+        if self.shard.count == 0 || self.shard.index >= self.shard.count {
+            return Err(SweepError::arg(
+                "--shard",
+                format!("{} is not I/N with 0 <= I < N", self.shard),
+            ));
+        }
+        if self.threads == 0 {
+            return Err(SweepError::arg("--threads", "must be at least 1"));
+        }
+        self.total_runs()?;
+        Ok(())
+    }
+
+    /// Number of runs of the whole sweep (all shards).
+    pub fn total_runs(&self) -> Result<u64, SweepError> {
+        self.seeds
+            .checked_mul(self.rho.len() as u64)
+            .and_then(|x| x.checked_mul(self.strategies.len() as u64))
+            .filter(|&x| x < (1u64 << 53))
+            .ok_or_else(|| {
+                SweepError::arg("--seeds", "seeds × fault vectors × strategies is too large")
+            })
+    }
+
+    /// The key of run `index` of the whole sweep.
+    pub fn key(&self, index: u64) -> RunKey {
+        let ns = self.strategies.len() as u64;
+        let nr = self.rho.len() as u64;
+        let strategy_index = (index % ns) as usize;
+        let rho_index = ((index / ns) % nr) as usize;
+        let seed = index / ns / nr;
+        RunKey {
+            index,
+            seed,
+            rho_index,
+            rho: self.rho[rho_index].clone(),
+            strategy_index,
+            strategy: self.strategies[strategy_index].clone(),
+        }
+    }
+
+    /// The run indices of this shard, ascending.
+    pub fn shard_indices(&self) -> impl Iterator<Item = u64> + '_ {
+        let total = self.total_runs().unwrap_or(0);
+        (self.shard.index..total).step_by(self.shard.count.max(1) as usize)
+    }
+
+    /// How many runs this shard has.
+    pub fn shard_runs(&self) -> u64 {
+        let total = self.total_runs().unwrap_or(0);
+        if total <= self.shard.index {
+            0
+        } else {
+            (total - self.shard.index).div_ceil(self.shard.count)
+        }
+    }
+}
