@@ -1,1 +1,28 @@
-//! TODO
+//! Controller-gain synthesis for the IDOBC train controller: Theorem 2 of Zhou, Zhang &
+//! Yang (2023) as a linear matrix inequality, solved with Clarabel in pure Rust
+//! (spec section 7; see `docs/synthesis.md`).
+//!
+//! - [`lmi`]: a small general LMI layer (matrix variables, affine block expressions,
+//!   `⪰`/`⪯` constraints with margins) on Clarabel's `PSDTriangleConeT`.
+//! - [`theorem2`]: Ω of eq. (23) on that layer, full 6n×6n or the exact 4n×4n reduction.
+//! - [`synthesize`]: scaling, solve, map back, f64 verification; typed errors, never an
+//!   unverified K.
+
+// Clarabel's SDP cone calls eight BLAS/LAPACK routines; faer-lapack provides them.
+use faer_lapack as _;
+
+mod error;
+pub mod lmi;
+mod matrix;
+pub mod robust;
+pub mod scaling;
+mod synth;
+pub mod theorem2;
+mod verify;
+
+pub use error::{SolverReport, SynthError};
+pub use matrix::{Matrix, RaggedRows};
+pub use robust::robust_vertices;
+pub use synth::{DEFAULT_LAMBDA, FormChoice, Objective, Synthesis, SynthesisOptions, synthesize};
+pub use theorem2::{Form, PlantVertex, Theorem2Data, Theorem2Vars};
+pub use verify::{GainVerification, Verification, VerifyError, omega, verify, verify_certificate};

@@ -1,0 +1,366 @@
+//! `synthesize`: Theorem 2 with scaling, solve, map back, verify (spec section 7).
+
+use crate::error::{SolverReport, SynthError};
+use crate::lmi::{BlockMatrix, Expr, LmiProblem, Sense, SolverOptions};
+use crate::matrix::Matrix;
+use crate::scaling::Scaling;
+use crate::theorem2::{Form, PlantVertex, Theorem2Data};
+use crate::verify::{Verification, verify_certificate};
+use clarabel::solver::SolverStatus;
+use faer::{Mat, MatRef, Side};
+use serde::{Deserialize, Serialize};
+
+/// λ used by objectives that do not carry their own (see `docs/synthesis.md`).
+pub const DEFAULT_LAMBDA: f64 = 1e-5;
+
+/// What the LMI optimises.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Objective {
+    /// The paper's Theorem 2: any (H1, H2, H3) with Ω ≺ 0 at this λ (no objective; K is
+    /// whatever point the interior-point method stops at).
+    Feasibility {
+        /// H∞ level λ > 0.
+        lambda: f64,
+    },
+    /// The default: decay rate α, Lyapunov normalisation H1 ⪰ h1_min·I, and minimise γ
+    /// subject to [[H1, H3ᵀ], [H3, γI]] ⪰ 0, i.e. K·H1·Kᵀ ⪯ γI, so ‖K‖₂ ≤ √(γ/h1_min).
+    /// λ is `SynthesisOptions::lambda` (default [`DEFAULT_LAMBDA`]).
+    MinGain {
+        /// α ≥ 0 [1/s]: Re eig(A + BρK) < −α at every vertex.
+        decay_rate: f64,
+        /// h1_min > 0, in the caller's (unscaled) coordinates.
+        h1_min: f64,
+    },
+}
+
+impl Default for Objective {
+    fn default() -> Self {
+        Objective::MinGain {
+            decay_rate: 1.0,
+            h1_min: 1e-3,
+        }
+    }
+}
+
+/// Which LMI to build.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FormChoice {
+    /// Reduced (4n) when L·B is symmetric positive definite, else full (6n).
+    #[default]
+    Auto,
+    /// Always the paper's 6n×6n Ω.
+    Full,
+    /// The 4n×4n form; an error when L·B is not symmetric positive definite.
+    Reduced,
+}
+
+/// Options of [`synthesize`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SynthesisOptions {
+    /// Strictness ε: Ω ⪯ −εI, H1, H2 ⪰ εI in the scaled problem (spec 9 `synthesis.margin`).
+    pub margin: f64,
+    /// Objective.
+    pub objective: Objective,
+    /// λ for objectives without their own (MinGain); None → [`DEFAULT_LAMBDA`].
+    pub lambda: Option<f64>,
+    /// Full or reduced LMI.
+    pub form: FormChoice,
+    /// Scale states, inputs and disturbance channel before solving.
+    pub scaling: bool,
+    /// Clarabel settings.
+    pub solver: SolverOptions,
+}
+
+impl Default for SynthesisOptions {
+    fn default() -> Self {
+        Self {
+            margin: 1e-6,
+            objective: Objective::default(),
+            lambda: None,
+            form: FormChoice::Auto,
+            scaling: true,
+            solver: SolverOptions::default(),
+        }
+    }
+}
+
+/// A verified controller gain and its certificate (spec section 10 names).
+#[derive(Serialize, Deserialize, Clone, Debug)]
+pub struct Synthesis {
+    /// K = H3·H1⁻¹ (n×2n).
+    pub K: Matrix,
+    /// The λ of the certificate.
+    pub lambda: f64,
+    /// Clarabel's status (always "Solved" for a returned synthesis).
+    pub status: String,
+    /// max Re eig(A + BρK) over the vertices.
+    pub closed_loop_max_real_eig: f64,
+    /// H1 (2n×2n).
+    pub H1: Option<Matrix>,
+    /// H2 (n×n); λ·L·B when the reduced form was solved.
+    pub H2: Option<Matrix>,
+    /// H3 (n×2n).
+    pub H3: Option<Matrix>,
+    /// Objective value (in the caller's units: γ for MinGain, 0 for feasibility).
+    pub objective: f64,
+    /// For MinGain: the bound √(γ/h1_min) ≥ ‖K‖₂.
+    pub gain_bound: Option<f64>,
+    /// Clarabel iterations.
+    pub iterations: u32,
+    /// Clarabel's solve time [s].
+    pub solve_time_s: f64,
+    /// Wall time of the whole call (forming, solving, verifying) [s].
+    pub wall_time_s: f64,
+    /// Eigenvalues (re, im) of A + BρK at the first vertex.
+    pub closed_loop_eigs: Vec<[f64; 2]>,
+    /// "full" or "reduced".
+    pub form: Form,
+    /// Number of vertices the certificate covers.
+    pub n_vertices: usize,
+    /// Clarabel's final figures.
+    pub solver: SolverReport,
+    /// The f64 check in the caller's coordinates.
+    pub verification: Verification,
+    /// The scaling used.
+    pub scaling: Scaling,
+}
+
+fn invalid(field: &str, reason: String) -> SynthError {
+    SynthError::InvalidInput {
+        field: field.into(),
+        reason,
+    }
+}
+
+fn finite(m: MatRef<'_, f64>, field: &str) -> Result<(), SynthError> {
+    for j in 0..m.ncols() {
+        for i in 0..m.nrows() {
+            if !m[(i, j)].is_finite() {
+                return Err(invalid(field, format!("entry ({i}, {j}) is {}", m[(i, j)])));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn shape(m: MatRef<'_, f64>, field: &str, r: usize, c: usize) -> Result<(), SynthError> {
+    if m.shape() != (r, c) {
+        return Err(invalid(
+            field,
+            format!("shape {}×{}, expected {r}×{c}", m.nrows(), m.ncols()),
+        ));
+    }
+    finite(m, field)
+}
+
+/// Whether LB is symmetric (to rounding) and positive definite.
+fn symmetric_positive_definite(LB: MatRef<'_, f64>) -> bool {
+    let n = LB.nrows();
+    let scale = LB.norm_max();
+    let sym = (0..n).all(|i| (0..n).all(|j| (LB[(i, j)] - LB[(j, i)]).abs() <= 1e-12 * scale));
+    sym && LB.to_owned().llt(Side::Lower).is_ok()
+}
+
+/// Synthesises K by Theorem 2 (spec 7) for the vertices given, and verifies it.
+///
+/// `B` is the disturbance input matrix of the error model (2n×n), `LB` = L·B (n×n),
+/// `vertices` one or more (A, Bρ). C1 = I, C2 = 0 (spec defaults).
+pub fn synthesize(
+    B: MatRef<'_, f64>,
+    LB: MatRef<'_, f64>,
+    vertices: &[PlantVertex],
+    opts: &SynthesisOptions,
+) -> Result<Synthesis, SynthError> {
+    let wall = std::time::Instant::now();
+    let n = LB.nrows();
+    if n == 0 {
+        return Err(invalid("LB", "empty (n = 0)".into()));
+    }
+    shape(LB, "LB", n, n)?;
+    shape(B, "B", 2 * n, n)?;
+    if vertices.is_empty() {
+        return Err(invalid(
+            "vertices",
+            "no vertex given, expected at least one (A, B_rho)".into(),
+        ));
+    }
+    for (i, v) in vertices.iter().enumerate() {
+        shape(v.A.as_ref(), &format!("vertices[{i}].A"), 2 * n, 2 * n)?;
+        shape(v.B_rho.as_ref(), &format!("vertices[{i}].B_rho"), 2 * n, n)?;
+    }
+    if !(opts.margin.is_finite() && opts.margin >= 0.0) {
+        return Err(invalid(
+            "margin",
+            format!("{} is not a finite number ≥ 0", opts.margin),
+        ));
+    }
+    let (lambda, decay_rate, h1_min) = match opts.objective {
+        Objective::Feasibility { lambda } => (lambda, 0.0, None),
+        Objective::MinGain { decay_rate, h1_min } => {
+            if !(decay_rate.is_finite() && decay_rate >= 0.0) {
+                return Err(invalid(
+                    "objective.decay_rate",
+                    format!("{decay_rate} is not a finite number ≥ 0"),
+                ));
+            }
+            if !(h1_min.is_finite() && h1_min > 0.0) {
+                return Err(invalid(
+                    "objective.h1_min",
+                    format!("{h1_min} is not a finite number > 0"),
+                ));
+            }
+            (
+                opts.lambda.unwrap_or(DEFAULT_LAMBDA),
+                decay_rate,
+                Some(h1_min),
+            )
+        }
+    };
+    if !(lambda.is_finite() && lambda > 0.0) {
+        return Err(invalid(
+            "lambda",
+            format!("{lambda} is not a finite number > 0"),
+        ));
+    }
+    let spd = symmetric_positive_definite(LB);
+    let form = match opts.form {
+        FormChoice::Full => Form::Full,
+        FormChoice::Auto if !spd => Form::Full,
+        FormChoice::Reduced if !spd => {
+            return Err(invalid(
+                "form",
+                "reduced form needs L·B symmetric positive definite".into(),
+            ));
+        }
+        _ => Form::Reduced,
+    };
+    let data = Theorem2Data {
+        vertices: vertices.to_vec(),
+        B: B.to_owned(),
+        LB: LB.to_owned(),
+        C1: Mat::identity(2 * n, 2 * n),
+        C2: Mat::zeros(2 * n, n),
+        lambda,
+        decay_rate,
+    };
+    let scaling = if opts.scaling {
+        Scaling::choose(&data)
+    } else {
+        Scaling::identity(n)
+    };
+    let sd = scaling.apply(&data);
+
+    let mut lmi = LmiProblem::new();
+    let vars = sd.add_to(&mut lmi, form, opts.margin)?;
+    let mut gamma_ref = 1.0;
+    let gamma = if let Some(h1_min) = h1_min {
+        // H1 ⪰ h1_min·I in the caller's coordinates is H̄1 ⪰ h1_min·T⁻².
+        let floor = Mat::from_fn(2 * n, 2 * n, |i, j| {
+            if i == j {
+                -h1_min / scaling.t[i].powi(2)
+            } else {
+                0.0
+            }
+        });
+        lmi.add(
+            "H1 >= h1_min I",
+            &BlockMatrix::single(vars.H1.expr() + Expr::constant(floor)),
+            Sense::Psd,
+            0.0,
+        )?;
+        // [[H1, H3ᵀ], [H3, γI]] ⪰ 0 is, scaled, [[H̄1, H̄3ᵀ], [H̄3, γ S⁻²]] ⪰ 0; γ = γ_ref·γ̄.
+        gamma_ref = scaling.s.iter().fold(0.0f64, |m, s| m.max(*s)).powi(2);
+        let g = lmi.scalar();
+        let sdiag = Mat::from_fn(n, n, |i, j| {
+            if i == j {
+                gamma_ref / scaling.s[i].powi(2)
+            } else {
+                0.0
+            }
+        });
+        let mut gb = BlockMatrix::new(&[2 * n, n]);
+        gb.set(0, 0, vars.H1.expr()).set(1, 0, vars.H3.expr()).set(
+            1,
+            1,
+            Expr::scalar_times(g, &sdiag),
+        );
+        lmi.add("gain bound", &gb, Sense::Psd, 0.0)?;
+        lmi.minimize_scalar(g, 1.0);
+        Some(g)
+    } else {
+        None
+    };
+
+    let sol = lmi.solve(&opts.solver)?;
+    let report = SolverReport::from(&sol);
+    match sol.status {
+        SolverStatus::Solved => {}
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            return Err(SynthError::Infeasible { report });
+        }
+        _ => return Err(SynthError::SolverFailed { report }),
+    }
+
+    let H1s = sol.value(vars.H1);
+    let H3s = sol.value(vars.H3);
+    let H1 = scaling.unscale_H1(&H1s);
+    let H3 = scaling.unscale_H3(&H3s);
+    let H2 = match vars.H2 {
+        Some(v) => scaling.unscale_H2(&sol.value(v)),
+        None => LB.to_owned() * faer::Scale(lambda),
+    };
+    // K̄ = H̄3 H̄1⁻¹ in the well-conditioned coordinates, then K = S K̄ T⁻¹.
+    let K = match H1s.llt(Side::Lower) {
+        Ok(llt) => {
+            use faer::linalg::solvers::Solve;
+            let Kt = llt.solve(H3s.transpose().to_owned());
+            scaling.unscale_K(&Kt.transpose().to_owned())
+        }
+        Err(_) => {
+            return Err(SynthError::VerificationFailed {
+                report,
+                verification: Box::new(verify_certificate(
+                    &data,
+                    &H1,
+                    &H2,
+                    &H3,
+                    &Mat::zeros(n, 2 * n),
+                )?),
+            });
+        }
+    };
+    let verification = verify_certificate(&data, &H1, &H2, &H3, &K)?;
+    if !verification.passed {
+        return Err(SynthError::VerificationFailed {
+            report,
+            verification: Box::new(verification),
+        });
+    }
+    let objective = match gamma {
+        Some(_) => sol.objective * gamma_ref,
+        None => 0.0,
+    };
+    Ok(Synthesis {
+        K: Matrix::from_faer(K.as_ref()),
+        lambda,
+        status: report.status.clone(),
+        closed_loop_max_real_eig: verification.gain.closed_loop_max_real_eig,
+        H1: Some(Matrix::from_faer(H1.as_ref())),
+        H2: Some(Matrix::from_faer(H2.as_ref())),
+        H3: Some(Matrix::from_faer(H3.as_ref())),
+        objective,
+        gain_bound: h1_min.map(|h| (objective / h).sqrt()),
+        iterations: sol.iterations,
+        solve_time_s: sol.solve_time_s,
+        wall_time_s: wall.elapsed().as_secs_f64(),
+        closed_loop_eigs: verification.gain.eigs[0].clone(),
+        form,
+        n_vertices: vertices.len(),
+        solver: report,
+        verification,
+        scaling,
+    })
+}

@@ -1,0 +1,46 @@
+//! Test plants: the paper case from train-model (spec 3, 8) and repeated-mass variants.
+#![allow(dead_code)]
+
+use faer::Mat;
+use lmi_synth::PlantVertex;
+use train_model::{TrackParams, TrainModel, TrainParams};
+
+/// Cruise speed of the paper's trapezoid (spec 8).
+pub fn v_cruise() -> f64 {
+    let (a, t, d) = (0.8f64, 150.0f64, 2265.3f64);
+    (a * t - ((a * t).powi(2) - 4.0 * a * d).sqrt()) / 2.0
+}
+
+/// Train model with the paper's parameters and these masses and ρ.
+pub fn model(masses: &[f64], rho: &[f64]) -> TrainModel {
+    let train: TrainParams = serde_json::from_value(serde_json::json!({
+        "masses_kg": masses, "davis_a": 2.031, "davis_b": 0.0622, "davis_c": 0.00187,
+        "coupler_stiffness": 80000, "spacing_m": 46.6, "g": 9.8
+    }))
+    .unwrap();
+    let track: TrackParams = serde_json::from_value(serde_json::json!({
+        "curve_length_m": 1000, "curve_angle_rad": 2.0943951, "slope_rad": 0.0087266,
+        "tunnel_length_m": 5000
+    }))
+    .unwrap();
+    TrainModel::new(&train, &track, rho).unwrap()
+}
+
+/// (B, LB = 3e4·M⁻¹, vertex at v*) for n units: paper masses and ρ = (1, 0.8, 0.6) repeated.
+pub fn paper_like(n: usize, v_star: f64) -> (Mat<f64>, Mat<f64>, PlantVertex) {
+    let base = [9.58e4, 9.56e4, 9.58e4];
+    let rb = [1.0, 0.8, 0.6];
+    let m: Vec<f64> = (0..n).map(|i| base[i % 3]).collect();
+    let rho: Vec<f64> = (0..n).map(|i| rb[i % 3]).collect();
+    let em = model(&m, &rho).error_model(v_star);
+    let LB = Mat::from_fn(n, n, |i, j| if i == j { 3e4 / m[i] } else { 0.0 });
+    let B_rho = em.B_rho(&rho);
+    (
+        em.B.clone(),
+        LB,
+        PlantVertex {
+            A: em.A.clone(),
+            B_rho,
+        },
+    )
+}
