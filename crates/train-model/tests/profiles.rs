@@ -214,7 +214,7 @@ fn unreachable_profiles_say_what_is_needed() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
     #[test]
     fn trapezoid_random_feasible(t in 10.0..400.0f64, a in 0.05..2.0f64, frac in 0.01..1.0f64) {
