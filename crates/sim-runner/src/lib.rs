@@ -1,5 +1,14 @@
 //! Closed-loop simulation of DOBC-based tracking control for urban rail trains:
 //! scenarios, the simulator, streaming metrics, reports, plots and Monte Carlo sweeps.
+//!
+//! ```no_run
+//! use sim_runner::{Scenario, prepare, report};
+//! let scenario = Scenario::load("scenarios/paper.json".as_ref()).unwrap();
+//! let prepared = prepare(&scenario).unwrap();
+//! let (rep, traces) = report::run_report(&prepared, true).unwrap();
+//! println!("{}", report::paper_comparison(&rep));
+//! report::write_outputs("target/paper".as_ref(), &rep, traces.as_ref(), true).unwrap();
+//! ```
 
 pub mod disturbance;
 pub mod metrics;
@@ -10,3 +19,9 @@ pub mod runner;
 pub mod scenario;
 pub mod sweep;
 pub mod trace;
+
+pub use metrics::Metrics;
+pub use report::{Report, paper_comparison, run_report, write_outputs};
+pub use runner::{Prepared, RunOutcome, RunSpec, SimError, StrategyKind, SynthesisReport, prepare};
+pub use scenario::{Scenario, ScenarioError};
+pub use trace::{TraceRecorder, Traces};

@@ -1,1 +1,265 @@
-//! TODO(plot)
+//! Hand-written SVG line charts, like the paper's Figs. 5–13: the target curves, then per
+//! strategy the position and speed errors, the coupler deformations and the estimation
+//! errors. No font files: text uses the viewer's `sans-serif`.
+//!
+//! Long series are reduced to the min and max of each of ≤ 1000 buckets, so peaks survive.
+
+use std::fmt::Write as _;
+
+use crate::trace::{Trace, Traces};
+
+/// One curve.
+#[derive(Clone, Debug)]
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// Abscissae.
+    pub x: Vec<f64>,
+    /// Ordinates.
+    pub y: Vec<f64>,
+}
+
+const W: f64 = 720.0;
+const H: f64 = 360.0;
+const LEFT: f64 = 80.0;
+const RIGHT: f64 = 20.0;
+const TOP: f64 = 36.0;
+const BOTTOM: f64 = 48.0;
+const COLORS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"];
+const BUCKETS: usize = 1000;
+
+/// "Nice" tick positions (steps 1, 2, 5 × 10ᵏ) covering [lo, hi].
+pub fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
+    let span = (hi - lo).abs().max(f64::MIN_POSITIVE);
+    let raw = span / target.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
+    let start = (lo / step).ceil() as i64;
+    let end = (hi / step).floor() as i64;
+    (start..=end).map(|k| k as f64 * step).collect()
+}
+
+fn reduce(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    let len = x.len().min(y.len());
+    if len <= 2 * BUCKETS {
+        return (0..len).map(|k| (x[k], y[k])).collect();
+    }
+    let per = len.div_ceil(BUCKETS);
+    let mut out = Vec::with_capacity(2 * BUCKETS + 2);
+    for b in (0..len).step_by(per) {
+        let e = (b + per).min(len);
+        let (mut kmin, mut kmax) = (b, b);
+        for k in b..e {
+            if y[k] < y[kmin] {
+                kmin = k;
+            }
+            if y[k] > y[kmax] {
+                kmax = k;
+            }
+        }
+        let (a, c) = if kmin <= kmax { (kmin, kmax) } else { (kmax, kmin) };
+        out.push((x[a], y[a]));
+        if c != a {
+            out.push((x[c], y[c]));
+        }
+    }
+    out
+}
+
+fn fmt_tick(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if v.abs() >= 1e4 || v.abs() < 1e-2 {
+        format!("{v:.1e}")
+    } else {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// A complete SVG document with one chart.
+pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> String {
+    let reduced: Vec<Vec<(f64, f64)>> = series.iter().map(|s| reduce(&s.x, &s.y)).collect();
+    let pts = reduced.iter().flatten().filter(|(x, y)| x.is_finite() && y.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for &(x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if !x0.is_finite() {
+        (x0, x1, y0, y1) = (0.0, 1.0, -1.0, 1.0);
+    }
+    if x1 <= x0 {
+        x1 = x0 + 1.0;
+    }
+    if y1 <= y0 {
+        let pad = if y0 == 0.0 { 1.0 } else { 0.1 * y0.abs() };
+        (y0, y1) = (y0 - pad, y1 + pad);
+    } else {
+        let pad = 0.05 * (y1 - y0);
+        (y0, y1) = (y0 - pad, y1 + pad);
+    }
+    let (pw, ph) = (W - LEFT - RIGHT, H - TOP - BOTTOM);
+    let sx = |x: f64| LEFT + (x - x0) / (x1 - x0) * pw;
+    let sy = |y: f64| TOP + (y1 - y) / (y1 - y0) * ph;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(s, r#"<rect width="{W}" height="{H}" fill="white"/>"#);
+    let _ = writeln!(s, r#"<text x="{}" y="22" text-anchor="middle" font-size="14">{}</text>"#, W / 2.0, esc(title));
+    for t in ticks(x0, x1, 8) {
+        let x = sx(t);
+        let _ = writeln!(
+            s,
+            r##"<line x1="{x:.1}" y1="{TOP}" x2="{x:.1}" y2="{:.1}" stroke="#e0e0e0"/><text x="{x:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
+            TOP + ph,
+            TOP + ph + 16.0,
+            fmt_tick(t)
+        );
+    }
+    for t in ticks(y0, y1, 6) {
+        let y = sy(t);
+        let _ = writeln!(
+            s,
+            r##"<line x1="{LEFT}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#e0e0e0"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
+            LEFT + pw,
+            LEFT - 6.0,
+            y + 4.0,
+            fmt_tick(t)
+        );
+    }
+    let _ = writeln!(s, r#"<rect x="{LEFT}" y="{TOP}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#);
+    let _ = writeln!(s, r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#, LEFT + pw / 2.0, H - 10.0, esc(x_label));
+    let _ = writeln!(
+        s,
+        r#"<text x="16" y="{:.1}" text-anchor="middle" transform="rotate(-90 16 {:.1})">{}</text>"#,
+        TOP + ph / 2.0,
+        TOP + ph / 2.0,
+        esc(y_label)
+    );
+    for (k, (ser, pts)) in series.iter().zip(&reduced).enumerate() {
+        let color = COLORS[k % COLORS.len()];
+        let mut d = String::new();
+        let mut pen = false;
+        for &(x, y) in pts {
+            if !(x.is_finite() && y.is_finite()) {
+                pen = false;
+                continue;
+            }
+            let _ = write!(d, "{}{:.1},{:.1} ", if pen { "L" } else { "M" }, sx(x), sy(y));
+            pen = true;
+        }
+        let _ = writeln!(s, r#"<path d="{}" fill="none" stroke="{color}" stroke-width="1.2"/>"#, d.trim_end());
+        let ly = TOP + 14.0 + 16.0 * k as f64;
+        let lx = LEFT + pw - 130.0;
+        let _ = writeln!(
+            s,
+            r#"<line x1="{lx:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{color}" stroke-width="2"/><text x="{:.1}" y="{ly:.1}">{}</text>"#,
+            ly - 4.0,
+            lx + 20.0,
+            ly - 4.0,
+            lx + 26.0,
+            esc(&ser.label)
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+fn per_unit(tr: &Trace, signal: &[f64], label: &str) -> Vec<Series> {
+    (0..tr.n)
+        .map(|i| Series {
+            label: format!("{label} {}", i + 1),
+            x: tr.t.clone(),
+            y: Trace::unit(signal, tr.n, i),
+        })
+        .collect()
+}
+
+/// The figures of a report: `fig05_target_position.svg`, `fig05_target_speed.svg`, then per
+/// strategy `<strategy>_position_error.svg`, `_speed_error.svg`, `_coupler.svg`,
+/// `_estimation_error.svg`. Returns (file name, SVG text).
+pub fn figures(traces: &Traces) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    if let Some(tr) = traces.runs.first() {
+        let target = |y: &[f64], label: &str| Series {
+            label: label.into(),
+            x: tr.t.clone(),
+            y: y.to_vec(),
+        };
+        out.push((
+            "fig05_target_position.svg".into(),
+            line_chart("Target position x_r(t)", "t [s]", "x_r [m]", &[target(&tr.x_r, "x_r")]),
+        ));
+        out.push((
+            "fig05_target_speed.svg".into(),
+            line_chart("Target speed v_r(t)", "t [s]", "v_r [m/s]", &[target(&tr.v_r, "v_r")]),
+        ));
+    }
+    for tr in &traces.runs {
+        let st = &tr.strategy;
+        out.push((
+            format!("{st}_position_error.svg"),
+            line_chart(&format!("Position error ({st})"), "t [s]", "x̃ [m]", &per_unit(tr, &tr.x_err, "unit")),
+        ));
+        out.push((
+            format!("{st}_speed_error.svg"),
+            line_chart(&format!("Speed error ({st})"), "t [s]", "ṽ [m/s]", &per_unit(tr, &tr.v_err, "unit")),
+        ));
+        let couplers: Vec<Series> = (0..tr.n.saturating_sub(1))
+            .map(|i| Series {
+                label: format!("coupler {}-{}", i + 1, i + 2),
+                x: tr.t.clone(),
+                y: tr.coupler(i),
+            })
+            .collect();
+        out.push((
+            format!("{st}_coupler.svg"),
+            line_chart(&format!("Coupler deformation ({st})"), "t [s]", "x_i − x_{i+1} − S [m]", &couplers),
+        ));
+        let e: Vec<f64> = tr.d_hat.iter().zip(&tr.d).map(|(a, b)| a - b).collect();
+        out.push((
+            format!("{st}_estimation_error.svg"),
+            line_chart(&format!("Estimation error d̂ − d ({st})"), "t [s]", "e [N]", &per_unit(tr, &e, "unit")),
+        ));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nice_ticks() {
+        assert_eq!(ticks(0.0, 150.0, 8), (0..=7).map(|k| k as f64 * 20.0).collect::<Vec<_>>());
+        let t = ticks(-0.0031, 0.0012, 6);
+        assert!(t.contains(&0.0) && t.len() >= 4 && t.len() <= 10, "{t:?}");
+    }
+
+    #[test]
+    fn chart_is_well_formed_and_keeps_peaks() {
+        let x: Vec<f64> = (0..20_000).map(|k| k as f64 * 0.01).collect();
+        let mut y = vec![0.0; x.len()];
+        y[12_345] = 5.0;
+        let svg = line_chart("t <1>", "t [s]", "y", &[Series { label: "a&b".into(), x, y }]);
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        assert!(svg.contains("t &lt;1&gt;") && svg.contains("a&amp;b"));
+        // The spike survives the reduction: some path point sits at the top of the plot.
+        let top = TOP + 0.05 / 1.1 * (H - TOP - BOTTOM);
+        assert!(svg.contains(&format!(",{top:.1}")), "spike lost");
+        assert_eq!(svg.matches("<path").count(), 1);
+    }
+}

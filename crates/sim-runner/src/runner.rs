@@ -1,1 +1,291 @@
-//! TODO(runner)
+//! The closed loop of spec 1–5: nonlinear plant, control law (paper eq. 20) and observer,
+//! integrated together; one [`Prepared`] scenario, many runs.
+//!
+//! [`prepare`] does everything that does not depend on the run (validation is already done by
+//! the scenario): the plant model, the target profile, the error model at v*, the gain K
+//! (synthesized by Theorem 2 or `synthesis.K` as given) and the three observers. A run
+//! ([`Prepared::run`]) then only allocates its work buffers and integrates.
+//!
+//! Control law (spec 4): u_i = (u_e,i − d̂_i)/ρ̂_i + [K X]_i, with ρ̂ = ρ when
+//! `faults.controller_knows` (default) and ρ̂ = 1 otherwise.
+
+mod closed_loop;
+mod dopri5;
+mod gain;
+
+use serde::{Deserialize, Serialize};
+use train_model::{ErrorModel, ModelError, Profile, TrainModel, validate_rho};
+
+use crate::metrics::{Metrics, RecoveryWindow};
+use crate::scenario::{Scenario, ScenarioError};
+use crate::trace::TraceRecorder;
+
+pub use gain::SynthesisReport;
+
+/// The three observer strategies of spec 5.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StrategyKind {
+    /// Traditional DOBC (c = 0).
+    Tdobc,
+    /// The paper's IDOBC with ê = e from the simulator's truth (not realizable).
+    IdobcOracle,
+    /// Realizable IDOBC with the velocity-predictor surrogate ê.
+    IdobcCausal,
+}
+
+impl StrategyKind {
+    /// All strategies, in report order.
+    pub const ALL: [Self; 3] = [Self::Tdobc, Self::IdobcOracle, Self::IdobcCausal];
+
+    /// The report key: `tdobc`, `idobc_oracle`, `idobc_causal`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::Tdobc => "tdobc",
+            Self::IdobcOracle => "idobc_oracle",
+            Self::IdobcCausal => "idobc_causal",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+impl std::fmt::Display for StrategyKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// What varies between runs of one prepared scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSpec {
+    /// The observer.
+    pub strategy: StrategyKind,
+    /// Some(s): the disturbance draw r (and any noise) comes from seed s (spec 8, via
+    /// [`crate::rng`]); None: the scenario's explicit values.
+    pub seed: Option<u64>,
+    /// Overrides the physical ρ of `faults.rho`. The controller's ρ̂ follows it when the
+    /// controller knows the faults, but K is the prepared one: use [`Prepared::with_rho`] to
+    /// re-synthesize K for another fault vector.
+    pub rho: Option<Vec<f64>>,
+}
+
+impl RunSpec {
+    /// A run of `strategy` with the scenario's own disturbance and faults.
+    pub fn new(strategy: StrategyKind) -> Self {
+        Self {
+            strategy,
+            seed: None,
+            rho: None,
+        }
+    }
+}
+
+/// Result of one run.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct RunOutcome {
+    /// Metrics over the samples taken (all of them unless the run diverged).
+    pub metrics: Metrics,
+    /// Some(t): the state became non-finite at t and the run stopped there; the metrics cover
+    /// the samples before t.
+    pub diverged_at_s: Option<f64>,
+}
+
+/// Why a scenario could not be prepared or its outputs written.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A model or profile parameter is invalid.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The observer could not be built.
+    #[error("observer: {0}")]
+    Observer(#[from] dobc::ObserverError),
+    /// Theorem 2's LMI gave no gain.
+    #[error("synthesis of K failed: {0}")]
+    Synthesis(#[from] lmi_synth::SynthError),
+    /// The check of a given gain failed.
+    #[error("synthesis.K: {0}")]
+    Verify(#[from] lmi_synth::VerifyError),
+    /// Writing outputs failed.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// File or directory.
+        path: std::path::PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// An argument is invalid.
+    #[error("{field} = {value}: expected {expected}")]
+    Invalid {
+        /// What was given.
+        field: String,
+        /// Its value.
+        value: String,
+        /// What was expected.
+        expected: String,
+    },
+}
+
+/// A scenario made ready to run: model, profile, K and observers.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    scenario: Scenario,
+    model: TrainModel,
+    profile: Profile,
+    error_model: ErrorModel,
+    rho_hat: Vec<f64>,
+    /// K row-major (n × 2n).
+    K: Vec<f64>,
+    observers: [dobc::Observer; 3],
+    synthesis: SynthesisReport,
+    steps: u64,
+    recovery: Option<RecoveryWindow>,
+    breakpoints: Vec<f64>,
+}
+
+/// Prepares a (validated) scenario: builds the model and profile, synthesizes K (or takes
+/// `synthesis.K`) and builds the observers.
+pub fn prepare(scenario: &Scenario) -> Result<Prepared, SimError> {
+    scenario.validate()?;
+    build(scenario.clone(), None)
+}
+
+fn rho_hat_of(scenario: &Scenario, rho: &[f64]) -> Vec<f64> {
+    if scenario.faults.controller_knows {
+        rho.to_vec()
+    } else {
+        vec![1.0; rho.len()]
+    }
+}
+
+fn build(scenario: Scenario, reuse: Option<(&SynthesisReport, &[f64])>) -> Result<Prepared, SimError> {
+    let rho = scenario.rho();
+    let n = scenario.n();
+    let model = TrainModel::new(&scenario.train, &scenario.track, &rho)?;
+    let profile = Profile::from_params(&scenario.profile)?;
+    let v_star = scenario.synthesis.v_star_mps.unwrap_or(profile.cruise_speed());
+    let error_model = model.error_model(v_star);
+    let rho_hat = rho_hat_of(&scenario, &rho);
+    let L = gain::observer_gain(n, scenario.observer.l_b);
+    let (synthesis, K) = match reuse {
+        Some((s, K)) => (s.clone(), K.to_vec()),
+        None => gain::controller_gain(&scenario, &error_model, &L, &rho_hat, v_star)?,
+    };
+    let o = &scenario.observer;
+    let strategies = [
+        dobc::Strategy::Tdobc,
+        dobc::Strategy::IdobcOracle {
+            c: o.c,
+            delta: o.delta,
+        },
+        dobc::Strategy::IdobcCausal {
+            c: o.c,
+            delta: o.delta,
+            ell: o.predictor_gain,
+        },
+    ];
+    let mk = |s| dobc::Observer::new(error_model.A.as_ref(), error_model.B.as_ref(), L.as_ref(), s);
+    let observers = [mk(strategies[0])?, mk(strategies[1])?, mk(strategies[2])?];
+    let steps = scenario.steps();
+    let t_end = steps as f64 * scenario.sim.dt_s;
+    let mut breakpoints = scenario.disturbance.breakpoints();
+    let recovery = scenario.disturbance.onset().map(|t_on| RecoveryWindow {
+        t_on,
+        t_end: breakpoints.iter().copied().find(|&b| b > t_on).unwrap_or(t_end).min(t_end),
+        band: scenario.sim.recovery_band_m,
+    });
+    if let train_model::ProfileParams::Trapezoid { accel_mps2, .. } = scenario.profile {
+        // a_r jumps at the ends of the acceleration and braking phases.
+        let t1 = profile.cruise_speed() / accel_mps2;
+        breakpoints.extend([t1, profile.duration() - t1]);
+    }
+    breakpoints.push(profile.duration());
+    breakpoints.retain(|&b| b > 0.0 && b < t_end);
+    breakpoints.sort_by(f64::total_cmp);
+    breakpoints.dedup();
+    Ok(Prepared {
+        scenario,
+        model,
+        profile,
+        error_model,
+        rho_hat,
+        K,
+        observers,
+        synthesis,
+        steps,
+        recovery,
+        breakpoints,
+    })
+}
+
+impl Prepared {
+    /// The scenario (with defaults filled in).
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The gain and its certificate (report.json's `"synthesis"`).
+    pub fn synthesis(&self) -> &SynthesisReport {
+        &self.synthesis
+    }
+
+    /// The controller gain K, row-major n × 2n.
+    pub fn gain(&self) -> &[f64] {
+        &self.K
+    }
+
+    /// The controller's belief ρ̂.
+    pub fn rho_hat(&self) -> &[f64] {
+        &self.rho_hat
+    }
+
+    /// Number of integration steps N (grid samples N + 1).
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The target profile.
+    pub fn profile(&self) -> &Profile {
+        &self.profile
+    }
+
+    /// The same scenario with physical fault vector `rho`. K is re-synthesized when the
+    /// controller knows the faults (ρ̂ = ρ changes the LMI) and no `synthesis.K` is given;
+    /// otherwise K is kept. No cache: every call solves the LMI again when it must.
+    pub fn with_rho(&self, rho: &[f64]) -> Result<Prepared, SimError> {
+        validate_rho("rho", rho, self.scenario.n())?;
+        let mut s = self.scenario.clone();
+        s.faults.rho = Some(rho.to_vec());
+        let must_resynthesize = s.faults.controller_knows && s.synthesis.K.is_none();
+        if must_resynthesize {
+            build(s, None)
+        } else {
+            build(s, Some((&self.synthesis, &self.K)))
+        }
+    }
+
+    /// Checks a run spec against the scenario (ρ override length and range).
+    pub fn check_spec(&self, spec: &RunSpec) -> Result<(), SimError> {
+        if let Some(rho) = &spec.rho {
+            validate_rho("rho", rho, self.scenario.n())?;
+        }
+        Ok(())
+    }
+
+    /// Runs one strategy. `traces`: records the run's samples when given.
+    ///
+    /// # Panics
+    /// If `spec.rho` is invalid (wrong length or outside (0, 1]); check it first with
+    /// [`Prepared::check_spec`] (or use [`Prepared::with_rho`]).
+    pub fn run(&self, spec: &RunSpec, traces: Option<&mut TraceRecorder>) -> RunOutcome {
+        if let Err(e) = self.check_spec(spec) {
+            panic!("Prepared::run: {e}");
+        }
+        closed_loop::run(self, spec, traces)
+    }
+}

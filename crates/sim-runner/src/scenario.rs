@@ -1,1 +1,471 @@
-//! TODO(scenario)
+//! Scenario files (spec 9): parse, apply the documented defaults, validate everything before
+//! any work.
+//!
+//! Required sections: `name`, `train`, `track`, `profile`. Optional sections and their
+//! defaults (spec 8):
+//! - `disturbance`: `{"kind": "none"}` (see [`DisturbanceParams`]).
+//! - `faults`: `rho` = all 1, `controller_knows` = true (ρ̂ = ρ; false: ρ̂ = 1).
+//! - `observer`: `l_b` = 3·10⁴ (L = l_b·[0, I]), `c` = 2·10⁴ N/s, `delta` = 50 N,
+//!   `predictor_gain` = 20 s⁻¹.
+//! - `synthesis`: `margin` = 1e-6, `lambda`, `objective` (lmi-synth's defaults), `v_star_mps`
+//!   (default: the profile's cruise speed), `K` (optional n×2n gain used as given; no LMI).
+//! - `sim`: `dt_s` = 1e-3, `integrator` = `rk4` (or `dopri5` with `rtol` = 1e-8,
+//!   `atol` = 1e-8, `h_max_s` = 0.1), `feedforward_accel` = true (the m_i·a_r term of spec 2),
+//!   `recovery_band_m` = 1e-4, `trace_stride` = 10.
+//!
+//! Every object rejects unknown fields. Errors name the field by its JSON path.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use train_model::{ModelError, Profile, ProfileParams, TrackParams, TrainParams, validate_rho};
+
+use crate::disturbance::{DisturbanceError, DisturbanceParams};
+
+/// More steps than this are rejected (`sim.dt_s`): a run must stay tractable.
+pub const MAX_STEPS: f64 = 1e8;
+
+/// A complete, validated scenario (spec 9).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Scenario name (reports and output files).
+    pub name: String,
+    /// The train (spec 1).
+    pub train: TrainParams,
+    /// The line (spec 1 additional resistance).
+    pub track: TrackParams,
+    /// Target profile of unit 1 (spec 8).
+    pub profile: ProfileParams,
+    /// External disturbance O_i(t).
+    #[serde(default)]
+    pub disturbance: DisturbanceParams,
+    /// Actuator faults.
+    #[serde(default)]
+    pub faults: FaultParams,
+    /// Observer settings (spec 5, 8).
+    #[serde(default)]
+    pub observer: ObserverParams,
+    /// Controller gain synthesis (spec 7).
+    #[serde(default)]
+    pub synthesis: SynthesisParams,
+    /// Simulation settings.
+    #[serde(default)]
+    pub sim: SimParams,
+}
+
+/// `faults`: physical actuator health and what the controller knows about it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultParams {
+    /// Physical ρ_i ∈ (0, 1], one per unit (default: all 1; filled in on load).
+    #[serde(default)]
+    pub rho: Option<Vec<f64>>,
+    /// true: the controller's ρ̂ = ρ (the paper); false: ρ̂ = 1 (faults unknown).
+    #[serde(default = "yes")]
+    pub controller_knows: bool,
+}
+
+impl Default for FaultParams {
+    fn default() -> Self {
+        Self {
+            rho: None,
+            controller_knows: true,
+        }
+    }
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// `observer`: L = l_b·[0, I] and the switching term of spec 5.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObserverParams {
+    /// l_b [kg/s] in L = l_b·[0_n, I_n] (spec 8).
+    pub l_b: f64,
+    /// Switching gain c [N/s] (IDOBC).
+    pub c: f64,
+    /// Saturation width δ [N] (IDOBC).
+    pub delta: f64,
+    /// Predictor gain ℓ [1/s] (causal IDOBC).
+    pub predictor_gain: f64,
+}
+
+impl Default for ObserverParams {
+    fn default() -> Self {
+        Self {
+            l_b: 3e4,
+            c: 2e4,
+            delta: 50.0,
+            predictor_gain: 20.0,
+        }
+    }
+}
+
+/// `synthesis`: how K is obtained (spec 7, 9).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SynthesisParams {
+    /// Strictness margin ε (default 1e-6).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin: Option<f64>,
+    /// λ for objectives without their own (default: lmi-synth's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda: Option<f64>,
+    /// LMI objective (default: lmi-synth's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective: Option<lmi_synth::Objective>,
+    /// Design speed v* [m/s] of the error model (default: the profile's cruise speed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_star_mps: Option<f64>,
+    /// A gain from elsewhere (n rows of 2n numbers), used as given; no LMI is solved.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub K: Option<Vec<Vec<f64>>>,
+}
+
+/// Integration method of the closed loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Classical fixed-step RK4 at `dt_s` (the default).
+    #[default]
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4) with dense output onto the grid k·dt_s.
+    Dopri5,
+}
+
+/// `sim`: time grid, integrator and metric settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimParams {
+    /// Step of RK4 and of the metric grid [s].
+    pub dt_s: f64,
+    /// `rk4` or `dopri5`.
+    pub integrator: Integrator,
+    /// Relative tolerance (dopri5).
+    pub rtol: f64,
+    /// Absolute tolerance (dopri5), in the units of each state.
+    pub atol: f64,
+    /// Largest step (dopri5) [s].
+    pub h_max_s: f64,
+    /// Include the m_i·a_r term in u_e (spec 2; ours, on by default).
+    pub feedforward_accel: bool,
+    /// Half-width of the recovery band on |x̃| [m] (see `metrics::RecoveryWindow`).
+    pub recovery_band_m: f64,
+    /// Traces keep every `trace_stride`-th grid sample.
+    pub trace_stride: usize,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        Self {
+            dt_s: 1e-3,
+            integrator: Integrator::Rk4,
+            rtol: 1e-8,
+            atol: 1e-8,
+            h_max_s: 0.1,
+            feedforward_accel: true,
+            recovery_band_m: 1e-4,
+            trace_stride: 10,
+        }
+    }
+}
+
+/// Why a scenario was rejected. `Display` is one line naming the field.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The text is not valid JSON.
+    #[error("scenario is not valid JSON: {message} (line {line}, column {column})")]
+    Syntax {
+        /// serde_json's message.
+        message: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+    },
+    /// A field is missing, unknown or of the wrong type.
+    #[error("{field}: {message}")]
+    Field {
+        /// JSON path of the object or field (`train`, `sim.dt_s`, …).
+        field: String,
+        /// What is wrong (serde's message, with the line when known).
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("{field} = {value}: expected {expected}")]
+    Invalid {
+        /// JSON path of the field.
+        field: String,
+        /// The offending value.
+        value: String,
+        /// What was expected.
+        expected: String,
+    },
+    /// The train, track or profile is invalid (its message names the field).
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The file could not be read.
+    #[error("cannot read scenario {path}: {source}")]
+    Io {
+        /// The path given.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+}
+
+impl From<DisturbanceError> for ScenarioError {
+    fn from(e: DisturbanceError) -> Self {
+        ScenarioError::Invalid {
+            field: e.field,
+            value: e.value,
+            expected: e.expected.into(),
+        }
+    }
+}
+
+fn invalid(field: impl Into<String>, value: impl ToString, expected: impl Into<String>) -> ScenarioError {
+    ScenarioError::Invalid {
+        field: field.into(),
+        value: value.to_string(),
+        expected: expected.into(),
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, v, "a finite number > 0"))
+    }
+}
+
+const SECTIONS: [&str; 9] = [
+    "name",
+    "train",
+    "track",
+    "profile",
+    "disturbance",
+    "faults",
+    "observer",
+    "synthesis",
+    "sim",
+];
+
+/// Deserializes one section from the parsed tree so that the error can name it.
+fn section<T: serde::de::DeserializeOwned>(obj: &serde_json::Map<String, Value>, key: &str) -> Result<Option<T>, ScenarioError> {
+    match obj.get(key) {
+        None => Ok(None),
+        Some(v) => serde_json::from_value(v.clone()).map(Some).map_err(|e| ScenarioError::Field {
+            field: key.into(),
+            message: e.to_string(),
+        }),
+    }
+}
+
+fn required<T>(v: Option<T>, key: &str) -> Result<T, ScenarioError> {
+    v.ok_or_else(|| ScenarioError::Field {
+        field: key.into(),
+        message: "missing field (required)".into(),
+    })
+}
+
+impl Scenario {
+    /// Parses a scenario, applies the defaults and validates every field (see the module docs).
+    pub fn from_json_str(text: &str) -> Result<Scenario, ScenarioError> {
+        let value: Value = serde_json::from_str(text).map_err(|e| ScenarioError::Syntax {
+            message: strip_position(&e.to_string()),
+            line: e.line(),
+            column: e.column(),
+        })?;
+        let Value::Object(obj) = &value else {
+            return Err(ScenarioError::Field {
+                field: "(top level)".into(),
+                message: "expected a JSON object".into(),
+            });
+        };
+        if let Some(k) = obj.keys().find(|k| !SECTIONS.contains(&k.as_str())) {
+            return Err(ScenarioError::Field {
+                field: k.clone(),
+                message: format!("unknown field, expected one of {}", SECTIONS.join(", ")),
+            });
+        }
+        let mut s = Self::sections(obj).map_err(|e| match (e, serde_json::from_str::<Scenario>(text)) {
+            // The direct parse knows the line and column of the offending value.
+            (ScenarioError::Field { field, .. }, Err(direct)) if direct.line() > 0 => ScenarioError::Field {
+                field,
+                message: direct.to_string(),
+            },
+            (e, _) => e,
+        })?;
+        s.validate()?;
+        if s.faults.rho.is_none() {
+            s.faults.rho = Some(vec![1.0; s.train.n()]);
+        }
+        Ok(s)
+    }
+
+    fn sections(obj: &serde_json::Map<String, Value>) -> Result<Scenario, ScenarioError> {
+        Ok(Scenario {
+            name: required(section(obj, "name")?, "name")?,
+            train: required(section(obj, "train")?, "train")?,
+            track: required(section(obj, "track")?, "track")?,
+            profile: required(section(obj, "profile")?, "profile")?,
+            disturbance: section(obj, "disturbance")?.unwrap_or_default(),
+            faults: section(obj, "faults")?.unwrap_or_default(),
+            observer: section(obj, "observer")?.unwrap_or_default(),
+            synthesis: section(obj, "synthesis")?.unwrap_or_default(),
+            sim: section(obj, "sim")?.unwrap_or_default(),
+        })
+    }
+
+    /// Reads and parses a scenario file; I/O errors name the path.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_json_str(&text)
+    }
+
+    /// Number of units n.
+    pub fn n(&self) -> usize {
+        self.train.n()
+    }
+
+    /// Physical ρ (all 1 when not given).
+    pub fn rho(&self) -> Vec<f64> {
+        self.faults.rho.clone().unwrap_or_else(|| vec![1.0; self.n()])
+    }
+
+    /// Number of RK4 steps / metric intervals N = T/dt: T/dt rounded when it is within
+    /// 1e-9 relative of an integer, else rounded up (so t_N = N·dt ≥ T).
+    pub fn steps(&self) -> u64 {
+        steps(self.profile_duration(), self.sim.dt_s)
+    }
+
+    fn profile_duration(&self) -> f64 {
+        match self.profile {
+            ProfileParams::Trapezoid { duration_s, .. } | ProfileParams::JerkLimited { duration_s, .. } => duration_s,
+        }
+    }
+
+    /// Validates every field (called by [`Scenario::from_json_str`]).
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        if self.name.trim().is_empty() {
+            return Err(invalid("name", "\"\"", "a non-empty name"));
+        }
+        self.train.validate()?;
+        self.track.validate()?;
+        self.profile.validate()?;
+        let profile = Profile::from_params(&self.profile)?;
+        let n = self.train.n();
+        if let Some(rho) = &self.faults.rho {
+            validate_rho("faults.rho", rho, n)?;
+        }
+        let o = &self.observer;
+        positive("observer.l_b", o.l_b)?;
+        if !(o.c.is_finite() && o.c >= 0.0) {
+            return Err(invalid("observer.c", o.c, "a finite number >= 0"));
+        }
+        positive("observer.delta", o.delta)?;
+        positive("observer.predictor_gain", o.predictor_gain)?;
+        self.disturbance.validate("disturbance", n)?;
+        let sy = &self.synthesis;
+        if let Some(m) = sy.margin
+            && !(m.is_finite() && m >= 0.0)
+        {
+            return Err(invalid("synthesis.margin", m, "a finite number >= 0"));
+        }
+        if let Some(l) = sy.lambda {
+            positive("synthesis.lambda", l)?;
+        }
+        if let Some(v) = sy.v_star_mps {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid("synthesis.v_star_mps", v, "a finite speed >= 0"));
+            }
+        }
+        if let Some(K) = &sy.K {
+            check_gain(K, n)?;
+        }
+        let s = &self.sim;
+        let t = profile.duration();
+        positive("sim.dt_s", s.dt_s)?;
+        if s.dt_s > t {
+            return Err(invalid("sim.dt_s", s.dt_s, format!("a step <= the profile duration {t} s")));
+        }
+        let q = t / s.dt_s;
+        if q > MAX_STEPS {
+            return Err(invalid(
+                "sim.dt_s",
+                s.dt_s,
+                format!("a step giving at most 1e8 steps over {t} s (this gives {q:.3e}); use dt_s >= {:e}", t / MAX_STEPS),
+            ));
+        }
+        positive("sim.rtol", s.rtol)?;
+        positive("sim.atol", s.atol)?;
+        positive("sim.h_max_s", s.h_max_s)?;
+        positive("sim.recovery_band_m", s.recovery_band_m)?;
+        if s.trace_stride == 0 {
+            return Err(invalid("sim.trace_stride", 0, "an integer >= 1"));
+        }
+        Ok(())
+    }
+}
+
+/// Checks a user-given gain: n rows of 2n finite numbers (field `synthesis.K`).
+pub fn check_gain(K: &[Vec<f64>], n: usize) -> Result<(), ScenarioError> {
+    if K.len() != n {
+        return Err(invalid(
+            "synthesis.K",
+            format!("{} rows", K.len()),
+            format!("{n} rows of {} numbers (n × 2n)", 2 * n),
+        ));
+    }
+    for (i, row) in K.iter().enumerate() {
+        if row.len() != 2 * n {
+            return Err(invalid(
+                format!("synthesis.K[{i}]"),
+                format!("a row of {} numbers", row.len()),
+                format!("{} numbers (n × 2n)", 2 * n),
+            ));
+        }
+        for (j, v) in row.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(invalid(format!("synthesis.K[{i}][{j}]"), v, "a finite number"));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// N of [`Scenario::steps`] for duration `t` and step `dt`.
+pub fn steps(t: f64, dt: f64) -> u64 {
+    let q = t / dt;
+    let r = q.round();
+    if (q - r).abs() <= 1e-9 * q.max(1.0) { r as u64 } else { q.ceil() as u64 }
+}
+
+/// serde_json appends " at line L column C"; the Syntax variant prints them itself.
+fn strip_position(msg: &str) -> String {
+    match msg.rfind(" at line ") {
+        Some(i) => msg[..i].to_string(),
+        None => msg.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_count_rounding() {
+        assert_eq!(steps(150.0, 1e-3), 150_000);
+        assert_eq!(steps(1.0, 0.3), 4);
+        assert_eq!(steps(0.3, 0.1), 3);
+    }
+}

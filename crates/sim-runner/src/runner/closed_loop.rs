@@ -1,0 +1,304 @@
+//! The closed-loop right-hand side and the fixed-step RK4 driver.
+//!
+//! The integrated state is y = [x_1..x_n, v_1..v_n, z], with z the observer state (P, and the
+//! predictor X̂ for the causal IDOBC). One evaluation of the right-hand side at (t, y):
+//! 1. reference (x_r, v_r, a_r) and X = [x̃, ṽ] (spec 2);
+//! 2. d̂ = P + L X (depends on z only, so the control law can use it: no algebraic loop);
+//! 3. u_i = (u_e,i − d̂_i)/ρ̂_i + [K X]_i (spec 4);
+//! 4. plant derivative with the physical ρ and O(t) (spec 1);
+//! 5. the truth d = M·(dṽ/dt − [A X]_v) − w_m with dṽ/dt = v̇ − a_r, and e = d̂ − d (spec 3);
+//! 6. observer derivative (spec 5), the oracle being given e.
+//!
+//! The grid sample at t_k is the first RK4 stage of step k, so sampling costs nothing extra.
+//! Work buffers are allocated once per run; the step loop allocates nothing.
+
+use std::borrow::Cow;
+
+use dobc::Observer;
+use train_model::{Profile, TrainModel};
+
+use super::{Prepared, RunOutcome, RunSpec, StrategyKind};
+use crate::disturbance::Disturbance;
+use crate::metrics::MetricsAccumulator;
+use crate::scenario::Integrator;
+use crate::trace::{TraceRecorder, TraceSample};
+
+/// Row-sparse copy of the lower (velocity) half of A, for [A X]_v in the truth.
+#[derive(Clone, Debug)]
+struct SparseRows {
+    ptr: Vec<usize>,
+    col: Vec<usize>,
+    val: Vec<f64>,
+}
+
+impl SparseRows {
+    fn velocity_rows(A: faer::MatRef<'_, f64>, n: usize) -> Self {
+        let (mut ptr, mut col, mut val) = (vec![0], Vec::new(), Vec::new());
+        for i in n..2 * n {
+            for j in 0..2 * n {
+                let a = A[(i, j)];
+                if a != 0.0 {
+                    col.push(j);
+                    val.push(a);
+                }
+            }
+            ptr.push(col.len());
+        }
+        Self { ptr, col, val }
+    }
+
+    #[inline(always)]
+    fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
+        let (a, b) = (self.ptr[i], self.ptr[i + 1]);
+        let mut s = 0.0;
+        for (c, v) in self.col[a..b].iter().zip(&self.val[a..b]) {
+            s += v * x[*c];
+        }
+        s
+    }
+}
+
+/// Everything one run needs, plus the outputs of the latest right-hand-side evaluation.
+pub(super) struct Loop<'a> {
+    n: usize,
+    model: Cow<'a, TrainModel>,
+    profile: &'a Profile,
+    obs: &'a Observer,
+    oracle: bool,
+    dist: Disturbance,
+    K: &'a [f64],
+    rho: Vec<f64>,
+    rho_hat: Vec<f64>,
+    inv_rho_hat: Vec<f64>,
+    masses: Vec<f64>,
+    /// (i−1)·S.
+    offset: Vec<f64>,
+    a_v: SparseRows,
+    accel: bool,
+    // Outputs of the latest evaluation.
+    pub(super) x_r: f64,
+    pub(super) v_r: f64,
+    pub(super) X: Vec<f64>,
+    pub(super) d_hat: Vec<f64>,
+    u_e: Vec<f64>,
+    pub(super) u: Vec<f64>,
+    pub(super) o: Vec<f64>,
+    w_m: Vec<f64>,
+    pub(super) d: Vec<f64>,
+    pub(super) e: Vec<f64>,
+    pub(super) power: f64,
+}
+
+impl<'a> Loop<'a> {
+    pub(super) fn new(p: &'a Prepared, spec: &RunSpec) -> Self {
+        let s = &p.scenario;
+        let n = s.n();
+        let (model, rho_hat) = match &spec.rho {
+            Some(rho) => (
+                // Validated by Prepared::run.
+                Cow::Owned(TrainModel::new(&s.train, &s.track, rho).expect("validated rho")),
+                super::rho_hat_of(s, rho),
+            ),
+            None => (Cow::Borrowed(&p.model), p.rho_hat.clone()),
+        };
+        let horizon = p.steps as f64 * s.sim.dt_s;
+        Self {
+            n,
+            rho: model.rho().to_vec(),
+            masses: model.masses().to_vec(),
+            offset: (0..n).map(|i| i as f64 * model.spacing()).collect(),
+            model,
+            profile: &p.profile,
+            obs: &p.observers[spec.strategy.index()],
+            oracle: spec.strategy == StrategyKind::IdobcOracle,
+            dist: Disturbance::new(&s.disturbance, n, horizon, spec.seed),
+            K: &p.K,
+            inv_rho_hat: rho_hat.iter().map(|r| 1.0 / r).collect(),
+            rho_hat,
+            a_v: SparseRows::velocity_rows(p.error_model.A.as_ref(), n),
+            accel: s.sim.feedforward_accel,
+            x_r: 0.0,
+            v_r: 0.0,
+            X: vec![0.0; 2 * n],
+            d_hat: vec![0.0; n],
+            u_e: vec![0.0; n],
+            u: vec![0.0; n],
+            o: vec![0.0; n],
+            w_m: vec![0.0; n],
+            d: vec![0.0; n],
+            e: vec![0.0; n],
+            power: 0.0,
+        }
+    }
+
+    /// Length of y.
+    pub(super) fn dim(&self) -> usize {
+        2 * self.n + self.obs.state_len()
+    }
+
+    /// y(0): units at their reference positions and speeds (X(0) = 0), P(0) = −L X(0),
+    /// X̂(0) = X(0) (spec 5).
+    pub(super) fn initial(&self) -> Vec<f64> {
+        let n = self.n;
+        let mut y = vec![0.0; self.dim()];
+        let r = self.profile.sample(0.0);
+        let X0 = vec![0.0; 2 * n];
+        self.model.state_from_error(r.x, r.v, &X0, &mut y[..2 * n]);
+        self.obs.init(&X0, &mut y[2 * n..]);
+        y
+    }
+
+    /// dy/dt at (t, y); leaves the signals of this evaluation in the output fields.
+    #[inline]
+    pub(super) fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let n = self.n;
+        let r = self.profile.sample(t);
+        let (s, z) = y.split_at(2 * n);
+        let (ds, dz) = dy.split_at_mut(2 * n);
+        let X = &mut self.X[..2 * n];
+        let offset = &self.offset[..n];
+        for i in 0..n {
+            X[i] = s[i] - r.x + offset[i];
+            X[n + i] = s[n + i] - r.v;
+        }
+        self.obs.d_hat(z, X, &mut self.d_hat);
+        self.model.feedforward(r.v, r.a, self.accel, &mut self.u_e);
+        let (d_hat, u_e, u) = (&self.d_hat[..n], &self.u_e[..n], &mut self.u[..n]);
+        let inv = &self.inv_rho_hat[..n];
+        for i in 0..n {
+            let k = &self.K[i * 2 * n..(i + 1) * 2 * n];
+            let mut kx = 0.0;
+            for j in 0..2 * n {
+                kx += k[j] * X[j];
+            }
+            u[i] = (u_e[i] - d_hat[i]) * inv[i] + kx;
+        }
+        self.dist.eval(t, &mut self.o);
+        self.model.derivative(t, s, u, &self.o, ds);
+        let (w_m, d, e) = (&mut self.w_m[..n], &mut self.d[..n], &mut self.e[..n]);
+        let (rho, rho_hat, m) = (&self.rho[..n], &self.rho_hat[..n], &self.masses[..n]);
+        let mut power = 0.0;
+        for i in 0..n {
+            w_m[i] = rho_hat[i] * u[i] - u_e[i];
+            d[i] = m[i] * (ds[n + i] - r.a - self.a_v.row_dot(i, X)) - w_m[i];
+            e[i] = d_hat[i] - d[i];
+            power += rho[i] * u[i] * s[n + i];
+        }
+        self.power = power;
+        self.x_r = r.x;
+        self.v_r = r.v;
+        let e_true = if self.oracle { Some(&*e) } else { None };
+        self.obs.derivative(z, X, w_m, e_true, dz);
+    }
+
+    /// Feeds the latest evaluation (made at grid time t) to the metrics and the trace; false
+    /// when a signal is not finite (divergence).
+    #[inline]
+    pub(super) fn sample(
+        &self,
+        t: f64,
+        acc: &mut MetricsAccumulator,
+        rec: &mut Option<&mut TraceRecorder>,
+        last: bool,
+    ) -> bool {
+        let n = self.n;
+        let check: f64 = self.power + self.e.iter().sum::<f64>() + self.X.iter().sum::<f64>();
+        if !check.is_finite() {
+            return false;
+        }
+        acc.push(t, &self.X[..n], &self.X[n..], &self.e, self.power);
+        if let Some(rec) = rec {
+            rec.offer(
+                &TraceSample {
+                    t,
+                    x_r: self.x_r,
+                    v_r: self.v_r,
+                    x_err: &self.X[..n],
+                    v_err: &self.X[n..],
+                    d: &self.d,
+                    d_hat: &self.d_hat,
+                    u: &self.u,
+                    o: &self.o,
+                },
+                last,
+            );
+        }
+        true
+    }
+}
+
+#[inline]
+pub(super) fn all_finite(y: &[f64]) -> bool {
+    // A NaN or ±∞ anywhere makes the sum non-finite; a finite overflow is divergence too.
+    y.iter().sum::<f64>().is_finite()
+}
+
+/// Runs one strategy of a prepared scenario.
+pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecorder>) -> RunOutcome {
+    let mut lp = Loop::new(p, spec);
+    let mut acc = MetricsAccumulator::new(lp.n, p.recovery);
+    if let Some(r) = rec.as_deref_mut() {
+        r.start(spec.strategy.as_str(), lp.n, p.steps as usize + 1);
+    }
+    let mut y = lp.initial();
+    let dt = p.scenario.sim.dt_s;
+    let diverged_at_s = match p.scenario.sim.integrator {
+        Integrator::Rk4 => rk4(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec),
+        Integrator::Dopri5 => super::dopri5::run(&mut lp, p, &mut y, &mut acc, &mut rec),
+    };
+    RunOutcome {
+        metrics: acc.finish(),
+        diverged_at_s,
+    }
+}
+
+/// Classical RK4 over `steps` steps of `dt`; t_k = k·dt as a product (spec 8). Returns the
+/// divergence time, if any.
+fn rk4(
+    lp: &mut Loop<'_>,
+    steps: u64,
+    dt: f64,
+    y: &mut [f64],
+    acc: &mut MetricsAccumulator,
+    rec: &mut Option<&mut TraceRecorder>,
+) -> Option<f64> {
+    let dim = y.len();
+    let mut k1 = vec![0.0; dim];
+    let mut k2 = vec![0.0; dim];
+    let mut k3 = vec![0.0; dim];
+    let mut k4 = vec![0.0; dim];
+    let mut tmp = vec![0.0; dim];
+    let (h2, h6) = (0.5 * dt, dt / 6.0);
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        lp.rhs(t, y, &mut k1);
+        if !lp.sample(t, acc, rec, false) {
+            return Some(t);
+        }
+        for j in 0..dim {
+            tmp[j] = y[j] + h2 * k1[j];
+        }
+        lp.rhs(t + h2, &tmp, &mut k2);
+        for j in 0..dim {
+            tmp[j] = y[j] + h2 * k2[j];
+        }
+        lp.rhs(t + h2, &tmp, &mut k3);
+        for j in 0..dim {
+            tmp[j] = y[j] + dt * k3[j];
+        }
+        let t1 = (k + 1) as f64 * dt;
+        lp.rhs(t1, &tmp, &mut k4);
+        for j in 0..dim {
+            y[j] += h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
+        }
+        if !all_finite(y) {
+            return Some(t1);
+        }
+    }
+    let t_n = steps as f64 * dt;
+    lp.rhs(t_n, y, &mut k1);
+    if !lp.sample(t_n, acc, rec, true) {
+        return Some(t_n);
+    }
+    None
+}

@@ -1,0 +1,105 @@
+//! Observer gain L = l_b·[0, I] (spec 8) and controller gain K (spec 7 or `synthesis.K`).
+
+use faer::Mat;
+use lmi_synth::{Matrix, PlantVertex, SynthesisOptions};
+use serde::{Deserialize, Serialize};
+use train_model::ErrorModel;
+
+use super::SimError;
+use crate::scenario::Scenario;
+
+/// report.json's `"synthesis"` (spec 10).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SynthesisReport {
+    /// The gain used (n rows of 2n).
+    pub K: Matrix,
+    /// λ of the certificate (None for a given K).
+    pub lambda: Option<f64>,
+    /// Clarabel's status, or `"given"` when `synthesis.K` was used as is.
+    pub status: String,
+    /// max Re eig(A + Bρ̂K) at v*.
+    pub closed_loop_max_real_eig: f64,
+    /// Certificate H1 (when an LMI was solved).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub H1: Option<Matrix>,
+    /// Certificate H2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub H2: Option<Matrix>,
+    /// Certificate H3.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub H3: Option<Matrix>,
+    /// Design speed v* of the error model [m/s].
+    pub v_star_mps: f64,
+    /// The controller's ρ̂ the gain was designed for.
+    pub rho_hat: Vec<f64>,
+}
+
+/// L = l_b·[0_n, I_n] (n × 2n).
+pub(crate) fn observer_gain(n: usize, l_b: f64) -> Mat<f64> {
+    Mat::from_fn(n, 2 * n, |i, j| if j == n + i { l_b } else { 0.0 })
+}
+
+/// K from Theorem 2 at the single vertex (A(v*), B·diag(ρ̂)), or `synthesis.K` as given.
+pub(crate) fn controller_gain(
+    s: &Scenario,
+    em: &ErrorModel,
+    L: &Mat<f64>,
+    rho_hat: &[f64],
+    v_star: f64,
+) -> Result<(SynthesisReport, Vec<f64>), SimError> {
+    let vertices = [PlantVertex {
+        A: em.A.clone(),
+        B_rho: em.B_rho(rho_hat),
+    }];
+    if let Some(rows) = &s.synthesis.K {
+        crate::scenario::check_gain(rows, s.n())?;
+        let K = Matrix::from_rows(rows.clone()).map_err(|e| SimError::Invalid {
+            field: "synthesis.K".into(),
+            value: format!("row {}", e.row),
+            expected: e.to_string(),
+        })?;
+        let check = lmi_synth::verify(&vertices, K.to_faer().as_ref())?;
+        let flat = rows.iter().flatten().copied().collect();
+        return Ok((
+            SynthesisReport {
+                K,
+                lambda: None,
+                status: "given".into(),
+                closed_loop_max_real_eig: check.closed_loop_max_real_eig,
+                H1: None,
+                H2: None,
+                H3: None,
+                v_star_mps: v_star,
+                rho_hat: rho_hat.to_vec(),
+            },
+            flat,
+        ));
+    }
+    let mut opts = SynthesisOptions::default();
+    if let Some(m) = s.synthesis.margin {
+        opts.margin = m;
+    }
+    if let Some(l) = s.synthesis.lambda {
+        opts.lambda = Some(l);
+    }
+    if let Some(o) = &s.synthesis.objective {
+        opts.objective = o.clone();
+    }
+    let LB = L * &em.B;
+    let syn = lmi_synth::synthesize(em.B.as_ref(), LB.as_ref(), &vertices, &opts)?;
+    let flat = syn.K.rows().into_iter().flatten().collect();
+    Ok((
+        SynthesisReport {
+            K: syn.K,
+            lambda: Some(syn.lambda),
+            status: syn.status,
+            closed_loop_max_real_eig: syn.closed_loop_max_real_eig,
+            H1: syn.H1,
+            H2: syn.H2,
+            H3: syn.H3,
+            v_star_mps: v_star,
+            rho_hat: rho_hat.to_vec(),
+        },
+        flat,
+    ))
+}
