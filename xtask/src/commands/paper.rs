@@ -1,0 +1,23 @@
+//! `cargo xtask paper`: the paper case, Tables 3 and 4 side by side, report and figures in target/paper/.
+
+use crate::error::CliError;
+use crate::paths;
+
+/// `cargo xtask paper`.
+pub fn main() -> Result<(), CliError> {
+    let scenario_path = paths::paper_scenario();
+    let scenario = super::load_scenario(&scenario_path)?;
+    let out = paths::paper_out();
+    let sim = super::run::simulate(&scenario, &out, true, true)?;
+    outln!("{}", sim_runner::paper_comparison(&sim.report));
+    outln!("scenario: {}", scenario_path.display());
+    for f in &sim.files {
+        outln!("wrote {}", f.display());
+    }
+    outln!(
+        "(prepare {:.2} s, simulate and write {:.2} s)",
+        sim.prepare_s,
+        sim.run_s
+    );
+    Ok(())
+}

@@ -1,0 +1,115 @@
+//! `cargo xtask run SCENARIO --out DIR [--traces] [--plots]`: the three strategies on one scenario.
+
+use crate::error::CliError;
+use sim_runner::{Prepared, Report, prepare, run_report, write_outputs};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `run`.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// The scenario file (JSON, see docs/scenario.md).
+    pub scenario: PathBuf,
+    /// Output directory: report.json (+ traces.csv, *.svg).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Also write traces.csv (every `sim.trace_stride`-th sample of every strategy).
+    #[arg(long)]
+    pub traces: bool,
+    /// Also write the SVG figures (implies --traces: the figures are drawn from them).
+    #[arg(long)]
+    pub plots: bool,
+}
+
+/// What [`simulate`] produced.
+pub struct Simulated {
+    /// The report written.
+    pub report: Report,
+    /// Files written, in order.
+    pub files: Vec<PathBuf>,
+    /// Seconds spent preparing (model, synthesis of K).
+    pub prepare_s: f64,
+    /// Seconds spent simulating and writing.
+    pub run_s: f64,
+}
+
+/// Prepares, runs the three strategies and writes the outputs (atomically) into `out`.
+pub fn simulate(
+    scenario: &sim_runner::Scenario,
+    out: &Path,
+    traces: bool,
+    plots: bool,
+) -> Result<Simulated, CliError> {
+    let t0 = Instant::now();
+    let prepared: Prepared = prepare(scenario)?;
+    let prepare_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let started = std::time::SystemTime::now() - std::time::Duration::from_secs(1);
+    let record = traces || plots;
+    let (report, tr) = run_report(&prepared, record)?;
+    write_outputs(out, &report, tr.as_ref(), plots)?;
+    let run_s = t1.elapsed().as_secs_f64();
+    let mut files = vec![out.join("report.json")];
+    if record {
+        files.push(out.join("traces.csv"));
+    }
+    if plots {
+        let mut svgs: Vec<PathBuf> = std::fs::read_dir(out)
+            .map_err(|e| crate::error::io_failure(out, e))?
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "svg"))
+            // Only the figures of this run, not older ones in the same directory.
+            .filter(|p| {
+                std::fs::metadata(p)
+                    .and_then(|m| m.modified())
+                    .is_ok_and(|t| t >= started)
+            })
+            .collect();
+        svgs.sort();
+        files.extend(svgs);
+    }
+    Ok(Simulated {
+        report,
+        files,
+        prepare_s,
+        run_s,
+    })
+}
+
+/// Prints the per-strategy position/speed MAE and the divergence of a report.
+pub fn print_brief(report: &Report) {
+    for k in sim_runner::StrategyKind::ALL {
+        let s = report.strategies.get(k);
+        let v = serde_json::to_value(&s.metrics).unwrap_or_default();
+        let get = |a: &str, b: &str| {
+            v[a][b]
+                .as_f64()
+                .map_or("-".to_string(), |x| format!("{x:.4e}"))
+        };
+        outln!(
+            "{:<13} position MAE {} m, speed MAE {} m/s{}",
+            k.as_str(),
+            get("position_m", "mae"),
+            get("speed_mps", "mae"),
+            s.diverged_at_s
+                .map_or(String::new(), |t| format!(", DIVERGED at {t} s"))
+        );
+    }
+}
+
+/// `cargo xtask run`.
+pub fn main(args: RunArgs) -> Result<(), CliError> {
+    let scenario = super::load_scenario(&args.scenario)?;
+    let sim = simulate(&scenario, &args.out, args.traces, args.plots)?;
+    print_brief(&sim.report);
+    for f in &sim.files {
+        outln!("wrote {}", f.display());
+    }
+    outln!(
+        "(prepare {:.2} s, simulate and write {:.2} s)",
+        sim.prepare_s,
+        sim.run_s
+    );
+    Ok(())
+}

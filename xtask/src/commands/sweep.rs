@@ -1,0 +1,179 @@
+//! `cargo xtask sweep SCENARIO --seeds N [--rho LIST | --rho-grid MIN:STEP] [--threads T]
+//! [--shard I/N] [--strategies LIST] --out DIR`: Monte Carlo over (seed × fault vector × strategy).
+//!
+//! Order of work: every argument and the scenario are checked, then the output directory
+//! (free, or the same sweep to resume), then K is synthesized once per fault vector, and only
+//! then is the directory created. Any failure before that leaves nothing behind.
+
+use crate::error::CliError;
+use crate::progress::Bar;
+use rayon::prelude::*;
+use sim_runner::sweep::{self, RunKey, RunRecordBody, ScenarioId, Shard, SweepConfig};
+use sim_runner::{Prepared, RunSpec, Scenario, StrategyKind, prepare};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `sweep`.
+#[derive(clap::Args, Debug)]
+pub struct SweepArgs {
+    /// The scenario file (JSON).
+    pub scenario: PathBuf,
+    /// Number of seeds; the seeds are 0..N, each run's disturbance draw comes from its seed.
+    #[arg(long, value_name = "N")]
+    pub seeds: u64,
+    /// Fault vectors: ';' between vectors, ',' between the n entries, e.g. "1,0.8,0.6;1,1,1".
+    /// Default: the scenario's faults.rho.
+    #[arg(
+        long,
+        value_name = "LIST",
+        conflicts_with = "rho_grid",
+        allow_hyphen_values = true
+    )]
+    pub rho: Option<String>,
+    /// Every unit's ρ over MIN, MIN+STEP, …, 1 (all combinations over the units), e.g. 0.6:0.2.
+    #[arg(long, value_name = "MIN:STEP", allow_hyphen_values = true)]
+    pub rho_grid: Option<String>,
+    /// Worker threads (default: all cores). Results are identical for any value.
+    #[arg(long, value_name = "T")]
+    pub threads: Option<usize>,
+    /// Run only shard I of N (0 <= I < N): the runs whose index mod N is I.
+    #[arg(long, value_name = "I/N", allow_hyphen_values = true)]
+    pub shard: Option<String>,
+    /// Strategies, comma-separated (default: tdobc,idobc_oracle,idobc_causal).
+    #[arg(long, value_name = "LIST")]
+    pub strategies: Option<String>,
+    /// Output directory (manifest.json, runs.jsonl, summary.json).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+fn parse_strategies(text: Option<&str>) -> Result<Vec<StrategyKind>, CliError> {
+    let Some(text) = text else {
+        return Ok(StrategyKind::ALL.to_vec());
+    };
+    let mut out = Vec::new();
+    for name in text.split(',').map(str::trim) {
+        let k = StrategyKind::ALL.into_iter().find(|k| k.as_str() == name).ok_or_else(|| {
+            CliError::Input(format!("--strategies: unknown strategy {name:?}, expected tdobc, idobc_oracle or idobc_causal"))
+        })?;
+        if out.contains(&k) {
+            return Err(CliError::Input(format!(
+                "--strategies: {name:?} appears twice"
+            )));
+        }
+        out.push(k);
+    }
+    Ok(out)
+}
+
+/// The sweep configuration from the arguments and the scenario; input errors only.
+pub fn config(
+    args: &SweepArgs,
+    scenario: &Scenario,
+) -> Result<(SweepConfig, Vec<StrategyKind>), CliError> {
+    let n = scenario.n();
+    let rho = match (&args.rho, &args.rho_grid) {
+        (Some(list), _) => sweep::parse_rho_list(list, n)?,
+        (None, Some(grid)) => sweep::rho_grid(grid, n)?,
+        (None, None) => vec![scenario.rho()],
+    };
+    let shard = args
+        .shard
+        .as_deref()
+        .map(Shard::parse)
+        .transpose()?
+        .unwrap_or(Shard::WHOLE);
+    let strategies = parse_strategies(args.strategies.as_deref())?;
+    let threads = match args.threads {
+        Some(t) => t,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let canonical =
+        serde_json::to_string(scenario).map_err(|e| CliError::Failure(format!("scenario: {e}")))?;
+    let config = SweepConfig {
+        scenario: ScenarioId {
+            name: scenario.name.clone(),
+            hash: sweep::fnv1a64_hex(canonical.as_bytes()),
+        },
+        seeds: args.seeds,
+        rho,
+        strategies: strategies.iter().map(|k| k.as_str().to_string()).collect(),
+        shard,
+        threads,
+        out: args.out.clone(),
+    };
+    Ok((config, strategies))
+}
+
+/// One `Prepared` per fault vector (K re-synthesized for each when the controller knows the
+/// faults), computed in parallel on a local pool; the order is the vectors' order.
+fn prepare_all(scenario: &Scenario, config: &SweepConfig) -> Result<Vec<Prepared>, CliError> {
+    let base = prepare(scenario)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(config.threads)
+        .build()
+        .map_err(|e| CliError::Failure(format!("thread pool: {e}")))?;
+    pool.install(|| {
+        config
+            .rho
+            .par_iter()
+            .enumerate()
+            .map(|(k, rho)| {
+                if *rho == scenario.rho() {
+                    return Ok(base.clone());
+                }
+                base.with_rho(rho).map_err(|e| {
+                    let inner = CliError::from(e);
+                    let msg = format!("fault vector {} {:?}: {}", k + 1, rho, inner.message());
+                    match inner {
+                        CliError::Input(_) => CliError::Input(msg),
+                        CliError::Failure(_) => CliError::Failure(msg),
+                    }
+                })
+            })
+            .collect()
+    })
+}
+
+/// `cargo xtask sweep`.
+pub fn main(args: SweepArgs) -> Result<(), CliError> {
+    let scenario = super::load_scenario(&args.scenario)?;
+    let (config, strategies) = config(&args, &scenario)?;
+    sweep::preflight(&config)?;
+    let t0 = Instant::now();
+    let prepared = prepare_all(&scenario, &config)?;
+    eprintln!(
+        "prepared {} fault vector(s) in {:.2} s; {} runs in shard {} of {} in total, {} threads",
+        prepared.len(),
+        t0.elapsed().as_secs_f64(),
+        config.shard_runs(),
+        config.shard,
+        config.total_runs()?,
+        config.threads
+    );
+    let run = |key: &RunKey| {
+        let spec = RunSpec {
+            strategy: strategies[key.strategy_index],
+            seed: Some(key.seed),
+            rho: None,
+        };
+        let outcome = prepared[key.rho_index].run(&spec, None);
+        RunRecordBody {
+            metrics: serde_json::to_value(&outcome.metrics).unwrap_or(serde_json::Value::Null),
+            diverged_at_s: outcome.diverged_at_s,
+        }
+    };
+    let t1 = Instant::now();
+    let bar = Bar::new();
+    let out = sweep::run_sweep(&config, run, &bar)?;
+    outln!(
+        "{} runs ({} resumed, {} run now in {:.2} s), {} diverged; wrote {}",
+        out.shard_runs,
+        out.resumed,
+        out.ran,
+        t1.elapsed().as_secs_f64(),
+        out.diverged,
+        out.summary.display()
+    );
+    Ok(())
+}
