@@ -1,6 +1,6 @@
 //! The continuous-time observer of the paper's eq. 13 (spec section 5).
 
-use crate::sparse::SparseRows;
+use crate::sparse::Structured;
 use crate::{ObserverError, Strategy, validate};
 use faer::{Mat, MatRef};
 
@@ -27,14 +27,16 @@ pub struct Observer {
     inv_delta: f64,
     ell: f64,
     LB_dense: Mat<f64>,
-    L: SparseRows,
-    LB: SparseRows,
-    /// `LB·L + L·A`: `Ṗ = −LB(P + w_m) − G X − c·sat(ê/δ)` is eq. 13 regrouped.
-    G: SparseRows,
-    /// `A + B·L`: `X̂̇ = F X + B(P + w_m) + ℓ(X − X̂)` is the predictor with `d̂ = P + L X`.
-    F: SparseRows,
-    B: SparseRows,
-    Bplus: SparseRows,
+    L: Structured,
+    /// `−L·B`.
+    neg_LB: Structured,
+    /// `−(LB·L + L·A)`: `Ṗ = −LB(P + w_m) − (LB·L + L·A) X − c·sat(ê/δ)` is eq. 13 regrouped.
+    neg_G: Structured,
+    /// `A + B·L`: `X̂̇ = (A + BL) X + B(P + w_m) + ℓ(X − X̂)` is the predictor with `d̂ = P + L X`.
+    F: Structured,
+    B: Structured,
+    /// `−ℓ·B⁺`, so that `ê = (−ℓB⁺)(X − X̂)`.
+    neg_ell_Bplus: Structured,
 }
 
 #[inline(always)]
@@ -81,17 +83,17 @@ impl Observer {
         validate::full_column_rank(B)?;
         let LB = L * B;
         validate::hurwitz(LB.as_ref())?;
-        let G = &LB * L + L * A;
-        let (F, Bs, Bplus) = if let Strategy::IdobcCausal { .. } = strategy {
+        let neg_G = -(&LB * L + L * A);
+        let empty = || Structured::from_dense(Mat::<f64>::zeros(0, 0).as_ref());
+        let (F, Bs, neg_ell_Bplus) = if let Strategy::IdobcCausal { .. } = strategy {
             let Bplus = validate::left_inverse(B)?;
             (
-                SparseRows::from_dense((A + B * L).as_ref()),
-                SparseRows::from_dense(B),
-                SparseRows::from_dense(Bplus.as_ref()),
+                Structured::from_dense((A + B * L).as_ref()),
+                Structured::from_dense(B),
+                Structured::from_dense((Bplus * (-ell)).as_ref()),
             )
         } else {
-            let empty = SparseRows::from_dense(Mat::<f64>::zeros(0, 0).as_ref());
-            (empty.clone(), empty.clone(), empty)
+            (empty(), empty(), empty())
         };
         Ok(Self {
             nx,
@@ -100,12 +102,12 @@ impl Observer {
             c,
             inv_delta,
             ell,
-            L: SparseRows::from_dense(L),
-            LB: SparseRows::from_dense(LB.as_ref()),
-            G: SparseRows::from_dense(G.as_ref()),
+            L: Structured::from_dense(L),
+            neg_LB: Structured::from_dense((-&LB).as_ref()),
+            neg_G: Structured::from_dense(neg_G.as_ref()),
             F,
             B: Bs,
-            Bplus,
+            neg_ell_Bplus,
             LB_dense: LB,
         })
     }
@@ -138,9 +140,20 @@ impl Observer {
         self.LB_dense.as_ref()
     }
 
-    /// Number of structural non-zeros the hot path touches (a cost indicator).
-    pub fn nnz(&self) -> usize {
-        self.L.nnz() + self.LB.nnz() + self.G.nnz() + self.F.nnz() + self.B.nnz() + self.Bplus.nnz()
+    /// Number of stored matrix values the hot path multiplies per
+    /// [`derivative`](Self::derivative) and [`d_hat`](Self::d_hat) (a cost indicator).
+    pub fn stored_values(&self) -> usize {
+        [
+            &self.L,
+            &self.neg_LB,
+            &self.neg_G,
+            &self.F,
+            &self.B,
+            &self.neg_ell_Bplus,
+        ]
+        .iter()
+        .map(|s| s.stored())
+        .sum()
     }
 
     /// Initial observer state from spec section 5: `P(0) = −L X(0)` (so `d̂(0) = 0`) and
@@ -152,8 +165,10 @@ impl Observer {
         assert_eq!(X0.len(), self.nx, "X0 must have length nx");
         assert_eq!(z.len(), self.state_len(), "z must have length state_len()");
         let (P, Xh) = z.split_at_mut(self.m);
-        for (i, p) in P.iter_mut().enumerate() {
-            *p = -self.L.row_dot(i, X0);
+        P.fill(0.0);
+        self.L.add_mul(P, X0);
+        for p in P.iter_mut() {
+            *p = -*p;
         }
         Xh.copy_from_slice(&X0[..Xh.len()]);
     }
@@ -168,9 +183,8 @@ impl Observer {
             z.len() == self.state_len() && X.len() == self.nx && d_hat.len() == self.m,
             "d_hat: slice lengths must be z: state_len(), X: nx, d_hat: m"
         );
-        for (i, d) in d_hat.iter_mut().enumerate() {
-            *d = z[i] + self.L.row_dot(i, X);
-        }
+        d_hat.copy_from_slice(&z[..self.m]);
+        self.L.add_mul(d_hat, X);
     }
 
     /// Continuous form: `dz/dt` for the observer state `z`, plant state `X` and modeled input
@@ -205,30 +219,31 @@ impl Observer {
         let (P, Xh) = z.split_at(m);
         let (dP, dXh) = dz.split_at_mut(m);
         let (c, k) = (self.c, self.inv_delta);
+        // dP starts as the switching term −c·sat(ê/δ), then the linear part is added.
         match (self.strategy, e_true) {
             (Strategy::IdobcOracle { .. }, Some(e)) if c != 0.0 => {
-                for i in 0..m {
-                    dP[i] =
-                        -self.LB.row_dot_sum(i, P, w_m) - self.G.row_dot(i, X) - c * sat(e[i] * k);
+                for (d, &e) in dP.iter_mut().zip(e) {
+                    *d = -c * sat(e * k);
                 }
             }
-            (Strategy::IdobcCausal { .. }, _) => {
-                let ell = self.ell;
-                for i in 0..m {
-                    let e_hat = -ell * self.Bplus.row_dot_diff(i, X, Xh);
-                    dP[i] =
-                        -self.LB.row_dot_sum(i, P, w_m) - self.G.row_dot(i, X) - c * sat(e_hat * k);
-                }
-                for j in 0..nx {
-                    dXh[j] =
-                        self.F.row_dot(j, X) + self.B.row_dot_sum(j, P, w_m) + ell * (X[j] - Xh[j]);
+            (Strategy::IdobcCausal { .. }, _) if c != 0.0 => {
+                dP.fill(0.0);
+                self.neg_ell_Bplus.add_mul_diff(dP, X, Xh);
+                for d in dP.iter_mut() {
+                    *d = -c * sat(*d * k);
                 }
             }
-            _ => {
-                for i in 0..m {
-                    dP[i] = -self.LB.row_dot_sum(i, P, w_m) - self.G.row_dot(i, X);
-                }
+            _ => dP.fill(0.0),
+        }
+        self.neg_LB.add_mul_sum(dP, P, w_m);
+        self.neg_G.add_mul(dP, X);
+        if let Strategy::IdobcCausal { .. } = self.strategy {
+            let ell = self.ell;
+            for ((d, &x), &xh) in dXh.iter_mut().zip(X).zip(Xh) {
+                *d = ell * (x - xh);
             }
+            self.F.add_mul(dXh, X);
+            self.B.add_mul_sum(dXh, P, w_m);
         }
     }
 
