@@ -103,18 +103,8 @@ pub unsafe extern "C" fn dgesdd_(
         if ldvt < 1 || (job == Job::All && ldvt < n) || (job == Job::Thin && ldvt < mn) {
             return -10;
         }
-        let (mu, nu, mnu) = (m as usize, n as usize, mn as usize);
-        let mx = mu.max(nu);
-        // LAPACK 3.12 minimum workspace for DGESDD.
-        let minwrk = if mnu == 0 {
-            1
-        } else {
-            match job {
-                Job::None => 3 * mnu + mx.max(7 * mnu),
-                Job::Thin => 4 * mnu * mnu + 7 * mnu,
-                Job::All => 4 * mnu * mnu + 6 * mnu + mx,
-            }
-        };
+        let (mu, nu) = (m as usize, n as usize);
+        let minwrk = gesdd_minwrk(job, mu, nu);
         run(
             job, job, mu, nu, a, lda, s, u, ldu, vt, ldvt, work, lwork, minwrk, -12,
         )
@@ -172,17 +162,59 @@ pub unsafe extern "C" fn dgesvd_(
         if ldvt < 1 || (jv == Job::All && ldvt < n) || (jv == Job::Thin && ldvt < mn) {
             return -11;
         }
-        let (mu, nu, mnu) = (m as usize, n as usize, mn as usize);
-        let minwrk = if mnu == 0 {
-            1
-        } else {
-            (3 * mnu + mu.max(nu)).max(5 * mnu)
-        };
+        let (mu, nu) = (m as usize, n as usize);
+        let minwrk = gesvd_minwrk(ju, jv, mu, nu);
         run(
             ju, jv, mu, nu, a, lda, s, u, ldu, vt, ldvt, work, lwork, minwrk, -13,
         )
     });
     unsafe { set_info(info, out) };
+}
+
+/// `MINWRK` exactly as reference LAPACK's `DGESDD` computes it (its path
+/// choice included), so that we accept every `lwork` LAPACK accepts.
+fn gesdd_minwrk(job: Job, m: usize, n: usize) -> usize {
+    let (mn, mx) = (m.min(n), m.max(n));
+    if mn == 0 {
+        return 1;
+    }
+    let bdspac = if job == Job::None {
+        7 * mn
+    } else {
+        3 * mn * mn + 4 * mn
+    };
+    // MNTHR = INT(MINMN * 11 / 6).
+    let mnthr = mn * 11 / 6;
+    if mx >= mnthr {
+        match job {
+            Job::None => bdspac + mn,
+            Job::Thin => bdspac + mn * mn + 3 * mn,
+            Job::All => mn * mn + (3 * mn + bdspac).max(mn + mx),
+        }
+    } else {
+        3 * mn + mx.max(bdspac)
+    }
+}
+
+/// `MINWRK` exactly as reference LAPACK's `DGESVD` computes it.
+fn gesvd_minwrk(ju: Job, jv: Job, m: usize, n: usize) -> usize {
+    let (mn, mx) = (m.min(n), m.max(n));
+    if mn == 0 {
+        return 1;
+    }
+    // MNTHR = ILAENV(6, 'DGESVD', ...) = INT(REAL(MIN(M, N)) * 1.6E0), single precision.
+    let mnthr = (mn as f32 * 1.6f32) as usize;
+    // No vectors on the long side lets LAPACK's QR-first path use less.
+    let long_side_none = if m >= n {
+        ju == Job::None
+    } else {
+        jv == Job::None
+    };
+    if mx >= mnthr && long_side_none {
+        5 * mn
+    } else {
+        (3 * mn + mx).max(5 * mn)
+    }
 }
 
 /// Shared body after argument checks: workspace query, size check

@@ -12,6 +12,11 @@ const UPLO: &[u8; 4] = b"ULul";
 const ALPHAS: [f64; 3] = [0.0, 1.0, -0.7];
 const BETAS: [f64; 3] = [0.0, 1.0, 2.5];
 
+/// Reference BLAS does not read A, B for alpha = 0, and this crate follows
+/// it; OpenBLAS does read them (NaN propagates), so the cross-check build
+/// feeds finite data there.
+const NAN_SAFE_ALPHA0: bool = cfg!(not(feature = "system-openblas"));
+
 fn is_t(c: u8) -> bool {
     c != b'N' && c != b'n'
 }
@@ -89,7 +94,7 @@ fn dgemm_matches_naive_for_all_flags() {
                             c = Padded::new(m, n, 4, f64::NAN);
                         }
                         let (mut a_in, mut b_in) = (a.clone(), b.clone());
-                        if alpha == 0.0 {
+                        if alpha == 0.0 && NAN_SAFE_ALPHA0 {
                             // alpha = 0 must not read A or B.
                             a_in = Padded::new(ra, ca, 3, f64::NAN);
                             b_in = Padded::new(rb, cb, 2, f64::NAN);
@@ -196,7 +201,7 @@ fn dsyrk_matches_naive_and_keeps_other_triangle() {
                                 }
                             }
                         }
-                        let a_in = if alpha == 0.0 {
+                        let a_in = if alpha == 0.0 && NAN_SAFE_ALPHA0 {
                             Padded::new(ra, ca, 2, f64::NAN)
                         } else {
                             a.clone()
@@ -276,7 +281,7 @@ fn dsyr2k_matches_naive_and_keeps_other_triangle() {
                                 }
                             }
                         }
-                        let (a_in, b_in) = if alpha == 0.0 {
+                        let (a_in, b_in) = if alpha == 0.0 && NAN_SAFE_ALPHA0 {
                             (
                                 Padded::new(ra, ca, 2, f64::NAN),
                                 Padded::new(ra, ca, 5, f64::NAN),

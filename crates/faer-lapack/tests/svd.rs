@@ -116,18 +116,38 @@ fn run(call: Call, a: &Padded, min_work: bool) -> Svd {
     Svd { info, s, u, vt }
 }
 
+/// Reference LAPACK's MINWRK (its formulas, path choice included).
 fn min_lwork(call: Call, m: usize, n: usize) -> usize {
     let (mn, mx) = (m.min(n), m.max(n));
     if mn == 0 {
         return 1;
     }
     match call {
-        Call::Gesdd(j) => match j.to_ascii_uppercase() {
-            b'N' => 3 * mn + mx.max(7 * mn),
-            b'S' => 4 * mn * mn + 7 * mn,
-            _ => 4 * mn * mn + 6 * mn + mx,
-        },
-        Call::Gesvd(..) => (3 * mn + mx).max(5 * mn),
+        Call::Gesdd(j) => {
+            let j = j.to_ascii_uppercase();
+            let bdspac = if j == b'N' {
+                7 * mn
+            } else {
+                3 * mn * mn + 4 * mn
+            };
+            if mx >= mn * 11 / 6 {
+                match j {
+                    b'N' => bdspac + mn,
+                    b'S' => bdspac + mn * mn + 3 * mn,
+                    _ => mn * mn + (3 * mn + bdspac).max(mn + mx),
+                }
+            } else {
+                3 * mn + mx.max(bdspac)
+            }
+        }
+        Call::Gesvd(ju, jv) => {
+            let long = if m >= n { ju } else { jv };
+            if mx >= (mn as f32 * 1.6) as usize && long.eq_ignore_ascii_case(&b'N') {
+                5 * mn
+            } else {
+                (3 * mn + mx).max(5 * mn)
+            }
+        }
     }
 }
 
@@ -243,14 +263,15 @@ fn dgesvd_all_job_pairs() {
         let a = Padded::random(m, n, 1, &mut rng);
         for &ju in b"SAN" {
             for &jv in b"san" {
-                let call = Call::Gesvd(ju, jv);
-                let r = run(call, &a, false);
-                check(
-                    &a,
-                    call,
-                    &r,
-                    &format!("dgesvd {} {} {m}x{n}", ju as char, jv as char),
-                );
+                for min_work in [false, true] {
+                    let call = Call::Gesvd(ju, jv);
+                    let r = run(call, &a, min_work);
+                    let what = format!(
+                        "dgesvd {} {} {m}x{n} min_work={min_work}",
+                        ju as char, jv as char
+                    );
+                    check(&a, call, &r, &what);
+                }
             }
         }
     }
@@ -310,6 +331,7 @@ fn svd_bad_arguments() {
     };
     assert_eq!(gesdd(b'S', 4, 3, 4, 4, 3, 200), 0);
     assert_eq!(gesdd(b'X', 4, 3, 4, 4, 3, 200), -1);
+    #[cfg(not(feature = "system-openblas"))]
     assert_eq!(
         gesdd(b'O', 4, 3, 4, 4, 3, 200),
         -1,
@@ -321,9 +343,9 @@ fn svd_bad_arguments() {
     assert_eq!(gesdd(b'S', 4, 3, 4, 3, 3, 200), -8);
     assert_eq!(gesdd(b'S', 4, 3, 4, 4, 2, 200), -10);
     assert_eq!(gesdd(b'N', 4, 3, 4, 1, 1, 200), 0);
-    // 4 mn² + 7 mn = 57 for mn = 3.
-    assert_eq!(gesdd(b'S', 4, 3, 4, 4, 3, 56), -12);
-    assert_eq!(gesdd(b'S', 4, 3, 4, 4, 3, 57), 0);
+    // MINWRK = 3 mn + max(mx, 3 mn² + 4 mn) = 48 for 4 x 3 (mx < MNTHR = 5).
+    assert_eq!(gesdd(b'S', 4, 3, 4, 4, 3, 47), -12);
+    assert_eq!(gesdd(b'S', 4, 3, 4, 4, 3, 48), 0);
     let mut gesvd = |ju: u8, jv: u8, m: i32, n: i32, lda: i32, ldu: i32, ldvt: i32, lwork: i32| {
         let mut info = 0;
         unsafe {

@@ -183,14 +183,18 @@ fn dsyevr_recovers_known_spectra_all_flags() {
                     if jobz == b'V' || jobz == b'v' {
                         e.z.assert_padding("dsyevr Z");
                         check_decomposition(&a0, &e, &what);
+                        // A valid 1-based support range for every vector;
+                        // ours is always the full range, LAPACK's the true one.
                         for i in 0..n {
-                            assert_eq!(
-                                (e.isuppz[2 * i], e.isuppz[2 * i + 1]),
-                                (1, n as i32),
-                                "{what}: isuppz"
-                            );
+                            let (lo, hi) = (e.isuppz[2 * i], e.isuppz[2 * i + 1]);
+                            assert!(1 <= lo && lo <= hi && hi <= n as i32, "{what}: isuppz");
+                            if cfg!(not(feature = "system-openblas")) {
+                                assert_eq!((lo, hi), (1, n as i32), "{what}: isuppz");
+                            }
                         }
-                    } else {
+                    } else if cfg!(not(feature = "system-openblas")) {
+                        // Bit-identical whatever the flag case and workspace
+                        // (OpenBLAS's blocked/unblocked paths differ slightly).
                         match &wn {
                             None => wn = Some(e.w.clone()),
                             Some(w) => assert_eq!(w, &e.w, "{what}: deterministic"),
@@ -264,9 +268,12 @@ fn dsyevr_bad_arguments() {
     let (n4, lw, liw) = (4, 104, 40);
     assert_eq!(call(b'V', b'A', b'U', n4, 4, 4, lw, liw), 0);
     assert_eq!(call(b'X', b'A', b'U', n4, 4, 4, lw, liw), -1);
-    // 'V' and 'I' ranges are not implemented: reported as argument 2.
-    assert_eq!(call(b'V', b'V', b'U', n4, 4, 4, lw, liw), -2);
-    assert_eq!(call(b'V', b'I', b'U', n4, 4, 4, lw, liw), -2);
+    // 'V' and 'I' ranges are not implemented here: reported as argument 2.
+    #[cfg(not(feature = "system-openblas"))]
+    {
+        assert_eq!(call(b'V', b'V', b'U', n4, 4, 4, lw, liw), -2);
+        assert_eq!(call(b'V', b'I', b'U', n4, 4, 4, lw, liw), -2);
+    }
     assert_eq!(call(b'V', b'A', b'X', n4, 4, 4, lw, liw), -3);
     assert_eq!(call(b'V', b'A', b'U', -1, 4, 4, lw, liw), -4);
     assert_eq!(call(b'V', b'A', b'U', n4, 3, 4, lw, liw), -6);
