@@ -11,6 +11,7 @@
 // Clarabel's SDP cone calls eight BLAS/LAPACK routines; faer-lapack provides them.
 use faer_lapack as _;
 
+mod elimination;
 mod error;
 pub mod lmi;
 mod matrix;

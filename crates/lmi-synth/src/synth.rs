@@ -1,5 +1,6 @@
 //! `synthesize`: Theorem 2 with scaling, solve, map back, verify (spec section 7).
 
+use crate::elimination::{add_eliminated, rebuild_H3};
 use crate::error::{SolverReport, SynthError};
 use crate::lmi::{BlockMatrix, Expr, LmiProblem, Sense, SolverOptions};
 use crate::matrix::Matrix;
@@ -47,13 +48,16 @@ impl Default for Objective {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum FormChoice {
-    /// Reduced (4n) when L·B is symmetric positive definite, else full (6n).
+    /// Eliminated for the feasibility objective at one vertex, else reduced (4n), when L·B
+    /// is symmetric positive definite; else full (6n).
     #[default]
     Auto,
     /// Always the paper's 6n×6n Ω.
     Full,
     /// The 4n×4n form; an error when L·B is not symmetric positive definite.
     Reduced,
+    /// The reduced form with H3 eliminated (feasibility objective, one vertex).
+    Eliminated,
 }
 
 /// Options of [`synthesize`].
@@ -226,15 +230,24 @@ pub fn synthesize(
         ));
     }
     let spd = symmetric_positive_definite(LB);
+    let feasibility = h1_min.is_none();
     let form = match opts.form {
         FormChoice::Full => Form::Full,
         FormChoice::Auto if !spd => Form::Full,
-        FormChoice::Reduced if !spd => {
+        FormChoice::Reduced | FormChoice::Eliminated if !spd => {
             return Err(invalid(
                 "form",
-                "reduced form needs L·B symmetric positive definite".into(),
+                "reduced and eliminated forms need L·B symmetric positive definite".into(),
             ));
         }
+        FormChoice::Eliminated if !(feasibility && vertices.len() == 1) => {
+            return Err(invalid(
+                "form",
+                "the eliminated form serves the feasibility objective at a single vertex".into(),
+            ));
+        }
+        FormChoice::Auto if feasibility && vertices.len() == 1 => Form::Eliminated,
+        FormChoice::Eliminated => Form::Eliminated,
         _ => Form::Reduced,
     };
     let data = Theorem2Data {
@@ -254,7 +267,12 @@ pub fn synthesize(
     let sd = scaling.apply(&data);
 
     let mut lmi = LmiProblem::new();
-    let vars = sd.add_to(&mut lmi, form, opts.margin)?;
+    let (H1v, H3v, H2v) = if form == Form::Eliminated {
+        (add_eliminated(&sd, &mut lmi, opts.margin)?, None, None)
+    } else {
+        let v = sd.add_to(&mut lmi, form, opts.margin)?;
+        (v.H1, Some(v.H3), v.H2)
+    };
     let mut gamma_ref = 1.0;
     let gamma = if let Some(h1_min) = h1_min {
         // H1 ⪰ h1_min·I in the caller's coordinates is H̄1 ⪰ h1_min·T⁻².
@@ -267,7 +285,7 @@ pub fn synthesize(
         });
         lmi.add(
             "H1 >= h1_min I",
-            &BlockMatrix::single(vars.H1.expr() + Expr::constant(floor)),
+            &BlockMatrix::single(H1v.expr() + Expr::constant(floor)),
             Sense::Psd,
             0.0,
         )?;
@@ -282,7 +300,7 @@ pub fn synthesize(
             }
         });
         let mut gb = BlockMatrix::new(&[2 * n, n]);
-        gb.set(0, 0, vars.H1.expr()).set(1, 0, vars.H3.expr()).set(
+        gb.set(0, 0, H1v.expr()).set(1, 0, H3v.expect("not eliminated").expr()).set(
             1,
             1,
             Expr::scalar_times(g, &sdiag),
@@ -304,11 +322,14 @@ pub fn synthesize(
         _ => return Err(SynthError::SolverFailed { report }),
     }
 
-    let H1s = sol.value(vars.H1);
-    let H3s = sol.value(vars.H3);
+    let H1s = sol.value(H1v);
+    let H3s = match H3v {
+        Some(v) => sol.value(v),
+        None => rebuild_H3(&sd, &H1s)?,
+    };
     let H1 = scaling.unscale_H1(&H1s);
     let H3 = scaling.unscale_H3(&H3s);
-    let H2 = match vars.H2 {
+    let H2 = match H2v {
         Some(v) => scaling.unscale_H2(&sol.value(v)),
         None => LB.to_owned() * faer::Scale(lambda),
     };

@@ -21,6 +21,9 @@ pub enum Form {
     /// The exact 4n×4n equivalent in (H1, H3) for C2 = 0 and L·B symmetric positive
     /// definite, with H2 = λ·L·B (`shared/notes/lmi-structure.md`, `docs/synthesis.md`).
     Reduced,
+    /// The reduced form with H3 removed by the elimination lemma: one LMI in H1 alone of
+    /// size (2n − rank Bρ) + 2n, H3 rebuilt in closed form. Single vertex, feasibility only.
+    Eliminated,
 }
 
 /// The data of Theorem 2 in one coordinate system.
@@ -73,7 +76,7 @@ impl Theorem2Data {
         let H3 = lmi.full(n, 2 * n);
         let H2 = match form {
             Form::Full => Some(lmi.symmetric(n)),
-            Form::Reduced => None,
+            Form::Reduced | Form::Eliminated => None,
         };
         lmi.add(
             "H1 > 0",
@@ -90,7 +93,7 @@ impl Theorem2Data {
             )?;
         }
         let observer_term = match form {
-            Form::Reduced => Some(Expr::constant(reduced_observer_term(
+            Form::Reduced | Form::Eliminated => Some(Expr::constant(reduced_observer_term(
                 &self.B,
                 &self.LB,
                 self.lambda,

@@ -49,7 +49,7 @@ fn paper_case_min_gain_synthesizes_and_verifies() {
 #[test]
 fn paper_case_feasibility_form_full_and_reduced() {
     let (B, LB, v) = common::paper_like(3, common::v_cruise());
-    for form in [FormChoice::Full, FormChoice::Reduced] {
+    for form in [FormChoice::Full, FormChoice::Reduced, FormChoice::Auto] {
         let o = SynthesisOptions {
             objective: Objective::Feasibility { lambda: 1e-5 },
             form,
@@ -59,5 +59,13 @@ fn paper_case_feasibility_form_full_and_reduced() {
         assert!(s.verification.passed, "{form:?}");
         assert!(s.closed_loop_max_real_eig < 0.0);
         assert_eq!(s.lambda, 1e-5);
+        if form == FormChoice::Auto {
+            assert_eq!(s.form, Form::Eliminated);
+        }
+        // The feasibility form leaves K to wherever the interior point stops: on the full Ω
+        // that is |K| ≈ 5e7 (docs/synthesis.md); the smaller forms land near 1e6.
+        if form != FormChoice::Full {
+            assert!(s.K.max_abs() < 1e7, "{form:?}: {}", s.K.max_abs());
+        }
     }
 }
