@@ -19,7 +19,7 @@ pub struct SweepArgs {
     /// The scenario file (JSON).
     pub scenario: PathBuf,
     /// Number of seeds; the seeds are 0..N, each run's disturbance draw comes from its seed.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub seeds: u64,
     /// Fault vectors: ';' between vectors, ',' between the n entries, e.g. "1,0.8,0.6;1,1,1".
     /// Default: the scenario's faults.rho.
@@ -34,7 +34,7 @@ pub struct SweepArgs {
     #[arg(long, value_name = "MIN:STEP", allow_hyphen_values = true)]
     pub rho_grid: Option<String>,
     /// Worker threads (default: all cores). Results are identical for any value.
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", allow_hyphen_values = true)]
     pub threads: Option<usize>,
     /// Run only shard I of N (0 <= I < N): the runs whose index mod N is I.
     #[arg(long, value_name = "I/N", allow_hyphen_values = true)]

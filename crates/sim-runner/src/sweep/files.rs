@@ -176,7 +176,15 @@ fn other_sweep(dir: &Path, bytes: &[u8]) -> SweepError {
 /// Reads and checks a manifest file (format tag, consistent sizes, a valid shard).
 pub fn read_manifest(dir: &Path) -> Result<Manifest, SweepError> {
     let path = dir.join(MANIFEST);
-    let bytes = fs::read(&path).map_err(SweepError::io(&path))?;
+    let bytes = match fs::read(&path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(SweepError::NotASweepDir {
+                path,
+                message: "not found: not a sweep directory".into(),
+            });
+        }
+        r => r.map_err(SweepError::io(&path))?,
+    };
     let bad = |message: String| SweepError::NotASweepDir {
         path: path.clone(),
         message,

@@ -1,0 +1,428 @@
+//! Every bad input through the CLI: exit code 2, one line on stderr naming the field, nothing
+//! written. Failures while working (an infeasible LMI) exit with 1.
+
+mod common;
+use common::*;
+use serde_json::{Value, json};
+use std::path::Path;
+
+/// Runs `args` (with `{out}` replaced by a fresh output path) and checks the bad-input contract.
+fn rejected(args: &[&str], needle: &str) {
+    let out = temp_path("out");
+    let out_s = out.to_str().unwrap().to_string();
+    let args: Vec<String> = args.iter().map(|a| a.replace("{out}", &out_s)).collect();
+    let o = xtask().args(&args).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: stderr {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: not one line: {err}");
+    assert!(err.starts_with("error: "), "{args:?}: {err}");
+    assert!(
+        err.contains(needle),
+        "{args:?}: expected {needle:?} in {err}"
+    );
+    assert!(stdout(&o).is_empty(), "{args:?}: stdout {}", stdout(&o));
+    assert!(!out.exists(), "{args:?}: {} was created", out.display());
+}
+
+/// A bad scenario is rejected the same way by every command that reads one.
+fn bad_scenario(path: &Path, needle: &str) {
+    let p = path.to_str().unwrap();
+    rejected(&["run", p, "--out", "{out}", "--traces", "--plots"], needle);
+    rejected(&["sweep", p, "--seeds", "3", "--out", "{out}"], needle);
+    rejected(&["synth", p], needle);
+    rejected(&["model", p], needle);
+    let _ = std::fs::remove_file(path);
+}
+
+fn with(tag: &str, needle: &str, f: impl FnOnce(&mut Value)) {
+    bad_scenario(&scenario_with(tag, f), needle);
+}
+
+#[test]
+fn malformed_json() {
+    bad_scenario(
+        &write_text("truncated", "{\"name\": \"x\", \"train\": {"),
+        "not valid JSON",
+    );
+    bad_scenario(&write_text("garbage", "name = paper"), "not valid JSON");
+    let text = std::fs::read_to_string(paper_path())
+        .unwrap()
+        .replace("\"g\": 9.8", "\"g\": 9.8,");
+    bad_scenario(&write_text("trailing-comma", &text), "not valid JSON");
+}
+
+#[test]
+fn unknown_fields() {
+    with("unknown-top", "colour", |s| s["colour"] = json!("red"));
+    with("unknown-train", "extra", |s| s["train"]["extra"] = json!(1));
+    with("unknown-sim", "sim", |s| s["sim"]["dt"] = json!(0.001));
+}
+
+#[test]
+fn missing_fields() {
+    with("missing-train", "train", |s| {
+        s.as_object_mut().unwrap().remove("train");
+    });
+    with("missing-masses", "masses_kg", |s| {
+        s["train"].as_object_mut().unwrap().remove("masses_kg");
+    });
+    with("missing-profile-distance", "distance_m", |s| {
+        s["profile"].as_object_mut().unwrap().remove("distance_m");
+    });
+}
+
+#[test]
+fn wrong_lengths_and_shapes() {
+    with("rho-short", "faults.rho", |s| {
+        s["faults"]["rho"] = json!([1, 0.8])
+    });
+    with("rho-long", "faults.rho", |s| {
+        s["faults"]["rho"] = json!([1, 0.8, 0.6, 1])
+    });
+    with("k-cols", "synthesis.K", |s| {
+        s["synthesis"]["K"] = json!([[1, 2, 3, 4, 5], [1, 2, 3, 4, 5], [1, 2, 3, 4, 5]])
+    });
+    with("k-rows", "synthesis.K", |s| {
+        s["synthesis"]["K"] = json!([[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0]])
+    });
+}
+
+#[test]
+fn rho_outside_unit_interval() {
+    with("rho-zero", "faults.rho[2]", |s| {
+        s["faults"]["rho"] = json!([1, 1, 0])
+    });
+    with("rho-big", "faults.rho[0]", |s| {
+        s["faults"]["rho"] = json!([1.2, 1, 1])
+    });
+    with("rho-neg", "faults.rho[1]", |s| {
+        s["faults"]["rho"] = json!([1, -0.5, 1])
+    });
+}
+
+#[test]
+fn non_finite_numbers() {
+    // JSON has no NaN or infinity: they arrive as overflowing literals or bare words.
+    let text = std::fs::read_to_string(paper_path()).unwrap();
+    bad_scenario(
+        &write_text("overflow", &text.replace("2.031", "1e999")),
+        "number out of range",
+    );
+    bad_scenario(
+        &write_text("nan", &text.replace("\"g\": 9.8", "\"g\": NaN")),
+        "not valid JSON",
+    );
+    bad_scenario(
+        &write_text("inf", &text.replace("80000", "Infinity")),
+        "not valid JSON",
+    );
+}
+
+#[test]
+fn time_step() {
+    with("dt-zero", "sim.dt_s", |s| s["sim"]["dt_s"] = json!(0));
+    with("dt-negative", "sim.dt_s", |s| {
+        s["sim"]["dt_s"] = json!(-0.001)
+    });
+    with("dt-above-T", "sim.dt_s", |s| s["sim"]["dt_s"] = json!(151));
+    with("too-many-steps", "1e8 steps", |s| {
+        s["sim"]["dt_s"] = json!(1e-6)
+    });
+}
+
+#[test]
+fn unreachable_profile() {
+    with("unreachable", "cannot be reached", |s| {
+        s["profile"]["distance_m"] = json!(5000)
+    });
+    with("negative-duration", "duration_s", |s| {
+        s["profile"]["duration_s"] = json!(-150)
+    });
+}
+
+#[test]
+fn wrong_types_and_values() {
+    with("string-mass", "train", |s| {
+        s["train"]["davis_a"] = json!("x")
+    });
+    with("negative-mass", "masses_kg", |s| {
+        s["train"]["masses_kg"] = json!([95800, -1, 95800])
+    });
+    with("empty-name", "name", |s| s["name"] = json!(""));
+}
+
+#[test]
+fn missing_scenario_file() {
+    let p = temp_path("nonexistent.json");
+    bad_scenario(&p, "cannot read scenario");
+}
+
+#[test]
+fn bad_sweep_arguments() {
+    let s = fast_paper("sweep-args");
+    let p = s.to_str().unwrap();
+    let sweep = |extra: &[&str], needle: &str| {
+        let mut args = vec!["sweep", p, "--out", "{out}"];
+        args.extend_from_slice(extra);
+        rejected(&args, needle);
+    };
+    sweep(&["--seeds", "x"], "--seeds");
+    sweep(&["--seeds", "-3"], "--seeds");
+    sweep(&["--seeds", "0"], "--seeds: must be at least 1");
+    sweep(&[], "--seeds");
+    sweep(&["--seeds", "2", "--rho", "1,0.8"], "--rho: vector 1");
+    sweep(
+        &["--seeds", "2", "--rho", "1,0.8,0.6;1,1"],
+        "--rho: vector 2",
+    );
+    sweep(
+        &["--seeds", "2", "--rho", "1,0.8,abc"],
+        "--rho: entry \"abc\"",
+    );
+    sweep(&["--seeds", "2", "--rho", "1,0.8,1.5"], "outside (0, 1]");
+    sweep(&["--seeds", "2", "--rho", "1,0,1"], "outside (0, 1]");
+    sweep(&["--seeds", "2", "--rho", ""], "--rho");
+    sweep(&["--seeds", "2", "--rho-grid", "0.5"], "--rho-grid");
+    sweep(
+        &["--seeds", "2", "--rho-grid", "0.5:0.3"],
+        "not a multiple of STEP",
+    );
+    sweep(
+        &["--seeds", "2", "--rho-grid", "0:0.5"],
+        "MIN \"0\" is outside (0, 1]",
+    );
+    sweep(
+        &["--seeds", "2", "--rho-grid", "0.5:0"],
+        "STEP \"0\" must be positive",
+    );
+    sweep(&["--seeds", "2", "--rho-grid", "0.5:-0.1"], "--rho-grid");
+    sweep(
+        &["--seeds", "2", "--rho-grid", "0.01:0.01"],
+        "fault vectors, expected at most",
+    );
+    sweep(
+        &["--seeds", "2", "--rho", "1,1,1", "--rho-grid", "0.5:0.5"],
+        "cannot be used with",
+    );
+    sweep(
+        &["--seeds", "2", "--shard", "2/2"],
+        "--shard: I must be less than N",
+    );
+    sweep(
+        &["--seeds", "2", "--shard", "1/0"],
+        "--shard: N must be at least 1",
+    );
+    sweep(&["--seeds", "2", "--shard", "1"], "--shard: missing '/'");
+    sweep(&["--seeds", "2", "--shard", "a/2"], "--shard");
+    sweep(&["--seeds", "2", "--threads", "0"], "--threads");
+    sweep(
+        &["--seeds", "2", "--strategies", "tdobc,pid"],
+        "--strategies: unknown strategy \"pid\"",
+    );
+    sweep(&["--seeds", "2", "--bogus"], "--bogus");
+    rejected(&["merge", "--out", "{out}"], "required");
+    rejected(&["frobnicate"], "frobnicate");
+}
+
+#[test]
+fn sweep_dir_of_another_sweep_is_refused_untouched() {
+    let s = fast_paper("other-sweep");
+    let p = s.to_str().unwrap();
+    let dir = temp_path("other-sweep-dir");
+    let d = dir.to_str().unwrap();
+    let o = run(&[
+        "sweep",
+        p,
+        "--seeds",
+        "1",
+        "--strategies",
+        "tdobc",
+        "--out",
+        d,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let snapshot = |dir: &Path| {
+        let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap())
+            .map(|e| {
+                (
+                    e.file_name().to_string_lossy().into_owned(),
+                    std::fs::read(e.path()).unwrap(),
+                )
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    let before = snapshot(&dir);
+    let other = scenario_with("other-scenario", |s| {
+        s["sim"]["dt_s"] = json!(0.005);
+        s["disturbance"]["amplitude_n"] = json!(4000);
+    });
+    for args in [
+        vec![
+            "sweep",
+            p,
+            "--seeds",
+            "2",
+            "--strategies",
+            "tdobc",
+            "--out",
+            d,
+        ],
+        vec!["sweep", p, "--seeds", "1", "--out", d],
+        vec![
+            "sweep",
+            p,
+            "--seeds",
+            "1",
+            "--strategies",
+            "tdobc",
+            "--rho",
+            "1,1,1",
+            "--out",
+            d,
+        ],
+        vec![
+            "sweep",
+            p,
+            "--seeds",
+            "1",
+            "--strategies",
+            "tdobc",
+            "--shard",
+            "0/2",
+            "--out",
+            d,
+        ],
+        vec![
+            "sweep",
+            other.to_str().unwrap(),
+            "--seeds",
+            "1",
+            "--strategies",
+            "tdobc",
+            "--out",
+            d,
+        ],
+    ] {
+        let o = run(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("holds a sweep of scenario \"paper\"")
+                && err.contains("use another --out or delete it"),
+            "{err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+    // Not a sweep directory at all.
+    let junk = temp_path("junk-dir");
+    std::fs::create_dir_all(&junk).unwrap();
+    std::fs::write(junk.join("notes.txt"), "mine").unwrap();
+    let o = run(&["sweep", p, "--seeds", "1", "--out", junk.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("has no manifest.json"));
+    assert_eq!(std::fs::read_dir(&junk).unwrap().count(), 1);
+    assert_eq!(snapshot(&dir), before);
+    // Threads are not part of the sweep: resuming with other threads is fine.
+    let o = run(&[
+        "sweep",
+        p,
+        "--seeds",
+        "1",
+        "--strategies",
+        "tdobc",
+        "--threads",
+        "3",
+        "--out",
+        d,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(snapshot(&dir), before);
+    for p in [&dir, &junk] {
+        std::fs::remove_dir_all(p).unwrap();
+    }
+}
+
+#[test]
+fn merge_of_mismatched_shards_is_refused() {
+    let s = fast_paper("merge-bad");
+    let p = s.to_str().unwrap();
+    let a = temp_path("merge-a");
+    let b = temp_path("merge-b");
+    for (dir, shard, seeds) in [(&a, "0/2", "2"), (&b, "1/2", "3")] {
+        let o = run(&[
+            "sweep",
+            p,
+            "--seeds",
+            seeds,
+            "--strategies",
+            "tdobc",
+            "--shard",
+            shard,
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    rejected(
+        &[
+            "merge",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "--out",
+            "{out}",
+        ],
+        "different sweep",
+    );
+    rejected(
+        &["merge", a.to_str().unwrap(), "--out", "{out}"],
+        "shard 1/2 is missing",
+    );
+    rejected(
+        &[
+            "merge",
+            a.to_str().unwrap(),
+            a.to_str().unwrap(),
+            "--out",
+            "{out}",
+        ],
+        "both shard 0/2",
+    );
+    let nowhere = temp_path("nowhere");
+    rejected(
+        &["merge", nowhere.to_str().unwrap(), "--out", "{out}"],
+        "manifest.json",
+    );
+    for d in [&a, &b] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
+fn infeasible_synthesis_exits_1_and_writes_nothing() {
+    // A strictness margin far above what the LMI can meet.
+    let s = scenario_with("infeasible", |s| s["synthesis"]["margin"] = json!(1e3));
+    let p = s.to_str().unwrap();
+    for args in [
+        vec!["run", p, "--out", "{out}"],
+        vec!["sweep", p, "--seeds", "2", "--out", "{out}"],
+        vec!["synth", p],
+    ] {
+        let out = temp_path("infeasible-out");
+        let args: Vec<String> = args
+            .iter()
+            .map(|a| a.replace("{out}", out.to_str().unwrap()))
+            .collect();
+        let o = xtask().args(&args).output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("infeasible") && err.lines().count() == 1,
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+}
