@@ -112,7 +112,7 @@ pub fn iss_bound(
             })?;
     let sigma_min_phi = eig[0];
     let sigma_max_phi = eig[n - 1];
-    if !(sigma_min_phi > 0.0) {
+    if sigma_min_phi.is_nan() || sigma_min_phi <= 0.0 {
         return Err(ObserverError::Lyapunov {
             reason: format!("Φ is not positive definite (smallest eigenvalue {sigma_min_phi:e})"),
         });
@@ -153,7 +153,7 @@ fn spd_min_eig(name: &'static str, Q: MatRef<'_, f64>) -> Result<f64, ObserverEr
                 what: "eigenvalue",
                 name,
             })?;
-    if !(eig[0] > 0.0) {
+    if eig[0].is_nan() || eig[0] <= 0.0 {
         return Err(ObserverError::NotPositiveDefinite {
             reason: format!("smallest eigenvalue of {name} is {:e}", eig[0]),
         });

@@ -42,7 +42,7 @@ pub fn lyapunov(LB: MatRef<'_, f64>, Q: MatRef<'_, f64>) -> Result<Mat<f64>, Obs
         sign_iteration(LB, Q)?
     };
     let residual = relative_residual(LB, Q, Phi.as_ref());
-    if !(residual <= RESIDUAL_TOL) {
+    if residual.is_nan() || residual > RESIDUAL_TOL {
         return Err(ObserverError::Lyapunov {
             reason: format!("relative residual {residual:e} exceeds {RESIDUAL_TOL:e}"),
         });

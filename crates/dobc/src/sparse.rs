@@ -10,10 +10,16 @@
 
 use faer::MatRef;
 
+/// Average diagonal length from which storage by diagonals beats a flat entry list.
+const MIN_RUN: usize = 8;
+/// Largest entry list (u32 indices): beyond it, or for unstructured matrices, rows.
+const MAX_ENTRIES: usize = 1 << 16;
+
 /// `y += M x` kernels for one fixed matrix.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) enum Structured {
     Diagonals(Diagonals),
+    Entries(Entries),
     Rows(SparseRows),
 }
 
@@ -26,8 +32,14 @@ impl Structured {
             .filter(|&(i, j)| M[(i, j)] != 0.0)
             .count();
         let dia = Diagonals::from_dense(M);
-        if dia.vals.len() <= 2 * nnz {
+        let runs = dia.runs.len().max(1);
+        if dia.vals.len() <= 2 * nnz && dia.vals.len() >= MIN_RUN * runs {
+            // Long, dense diagonals: contiguous loops that vectorize.
             Structured::Diagonals(dia)
+        } else if nnz <= MAX_ENTRIES {
+            // Short or scattered structure: one flat loop over the entries, with no per-row
+            // or per-diagonal overhead.
+            Structured::Entries(Entries::from_dense(M))
         } else {
             Structured::Rows(SparseRows::from_dense(M))
         }
@@ -37,6 +49,7 @@ impl Structured {
     pub(crate) fn stored(&self) -> usize {
         match self {
             Structured::Diagonals(d) => d.vals.len(),
+            Structured::Entries(e) => e.val.len(),
             Structured::Rows(r) => r.val.len(),
         }
     }
@@ -50,6 +63,7 @@ impl Structured {
                     *o += a * b;
                 }
             }),
+            Structured::Entries(e) => e.apply(out, x, x, |a, _| a),
             Structured::Rows(r) => r.apply(out, |j| x[j]),
         }
     }
@@ -66,6 +80,7 @@ impl Structured {
                     *o += a * (b + c);
                 }
             }),
+            Structured::Entries(e) => e.apply(out, x, y, |a, b| a + b),
             Structured::Rows(r) => r.apply(out, |j| x[j] + y[j]),
         }
     }
@@ -82,6 +97,7 @@ impl Structured {
                     *o += a * (b - c);
                 }
             }),
+            Structured::Entries(e) => e.apply(out, x, y, |a, b| a - b),
             Structured::Rows(r) => r.apply(out, |j| x[j] - y[j]),
         }
     }
@@ -127,6 +143,59 @@ impl Diagonals {
         for &[lo, hi, xlo, v] in &self.runs {
             let (lo, hi, v) = (lo as usize, hi as usize, v as usize);
             f(xlo as usize, &self.vals[v..v + (hi - lo)], &mut out[lo..hi]);
+        }
+    }
+}
+
+/// Flat list of the non-zeros in diagonal-major order, so that consecutive updates go to
+/// different rows and do not wait on each other.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Entries {
+    nrows: usize,
+    ncols: usize,
+    row: Vec<u32>,
+    col: Vec<u32>,
+    val: Vec<f64>,
+}
+
+impl Entries {
+    fn from_dense(M: MatRef<'_, f64>) -> Self {
+        let (r, c) = (M.nrows() as isize, M.ncols() as isize);
+        let (mut row, mut col, mut val) = (Vec::new(), Vec::new(), Vec::new());
+        for k in -(r - 1)..c {
+            for i in (0.max(-k))..(r.min(c - k)) {
+                let v = M[(i as usize, (i + k) as usize)];
+                if v != 0.0 {
+                    row.push(i as u32);
+                    col.push((i + k) as u32);
+                    val.push(v);
+                }
+            }
+        }
+        Self {
+            nrows: M.nrows(),
+            ncols: M.ncols(),
+            row,
+            col,
+            val,
+        }
+    }
+
+    /// `out[i] += M[i, j]·op(x[j], y[j])` over the entries.
+    ///
+    /// # Panics
+    /// If `out` is shorter than `nrows` or `x`, `y` shorter than `ncols`.
+    #[inline(always)]
+    fn apply(&self, out: &mut [f64], x: &[f64], y: &[f64], op: impl Fn(f64, f64) -> f64) {
+        assert!(out.len() >= self.nrows && x.len() >= self.ncols && y.len() >= self.ncols);
+        for ((&i, &j), &v) in self.row.iter().zip(&self.col).zip(&self.val) {
+            let (i, j) = (i as usize, j as usize);
+            // SAFETY: from_dense stores only i < nrows and j < ncols, and the assert above
+            // checked the slice lengths against them; this loop is the observer's hot path.
+            unsafe {
+                let xy = op(*x.get_unchecked(j), *y.get_unchecked(j));
+                *out.get_unchecked_mut(i) += v * xy;
+            }
         }
     }
 }
@@ -204,33 +273,61 @@ mod tests {
         }
     }
 
+    fn all_kinds(M: MatRef<'_, f64>) -> [Structured; 3] {
+        [
+            Structured::Diagonals(Diagonals::from_dense(M)),
+            Structured::Entries(Entries::from_dense(M)),
+            Structured::Rows(SparseRows::from_dense(M)),
+        ]
+    }
+
     #[test]
-    fn banded_uses_diagonals_and_matches_dense() {
-        let M = mat![
+    fn every_storage_matches_dense() {
+        let banded = mat![
             [1.0, 0.0, 0.0, 2.0],
             [-1.0, 3.0, 0.0, 0.0],
             [0.0, -1.0, 4.0, 0.0]
         ];
-        let S = Structured::from_dense(M.as_ref());
-        assert!(matches!(S, Structured::Diagonals(_)));
-        assert_eq!(S.stored(), 6);
-        check(M.as_ref(), &S);
-    }
-
-    #[test]
-    fn scattered_uses_rows_and_matches_dense() {
-        // Two far-apart entries on the main diagonal: by diagonals that would store 8 values for 3.
-        let M = Mat::from_fn(8, 8, |i, j| match (i, j) {
+        let scattered = Mat::from_fn(8, 8, |i, j| match (i, j) {
             (0, 0) => 1.0,
             (7, 7) => 2.0,
             (2, 5) => 3.0,
             _ => 0.0,
         });
-        let S = Structured::from_dense(M.as_ref());
-        assert!(matches!(S, Structured::Rows(_)), "{S:?}");
-        check(M.as_ref(), &S);
-        let D = Mat::from_fn(4, 6, |i, j| (1 + i * 6 + j) as f64);
-        let S = Structured::from_dense(D.as_ref());
-        check(D.as_ref(), &S);
+        let dense = Mat::from_fn(4, 6, |i, j| (1 + i * 6 + j) as f64);
+        for M in [banded.as_ref(), scattered.as_ref(), dense.as_ref()] {
+            for S in all_kinds(M) {
+                check(M, &S);
+            }
+        }
+        assert_eq!(
+            Structured::Diagonals(Diagonals::from_dense(banded.as_ref())).stored(),
+            6
+        );
+        assert_eq!(
+            Structured::Entries(Entries::from_dense(banded.as_ref())).stored(),
+            6
+        );
+    }
+
+    #[test]
+    fn long_diagonals_are_stored_by_diagonals_short_ones_as_entries() {
+        let tri = |n: usize| {
+            Mat::from_fn(n, n, |i, j| {
+                if i.abs_diff(j) <= 1 {
+                    1.0 + i as f64
+                } else {
+                    0.0
+                }
+            })
+        };
+        assert!(matches!(
+            Structured::from_dense(tri(30).as_ref()),
+            Structured::Diagonals(_)
+        ));
+        assert!(matches!(
+            Structured::from_dense(tri(3).as_ref()),
+            Structured::Entries(_)
+        ));
     }
 }

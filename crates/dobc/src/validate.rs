@@ -78,7 +78,7 @@ pub(crate) fn hurwitz(LB: MatRef<'_, f64>) -> Result<(), ObserverError> {
         .iter()
         .min_by(|a, b| a.re.total_cmp(&b.re))
         .expect("LB is not empty");
-    if !(worst.re > 0.0) {
+    if worst.re.is_nan() || worst.re <= 0.0 {
         return Err(ObserverError::NotHurwitz {
             re: worst.re,
             im: worst.im,
@@ -98,7 +98,7 @@ pub(crate) fn full_column_rank(B: MatRef<'_, f64>) -> Result<(), ObserverError> 
     let sigma_max = s.first().copied().unwrap_or(0.0);
     let sigma_min = s.last().copied().unwrap_or(0.0);
     let tol = (B.nrows().max(B.ncols()) as f64) * f64::EPSILON * sigma_max;
-    if B.nrows() < B.ncols() || !(sigma_min > tol) {
+    if B.nrows() < B.ncols() || sigma_min.is_nan() || sigma_min <= tol {
         return Err(ObserverError::RankDeficient {
             rows: B.nrows(),
             cols: B.ncols(),
