@@ -15,10 +15,14 @@ use faer::{Mat, Side};
 
 /// Orthonormal basis of ker Mᵀ (the left null space of M), from an SVD.
 pub(crate) fn left_null_space(M: &Mat<f64>) -> Result<Mat<f64>, VerifyError> {
-    let svd = M.svd().map_err(|_| VerifyError::Eigen("SVD of B_rho".into()))?;
+    let svd = M
+        .svd()
+        .map_err(|_| VerifyError::Eigen("SVD of B_rho".into()))?;
     let s = svd.S().column_vector();
     let smax = (0..s.nrows()).map(|i| s[i]).fold(0.0f64, f64::max);
-    let rank = (0..s.nrows()).filter(|&i| s[i] > smax * 1e-12 * M.nrows() as f64).count();
+    let rank = (0..s.nrows())
+        .filter(|&i| s[i] > smax * 1e-12 * M.nrows() as f64)
+        .count();
     let U = svd.U();
     Ok(U.subcols(rank, M.nrows() - rank).to_owned())
 }
@@ -48,20 +52,33 @@ pub(crate) fn psi(data: &Theorem2Data, H1: &Mat<f64>) -> Mat<f64> {
 }
 
 /// Adds N_Uᵀ Ψ(H1) N_U ⪯ −margin·I and H1 ⪰ margin·I; returns H1.
-pub(crate) fn add_eliminated(data: &Theorem2Data, lmi: &mut LmiProblem, margin: f64) -> Result<Var, LmiError> {
+pub(crate) fn add_eliminated(
+    data: &Theorem2Data,
+    lmi: &mut LmiProblem,
+    margin: f64,
+) -> Result<Var, LmiError> {
     let v = &data.vertices[0];
     let nx = v.A.nrows();
     let p = data.C1.nrows();
-    let N = left_null_space(&v.B_rho).map_err(|_| LmiError::NonFinite { constraint: "ker B_rho".into() })?;
+    let N = left_null_space(&v.B_rho).map_err(|_| LmiError::NonFinite {
+        constraint: "ker B_rho".into(),
+    })?;
     let Nt = N.transpose().to_owned();
     let H1 = lmi.symmetric(nx);
-    lmi.add("H1 > 0", &BlockMatrix::single(H1.expr()), Sense::Psd, margin)?;
+    lmi.add(
+        "H1 > 0",
+        &BlockMatrix::single(H1.expr()),
+        Sense::Psd,
+        margin,
+    )?;
     let r = reduced_observer_term(&data.B, &data.LB, data.lambda);
     let w = (Expr::left_mul(&v.A, H1) + data.decay_rate * H1.expr()).sym() + Expr::constant(r);
     let w = w.premul(&Nt).postmul(&N);
     let z = Expr::left_mul(&data.C1, H1).postmul(&N);
     let mut om = BlockMatrix::new(&[N.ncols(), p]);
-    om.set(0, 0, w).set(1, 0, z).set(1, 1, Expr::identity(p, -1.0));
+    om.set(0, 0, w)
+        .set(1, 0, z)
+        .set(1, 1, Expr::identity(p, -1.0));
     lmi.add("Omega (H3 eliminated)", &om, Sense::Nsd, margin)?;
     Ok(H1)
 }
@@ -79,21 +96,29 @@ pub(crate) fn rebuild_H3(data: &Theorem2Data, H1: &Mat<f64>) -> Result<Mat<f64>,
     let k = N0.ncols();
     let Nu = Mat::from_fn(d, k + p, |i, j| match (i < nx, j < k) {
         (true, true) => N0[(i, j)],
-        (false, false) => if i - nx == j - k { 1.0 } else { 0.0 },
+        (false, false) if i - nx == j - k => 1.0,
         _ => 0.0,
     });
     let utu = U.transpose() * &U;
-    let Ubar = utu.partial_piv_lu().solve(U.transpose().to_owned()).transpose().to_owned();
+    let Ubar = utu
+        .partial_piv_lu()
+        .solve(U.transpose().to_owned())
+        .transpose()
+        .to_owned();
     let a = Nu.transpose() * &ps * &Nu;
     let b = Nu.transpose() * &ps * &Ubar;
     let c = Ubar.transpose() * &ps * &Ubar;
     // (NᵀΨN) ≺ 0: −(NᵀΨN) has a Cholesky factor.
     let neg = -&a;
-    let llt = neg.llt(Side::Lower).map_err(|_| VerifyError::Eigen("N_Uᵀ Ψ N_U is not negative definite".into()))?;
+    let llt = neg
+        .llt(Side::Lower)
+        .map_err(|_| VerifyError::Eigen("N_Uᵀ Ψ N_U is not negative definite".into()))?;
     let x = llt.solve(&b);
     // S = c − bᵀ a⁻¹ b = c + bᵀ (−a)⁻¹ b.
     let s = &c + b.transpose() * &x;
-    let sig_star = *sym_eigs(&s, "Finsler Schur complement")?.last().expect("n ≥ 1");
+    let sig_star = *sym_eigs(&s, "Finsler Schur complement")?
+        .last()
+        .expect("n ≥ 1");
     let sigma = 2.0 * sig_star.max(0.0);
     Ok(v.B_rho.transpose() * faer::Scale(-0.5 * sigma))
 }

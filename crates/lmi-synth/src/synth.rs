@@ -266,29 +266,26 @@ pub fn synthesize(
     };
     let sd = scaling.apply(&data);
 
+    // H1 ⪰ h1_min·I in the caller's coordinates is H̄1 ⪰ h1_min·T⁻²; it replaces the
+    // strictness constraint H̄1 ⪰ ε·I (taking the larger of the two on the diagonal).
+    let floor = h1_min.map(|h| {
+        Mat::from_fn(2 * n, 2 * n, |i, j| {
+            if i == j {
+                (h / scaling.t[i].powi(2)).max(opts.margin)
+            } else {
+                0.0
+            }
+        })
+    });
     let mut lmi = LmiProblem::new();
     let (H1v, H3v, H2v) = if form == Form::Eliminated {
         (add_eliminated(&sd, &mut lmi, opts.margin)?, None, None)
     } else {
-        let v = sd.add_to(&mut lmi, form, opts.margin)?;
+        let v = sd.add_to(&mut lmi, form, opts.margin, floor.as_ref())?;
         (v.H1, Some(v.H3), v.H2)
     };
     let mut gamma_ref = 1.0;
-    let gamma = if let Some(h1_min) = h1_min {
-        // H1 ⪰ h1_min·I in the caller's coordinates is H̄1 ⪰ h1_min·T⁻².
-        let floor = Mat::from_fn(2 * n, 2 * n, |i, j| {
-            if i == j {
-                -h1_min / scaling.t[i].powi(2)
-            } else {
-                0.0
-            }
-        });
-        lmi.add(
-            "H1 >= h1_min I",
-            &BlockMatrix::single(H1v.expr() + Expr::constant(floor)),
-            Sense::Psd,
-            0.0,
-        )?;
+    let gamma = if h1_min.is_some() {
         // [[H1, H3ᵀ], [H3, γI]] ⪰ 0 is, scaled, [[H̄1, H̄3ᵀ], [H̄3, γ S⁻²]] ⪰ 0; γ = γ_ref·γ̄.
         gamma_ref = scaling.s.iter().fold(0.0f64, |m, s| m.max(*s)).powi(2);
         let g = lmi.scalar();
@@ -300,11 +297,9 @@ pub fn synthesize(
             }
         });
         let mut gb = BlockMatrix::new(&[2 * n, n]);
-        gb.set(0, 0, H1v.expr()).set(1, 0, H3v.expect("not eliminated").expr()).set(
-            1,
-            1,
-            Expr::scalar_times(g, &sdiag),
-        );
+        gb.set(0, 0, H1v.expr())
+            .set(1, 0, H3v.expect("not eliminated").expr())
+            .set(1, 1, Expr::scalar_times(g, &sdiag));
         lmi.add("gain bound", &gb, Sense::Psd, 0.0)?;
         lmi.minimize_scalar(g, 1.0);
         Some(g)

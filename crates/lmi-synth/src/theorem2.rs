@@ -63,12 +63,15 @@ impl Theorem2Data {
         self.LB.nrows()
     }
 
-    /// Adds Ω(vertex) ⪯ −margin·I for every vertex and H1 (and H2) ⪰ margin·I.
+    /// Adds Ω(vertex) ⪯ −margin·I for every vertex, H2 ⪰ margin·I, and H1 ⪰ margin·I or,
+    /// when `h1_floor` is given, H1 ⪰ h1_floor instead (one cone fewer; the caller makes
+    /// sure the floor is at least margin·I).
     pub fn add_to(
         &self,
         lmi: &mut LmiProblem,
         form: Form,
         margin: f64,
+        h1_floor: Option<&Mat<f64>>,
     ) -> Result<Theorem2Vars, LmiError> {
         let n = self.n();
         let p = self.C1.nrows();
@@ -78,12 +81,20 @@ impl Theorem2Data {
             Form::Full => Some(lmi.symmetric(n)),
             Form::Reduced | Form::Eliminated => None,
         };
-        lmi.add(
-            "H1 > 0",
-            &BlockMatrix::single(H1.expr()),
-            Sense::Psd,
-            margin,
-        )?;
+        match h1_floor {
+            None => lmi.add(
+                "H1 > 0",
+                &BlockMatrix::single(H1.expr()),
+                Sense::Psd,
+                margin,
+            )?,
+            Some(f) => lmi.add(
+                "H1 >= floor",
+                &BlockMatrix::single(H1.expr() - Expr::constant(f.clone())),
+                Sense::Psd,
+                0.0,
+            )?,
+        }
         if let Some(H2) = H2 {
             lmi.add(
                 "H2 > 0",

@@ -15,17 +15,31 @@ fn faer_lapack_and_openblas_agree() {
     let (B, LB, v) = common::paper_like(3, common::v_cruise());
     let s = synthesize(B.as_ref(), LB.as_ref(), &[v], &SynthesisOptions::default()).unwrap();
     assert!(s.verification.passed);
-    let (me, other) = if cfg!(feature = "system-openblas") { ("openblas", "faer") } else { ("faer", "openblas") };
+    let (me, other) = if cfg!(feature = "system-openblas") {
+        ("openblas", "faer")
+    } else {
+        ("faer", "openblas")
+    };
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
-    std::fs::write(dir.join(format!("backend-objective-{me}.txt")), format!("{:e}", s.objective)).unwrap();
+    std::fs::write(
+        dir.join(format!("backend-objective-{me}.txt")),
+        format!("{:e}", s.objective),
+    )
+    .unwrap();
     let theirs = dir.join(format!("backend-objective-{other}.txt"));
     match std::fs::read_to_string(&theirs) {
         Ok(t) => {
             let o: f64 = t.trim().parse().unwrap();
             let rel = (o - s.objective).abs() / o.abs();
-            println!("objective {me} = {:e}, {other} = {o:e}, relative difference {rel:e}", s.objective);
+            println!(
+                "objective {me} = {:e}, {other} = {o:e}, relative difference {rel:e}",
+                s.objective
+            );
             assert!(rel < 1e-6, "relative difference {rel:e}");
         }
-        Err(_) => println!("objective {me} = {:e}; run the other backend to compare", s.objective),
+        Err(_) => println!(
+            "objective {me} = {:e}; run the other backend to compare",
+            s.objective
+        ),
     }
 }

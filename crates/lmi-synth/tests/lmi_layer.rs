@@ -28,12 +28,18 @@ fn schur_complement_optimum_is_exact() {
         let mut lmi = LmiProblem::new();
         let t = lmi.scalar();
         let mut F = BlockMatrix::new(&[1, 1]);
-        F.set(0, 0, t.expr()).set(1, 0, Expr::constant(mat![[a]])).set(1, 1, Expr::identity(1, 1.0));
+        F.set(0, 0, t.expr())
+            .set(1, 0, Expr::constant(mat![[a]]))
+            .set(1, 1, Expr::identity(1, 1.0));
         lmi.add("schur", &F, Sense::Psd, 0.0).unwrap();
         lmi.minimize_scalar(t, 1.0);
         let s = lmi.solve(&SolverOptions::default()).unwrap();
         assert!(s.is_solved());
-        assert!((s.value(t)[(0, 0)] - a * a).abs() < 1e-6 * (1.0 + a * a), "a = {a}: {}", s.value(t)[(0, 0)]);
+        assert!(
+            (s.value(t)[(0, 0)] - a * a).abs() < 1e-6 * (1.0 + a * a),
+            "a = {a}: {}",
+            s.value(t)[(0, 0)]
+        );
     }
 }
 
@@ -44,7 +50,13 @@ fn matrix_variables_round_trip() {
     let C = mat![[2.0, 0.3, -0.1], [0.3, 1.0, 0.2], [-0.1, 0.2, 0.5]];
     let mut lmi = LmiProblem::new();
     let X = lmi.symmetric(3);
-    lmi.add("X >= C", &BlockMatrix::single(X.expr() - Expr::constant(C.clone())), Sense::Psd, 0.0).unwrap();
+    lmi.add(
+        "X >= C",
+        &BlockMatrix::single(X.expr() - Expr::constant(C.clone())),
+        Sense::Psd,
+        0.0,
+    )
+    .unwrap();
     lmi.minimize_trace(X, 1.0);
     let s = lmi.solve(&SolverOptions::default()).unwrap();
     assert!(s.is_solved());
@@ -55,7 +67,9 @@ fn matrix_variables_round_trip() {
     let mut lmi = LmiProblem::new();
     let Y = lmi.full(2, 3);
     let mut F = BlockMatrix::new(&[3, 2]);
-    F.set(0, 0, Expr::identity(3, 1.0)).set(1, 0, Y.expr()).set(1, 1, Expr::identity(2, 1.0));
+    F.set(0, 0, Expr::identity(3, 1.0))
+        .set(1, 0, Y.expr())
+        .set(1, 1, Expr::identity(2, 1.0));
     lmi.add("norm", &F, Sense::Psd, 0.0).unwrap();
     // Objective −Σ G∘Y through a scalar epigraph: t ≤ Σ G∘Y is linear, write it as a 1×1 LMI.
     let t = lmi.scalar();
@@ -69,12 +83,17 @@ fn matrix_variables_round_trip() {
             }
         }
     }
-    lmi.add("epigraph", &BlockMatrix::single(e), Sense::Psd, 0.0).unwrap();
+    lmi.add("epigraph", &BlockMatrix::single(e), Sense::Psd, 0.0)
+        .unwrap();
     lmi.minimize_scalar(t, -1.0);
     let s = lmi.solve(&SolverOptions::default()).unwrap();
     assert!(s.is_solved());
     let nuclear: f64 = G.singular_values().unwrap().iter().sum();
-    assert!((-s.objective - nuclear).abs() < 1e-6, "{} vs {nuclear}", -s.objective);
+    assert!(
+        (-s.objective - nuclear).abs() < 1e-6,
+        "{} vs {nuclear}",
+        -s.objective
+    );
 }
 
 #[test]
@@ -84,12 +103,31 @@ fn shape_errors_are_typed() {
     let mut F = BlockMatrix::new(&[3]);
     F.set(0, 0, X.expr());
     let e = lmi.add("bad", &F, Sense::Psd, 0.0).unwrap_err();
-    assert!(matches!(e, LmiError::BlockShape { rows: 2, exp_rows: 3, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            LmiError::BlockShape {
+                rows: 2,
+                exp_rows: 3,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let mut other = LmiProblem::new();
     let _ = other.symmetric(5);
     let Z = other.symmetric(2);
-    let e = lmi.add("foreign", &BlockMatrix::single(Z.expr()), Sense::Psd, 0.0).unwrap_err();
+    let e = lmi
+        .add("foreign", &BlockMatrix::single(Z.expr()), Sense::Psd, 0.0)
+        .unwrap_err();
     assert!(matches!(e, LmiError::ForeignVariable { .. }), "{e}");
-    let e = lmi.add("margin", &BlockMatrix::single(X.expr()), Sense::Psd, f64::NAN).unwrap_err();
+    let e = lmi
+        .add(
+            "margin",
+            &BlockMatrix::single(X.expr()),
+            Sense::Psd,
+            f64::NAN,
+        )
+        .unwrap_err();
     assert!(matches!(e, LmiError::BadMargin { .. }), "{e}");
 }

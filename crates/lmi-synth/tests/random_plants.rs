@@ -6,10 +6,18 @@ use proptest::prelude::*;
 
 /// A random plant with n inputs and 2n states, matched disturbance (B = B_u) and
 /// Bρ = B_u·diag(ρ): generically controllable, hence stabilizable.
-fn plant(n: usize, a: &[f64], b: &[f64], rho: &[f64], l: &[f64]) -> (Mat<f64>, Mat<f64>, PlantVertex) {
+fn plant(
+    n: usize,
+    a: &[f64],
+    b: &[f64],
+    rho: &[f64],
+    l: &[f64],
+) -> (Mat<f64>, Mat<f64>, PlantVertex) {
     let nx = 2 * n;
     let A = Mat::from_fn(nx, nx, |i, j| a[i * nx + j]);
-    let Bu = Mat::from_fn(nx, n, |i, j| b[i * n + j] + if i == n + j { 2.0 } else { 0.0 });
+    let Bu = Mat::from_fn(nx, n, |i, j| {
+        b[i * n + j] + if i == n + j { 2.0 } else { 0.0 }
+    });
     let B_rho = Mat::from_fn(nx, n, |i, j| Bu[(i, j)] * rho[j]);
     let LB = Mat::from_fn(n, n, |i, j| if i == j { l[i] } else { 0.0 });
     (Bu, LB, PlantVertex { A, B_rho })
@@ -72,10 +80,18 @@ fn unstabilizable() -> (Mat<f64>, Mat<f64>, PlantVertex) {
 fn unstabilizable_plant_is_infeasible_not_solved() {
     let (B, LB, v) = unstabilizable();
     for objective in [Objective::default(), Objective::Feasibility { lambda: 1.0 }] {
-        let o = SynthesisOptions { objective: objective.clone(), lambda: Some(1.0), ..Default::default() };
+        let o = SynthesisOptions {
+            objective: objective.clone(),
+            lambda: Some(1.0),
+            ..Default::default()
+        };
         match synthesize(B.as_ref(), LB.as_ref(), std::slice::from_ref(&v), &o) {
             Err(SynthError::Infeasible { report }) => {
-                assert!(report.status.contains("Infeasible"), "{objective:?}: {}", report.status)
+                assert!(
+                    report.status.contains("Infeasible"),
+                    "{objective:?}: {}",
+                    report.status
+                )
             }
             other => panic!("{objective:?}: expected Infeasible, got {other:?}"),
         }
@@ -87,18 +103,39 @@ fn bad_input_is_a_typed_error() {
     let (B, LB, v) = unstabilizable();
     let o = SynthesisOptions::default();
     let e = synthesize(B.as_ref(), LB.as_ref(), &[], &o).unwrap_err();
-    assert!(matches!(e, SynthError::InvalidInput { ref field, .. } if field == "vertices"), "{e}");
+    assert!(
+        matches!(e, SynthError::InvalidInput { ref field, .. } if field == "vertices"),
+        "{e}"
+    );
     let short = Mat::<f64>::zeros(3, 2);
     let e = synthesize(short.as_ref(), LB.as_ref(), std::slice::from_ref(&v), &o).unwrap_err();
-    assert!(matches!(e, SynthError::InvalidInput { ref field, .. } if field == "B"), "{e}");
+    assert!(
+        matches!(e, SynthError::InvalidInput { ref field, .. } if field == "B"),
+        "{e}"
+    );
     let mut nan = v.clone();
     nan.A[(1, 1)] = f64::NAN;
     let e = synthesize(B.as_ref(), LB.as_ref(), &[nan], &o).unwrap_err();
-    assert!(matches!(e, SynthError::InvalidInput { ref field, .. } if field == "vertices[0].A"), "{e}");
-    let o = SynthesisOptions { margin: -1.0, ..Default::default() };
+    assert!(
+        matches!(e, SynthError::InvalidInput { ref field, .. } if field == "vertices[0].A"),
+        "{e}"
+    );
+    let o = SynthesisOptions {
+        margin: -1.0,
+        ..Default::default()
+    };
     let e = synthesize(B.as_ref(), LB.as_ref(), std::slice::from_ref(&v), &o).unwrap_err();
-    assert!(matches!(e, SynthError::InvalidInput { ref field, .. } if field == "margin"), "{e}");
-    let o = SynthesisOptions { objective: Objective::Feasibility { lambda: 0.0 }, ..Default::default() };
+    assert!(
+        matches!(e, SynthError::InvalidInput { ref field, .. } if field == "margin"),
+        "{e}"
+    );
+    let o = SynthesisOptions {
+        objective: Objective::Feasibility { lambda: 0.0 },
+        ..Default::default()
+    };
     let e = synthesize(B.as_ref(), LB.as_ref(), std::slice::from_ref(&v), &o).unwrap_err();
-    assert!(matches!(e, SynthError::InvalidInput { ref field, .. } if field == "lambda"), "{e}");
+    assert!(
+        matches!(e, SynthError::InvalidInput { ref field, .. } if field == "lambda"),
+        "{e}"
+    );
 }

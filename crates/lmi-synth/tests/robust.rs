@@ -9,17 +9,34 @@ fn one_certificate_for_every_vertex_n2() {
     let m = [9.58e4, 9.56e4];
     let model = common::model(&m, &[1.0, 1.0]);
     let Bu = model.error_model(10.0).B.clone();
-    let vertices = robust_vertices(Bu.as_ref(), &[0.6, 0.8], [10.0, 22.0], |v| model.error_model(v).A.clone(), 64).unwrap();
+    let vertices = robust_vertices(
+        Bu.as_ref(),
+        &[0.6, 0.8],
+        [10.0, 22.0],
+        |v| model.error_model(v).A.clone(),
+        64,
+    )
+    .unwrap();
     assert_eq!(vertices.len(), 8);
     let LB = Mat::from_fn(2, 2, |i, j| if i == j { 3e4 / m[i] } else { 0.0 });
-    let s = synthesize(Bu.as_ref(), LB.as_ref(), &vertices, &SynthesisOptions::default()).unwrap();
+    let s = synthesize(
+        Bu.as_ref(),
+        LB.as_ref(),
+        &vertices,
+        &SynthesisOptions::default(),
+    )
+    .unwrap();
     assert_eq!(s.n_vertices, 8);
     assert_eq!(s.form, Form::Reduced);
     assert!(s.verification.passed);
     assert_eq!(s.verification.gain.max_real_eig.len(), 8);
     for (i, v) in vertices.iter().enumerate() {
         let g = verify(std::slice::from_ref(v), s.K.to_faer().as_ref()).unwrap();
-        assert!(g.closed_loop_max_real_eig < -1.0, "vertex {i}: {}", g.closed_loop_max_real_eig);
+        assert!(
+            g.closed_loop_max_real_eig < -1.0,
+            "vertex {i}: {}",
+            g.closed_loop_max_real_eig
+        );
     }
     // A vertex inside the box is covered too (convexity of the certificate in (A, Bρ)).
     let mid = PlantVertex {
@@ -33,12 +50,26 @@ fn one_certificate_for_every_vertex_n2() {
 #[test]
 fn too_many_vertices_is_a_clear_error() {
     let Bu = Mat::<f64>::zeros(20, 10);
-    let e = robust_vertices(Bu.as_ref(), &[0.5; 10], [1.0, 2.0], |_| Mat::zeros(20, 20), 256).unwrap_err();
+    let e = robust_vertices(
+        Bu.as_ref(),
+        &[0.5; 10],
+        [1.0, 2.0],
+        |_| Mat::zeros(20, 20),
+        256,
+    )
+    .unwrap_err();
     match e {
         SynthError::TooManyVertices { count, limit } => assert_eq!((count, limit), (2048, 256)),
         other => panic!("{other}"),
     }
     // Fixed coordinates contribute one value each.
-    let v = robust_vertices(Bu.as_ref(), &[1.0; 10], [1.0, 1.0], |_| Mat::zeros(20, 20), 1).unwrap();
+    let v = robust_vertices(
+        Bu.as_ref(),
+        &[1.0; 10],
+        [1.0, 1.0],
+        |_| Mat::zeros(20, 20),
+        1,
+    )
+    .unwrap();
     assert_eq!(v.len(), 1);
 }
