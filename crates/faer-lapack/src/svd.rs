@@ -10,7 +10,8 @@ use faer::linalg::svd::{self, ComputeSvdVectors};
 use faer::{ColMut, MatMut, Par};
 
 use crate::util::{
-    char_arg, guarded, int_arg, mat_mut, mat_ref, set_info, with_work, work_words, write_lwork,
+    char_arg, guarded, has_non_finite, int_arg, mat_mut, mat_ref, set_info, with_work, work_words,
+    write_lwork,
 };
 
 /// Which singular vectors a job flag asks for.
@@ -59,7 +60,9 @@ impl Job {
 /// descending order, `U` is `m x m` ('A') or `m x min(m,n)` ('S'), `VT` is
 /// `n x n` ('A') or `min(m,n) x n` ('S'). `A` is only read (LAPACK destroys
 /// it), `iwork` is not used. `lwork = -1` is a workspace query; see
-/// `dsyevr_` for how `work` is used. `info > 0`: no convergence.
+/// `dsyevr_` for how `work` is used. `info > 0`: no convergence. Non-finite
+/// input gives NaN factors with `info = 0` (a deliberate deviation, see
+/// `dsyevr_`).
 ///
 /// # Safety
 /// As for LAPACK: scalars readable, arrays valid for the sizes their
@@ -251,6 +254,18 @@ unsafe fn run(
     unsafe {
         let a = mat_ref(a, m, n, lda as usize);
         let mut scol = ColMut::from_raw_parts_mut(s, mn, 1);
+        // Non-finite input: NaN output and `info = 0` at once, for the same
+        // reason as in `dsyevr_` (Clarabel `expect`s `info = 0` here).
+        if has_non_finite(a, false) {
+            scol.fill(f64::NAN);
+            if ju != Job::None {
+                mat_mut(u, m, ju.count(m, mn), ldu as usize).fill(f64::NAN);
+            }
+            if jv != Job::None {
+                mat_mut(vt, jv.count(n, mn), n, ldvt as usize).fill(f64::NAN);
+            }
+            return 0;
+        }
         let umat: Option<MatMut<'_, f64>> = match ju {
             Job::None => None,
             _ => Some(mat_mut(u, m, ju.count(m, mn), ldu as usize)),

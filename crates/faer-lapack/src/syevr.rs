@@ -7,7 +7,8 @@ use faer::{ColMut, MatMut, Par};
 
 use crate::blas3::uplo_flag;
 use crate::util::{
-    char_arg, guarded, int_arg, mat_mut, mat_ref, set_info, with_work, work_words, write_lwork,
+    char_arg, guarded, has_non_finite, int_arg, mat_mut, mat_ref, set_info, with_work, work_words,
+    write_lwork,
 };
 
 /// All eigenvalues, and optionally the eigenvectors, of a symmetric matrix
@@ -29,7 +30,11 @@ use crate::util::{
 /// size that lets faer run entirely inside `work`, `iwork[0]` LAPACK's
 /// `10 n`. A `work` smaller than that but at least LAPACK's minimum `26 n` is
 /// accepted, and faer's scratch is then allocated on the heap.
-/// `info > 0` means faer's iteration did not converge.
+/// `info > 0` means faer's iteration did not converge. NaN or infinite
+/// entries in the referenced triangle give NaN in `W` (and `Z`) with
+/// `info = 0`, a deliberate deviation: reference LAPACK may return
+/// `info > 0` there, and Clarabel panics on a nonzero `info` from this
+/// routine while it handles NaN iterates itself.
 ///
 /// # Safety
 /// As for LAPACK: scalars readable, arrays valid for the sizes their
@@ -113,6 +118,18 @@ pub unsafe extern "C" fn dsyevr_(
         let a = mat_ref(a, nu, nu, lda as usize);
         let a_lower = if upper { a.transpose() } else { a };
         let mut wcol = ColMut::from_raw_parts_mut(w, nu, 1);
+        // NaN or infinite input would run faer's iteration to its limit
+        // (seconds at n = 130) and end in `info > 0`, which Clarabel
+        // `expect`s away with a panic. Answer NaN at once instead and let
+        // Clarabel's own NaN checks see it: an O(n²) scan, under 1% of the
+        // decomposition.
+        if has_non_finite(a_lower, true) {
+            wcol.fill(f64::NAN);
+            if wantz {
+                mat_mut(z, nu, nu, ldz as usize).fill(f64::NAN);
+            }
+            return 0;
+        }
         let zmat = if wantz {
             Some(mat_mut(z, nu, nu, ldz as usize))
         } else {

@@ -153,3 +153,12 @@ pub(crate) unsafe fn set_info(info: *mut i32, out: Option<i32>) {
         unsafe { *info = out.unwrap_or(INFO_INTERNAL_ERROR) };
     }
 }
+
+/// Whether any entry of `a` (its lower triangle only, if `lower_only`) is
+/// NaN or infinite.
+pub(crate) fn has_non_finite(a: MatRef<'_, f64>, lower_only: bool) -> bool {
+    (0..a.ncols()).any(|j| {
+        let start = if lower_only { j } else { 0 };
+        (start..a.nrows()).any(|i| !a[(i, j)].is_finite())
+    })
+}
