@@ -38,7 +38,11 @@ fn chain(n: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
             }
         }
     });
-    let B = Mat::from_fn(2 * n, n, |i, j| if i == j + n { 1.0 / mass(j) } else { 0.0 });
+    let B = Mat::from_fn(
+        2 * n,
+        n,
+        |i, j| if i == j + n { 1.0 / mass(j) } else { 0.0 },
+    );
     let L = Mat::from_fn(n, 2 * n, |i, j| if j == i + n { 3e4 } else { 0.0 });
     (A, B, L)
 }
@@ -46,8 +50,15 @@ fn chain(n: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
 fn strategies() -> [Strategy; 3] {
     [
         Strategy::Tdobc,
-        Strategy::IdobcOracle { c: 2e4, delta: 50.0 },
-        Strategy::IdobcCausal { c: 2e4, delta: 50.0, ell: 20.0 },
+        Strategy::IdobcOracle {
+            c: 2e4,
+            delta: 50.0,
+        },
+        Strategy::IdobcCausal {
+            c: 2e4,
+            delta: 50.0,
+            ell: 20.0,
+        },
     ]
 }
 
@@ -66,7 +77,13 @@ fn bench(c: &mut Criterion) {
             let mut dh = vec![0.0; n];
             g.bench_function(BenchmarkId::new("derivative", s.name()), |b| {
                 b.iter(|| {
-                    obs.derivative(black_box(&z), black_box(&X), black_box(&w), Some(black_box(&e)), &mut dz);
+                    obs.derivative(
+                        black_box(&z),
+                        black_box(&X),
+                        black_box(&w),
+                        Some(black_box(&e)),
+                        &mut dz,
+                    );
                     black_box(&dz);
                 })
             });
@@ -79,7 +96,12 @@ fn bench(c: &mut Criterion) {
             let mut disc = DiscreteObserver::new(obs, &X);
             g.bench_function(BenchmarkId::new("discrete_step", s.name()), |b| {
                 b.iter(|| {
-                    let d = disc.step(black_box(1e-3), black_box(&X), black_box(&w), Some(black_box(&e)));
+                    let d = disc.step(
+                        black_box(1e-3),
+                        black_box(&X),
+                        black_box(&w),
+                        Some(black_box(&e)),
+                    );
                     black_box(d[0]);
                 })
             });
