@@ -7,9 +7,8 @@
 
 use crate::error::CliError;
 use crate::progress::Bar;
-use rayon::prelude::*;
-use sim_runner::sweep::{self, RunKey, RunRecordBody, ScenarioId, Shard, SweepConfig};
-use sim_runner::{Prepared, RunSpec, Scenario, StrategyKind, prepare};
+use sim_runner::sweep::{self, Shard, SweepConfig};
+use sim_runner::{Prepared, Scenario, StrategyKind, prepare};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -88,16 +87,11 @@ pub fn config(
         Some(t) => t,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
-    let canonical =
-        serde_json::to_string(scenario).map_err(|e| CliError::Failure(format!("scenario: {e}")))?;
     let config = SweepConfig {
-        scenario: ScenarioId {
-            name: scenario.name.clone(),
-            hash: sweep::fnv1a64_hex(canonical.as_bytes()),
-        },
+        scenario: sweep::scenario_id(scenario),
         seeds: args.seeds,
         rho,
-        strategies: strategies.iter().map(|k| k.as_str().to_string()).collect(),
+        strategies: sweep::strategy_names(&strategies),
         shard,
         threads,
         out: args.out.clone(),
@@ -105,33 +99,21 @@ pub fn config(
     Ok((config, strategies))
 }
 
-/// One `Prepared` per fault vector (K re-synthesized for each when the controller knows the
-/// faults), computed in parallel on a local pool; the order is the vectors' order.
+/// One `Prepared` per fault vector (K re-synthesized for each when the controller knows the faults).
 fn prepare_all(scenario: &Scenario, config: &SweepConfig) -> Result<Vec<Prepared>, CliError> {
     let base = prepare(scenario)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.threads)
-        .build()
-        .map_err(|e| CliError::Failure(format!("thread pool: {e}")))?;
-    pool.install(|| {
-        config
-            .rho
-            .par_iter()
-            .enumerate()
-            .map(|(k, rho)| {
-                if *rho == scenario.rho() {
-                    return Ok(base.clone());
-                }
-                base.with_rho(rho).map_err(|e| {
-                    let inner = CliError::from(e);
-                    let msg = format!("fault vector {} {:?}: {}", k + 1, rho, inner.message());
-                    match inner {
-                        CliError::Input(_) => CliError::Input(msg),
-                        CliError::Failure(_) => CliError::Failure(msg),
-                    }
-                })
-            })
-            .collect()
+    sweep::prepare_fault_vectors(&base, &config.rho, config.threads)?.map_err(|(k, e)| {
+        let inner = CliError::from(*e);
+        let msg = format!(
+            "fault vector {} {:?}: {}",
+            k + 1,
+            config.rho[k],
+            inner.message()
+        );
+        match inner {
+            CliError::Input(_) => CliError::Input(msg),
+            CliError::Failure(_) => CliError::Failure(msg),
+        }
     })
 }
 
@@ -151,18 +133,7 @@ pub fn main(args: SweepArgs) -> Result<(), CliError> {
         config.total_runs()?,
         config.threads
     );
-    let run = |key: &RunKey| {
-        let spec = RunSpec {
-            strategy: strategies[key.strategy_index],
-            seed: Some(key.seed),
-            rho: None,
-        };
-        let outcome = prepared[key.rho_index].run(&spec, None);
-        RunRecordBody {
-            metrics: serde_json::to_value(&outcome.metrics).unwrap_or(serde_json::Value::Null),
-            diverged_at_s: outcome.diverged_at_s,
-        }
-    };
+    let run = sweep::simulate(&prepared, &strategies);
     let t1 = Instant::now();
     let bar = Bar::new();
     let out = sweep::run_sweep(&config, run, &bar)?;

@@ -25,6 +25,7 @@ mod plan;
 mod record;
 mod run;
 mod summary;
+mod wiring;
 
 pub use args::{MAX_GRID_VECTORS, Shard, parse_rho_list, rho_axis, rho_grid};
 pub use error::SweepError;
@@ -36,3 +37,4 @@ pub use plan::{RunKey, ScenarioId, SweepConfig, fnv1a64_hex};
 pub use record::{RunRecord, RunRecordBody};
 pub use run::{NoProgress, SweepOutcome, SweepProgress, preflight, run_sweep};
 pub use summary::{SUMMARY_FORMAT, flatten_numeric, nearest_rank, summarize};
+pub use wiring::{FaultVectorError, prepare_fault_vectors, scenario_id, simulate, strategy_names};

@@ -1,0 +1,62 @@
+//! A sweep of 200 seeds × 3 strategies on the paper case (`scenarios/paper.json`, 150 s at
+//! dt = 1 ms, RK4), 1 thread versus 2 threads, through the real [`run_sweep`] (journal and
+//! summary included). Target (issue 5): 2 threads at least 1.8× faster than 1.
+//!
+//! Each iteration is a whole sweep (about 600 runs) into a fresh temporary directory, so the
+//! group uses flat sampling with the minimum of 10 samples of one sweep each.
+
+use criterion::{BenchmarkId, Criterion, SamplingMode, criterion_group, criterion_main};
+use sim_runner::sweep::{self, NoProgress, Shard, SweepConfig, run_sweep};
+use sim_runner::{Scenario, StrategyKind, prepare};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+fn bench_sweep(c: &mut Criterion) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/paper.json");
+    let scenario = Scenario::load(&path).expect("scenarios/paper.json");
+    let prepared = vec![prepare(&scenario).expect("the paper case prepares")];
+    let strategies = StrategyKind::ALL.to_vec();
+    let run = sweep::simulate(&prepared, &strategies);
+    let mut group = c.benchmark_group("sweep_paper_200x3");
+    group.sampling_mode(SamplingMode::Flat);
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_millis(1));
+    group.measurement_time(Duration::from_secs(1));
+    let mut counter = 0u64;
+    for threads in [1usize, 2] {
+        group.bench_with_input(
+            BenchmarkId::new("threads", threads),
+            &threads,
+            |b, &threads| {
+                b.iter_custom(|iters| {
+                    let mut total = Duration::ZERO;
+                    for _ in 0..iters {
+                        counter += 1;
+                        let out = std::env::temp_dir()
+                            .join(format!("urt-bench-sweep-{}-{counter}", std::process::id()));
+                        let _ = std::fs::remove_dir_all(&out);
+                        let config = SweepConfig {
+                            scenario: sweep::scenario_id(&scenario),
+                            seeds: 200,
+                            rho: vec![scenario.rho()],
+                            strategies: sweep::strategy_names(&strategies),
+                            shard: Shard::WHOLE,
+                            threads,
+                            out: out.clone(),
+                        };
+                        let t0 = Instant::now();
+                        let outcome = run_sweep(&config, &run, &NoProgress).expect("sweep");
+                        total += t0.elapsed();
+                        assert_eq!(outcome.ran, 600);
+                        let _ = std::fs::remove_dir_all(&out);
+                    }
+                    total
+                })
+            },
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_sweep);
+criterion_main!(benches);
