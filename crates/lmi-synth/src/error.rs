@@ -19,7 +19,7 @@ pub struct SolverReport {
     pub objective: f64,
     /// Dual objective.
     pub objective_dual: f64,
-    /// Solve time [s].
+    /// Solve time (s).
     pub solve_time_s: f64,
 }
 

@@ -28,7 +28,7 @@ pub enum Objective {
     /// subject to [[H1, H3ᵀ], [H3, γI]] ⪰ 0, i.e. K·H1·Kᵀ ⪯ γI, so ‖K‖₂ ≤ √(γ/h1_min).
     /// λ is `SynthesisOptions::lambda` (default [`DEFAULT_LAMBDA`]).
     MinGain {
-        /// α ≥ 0 [1/s]: Re eig(A + BρK) < −α at every vertex.
+        /// α ≥ 0 (1/s): Re eig(A + BρK) < −α at every vertex.
         decay_rate: f64,
         /// h1_min > 0, in the caller's (unscaled) coordinates.
         h1_min: f64,
@@ -114,9 +114,9 @@ pub struct Synthesis {
     pub gain_bound: Option<f64>,
     /// Clarabel iterations.
     pub iterations: u32,
-    /// Clarabel's solve time [s].
+    /// Clarabel's solve time (s).
     pub solve_time_s: f64,
-    /// Wall time of the whole call (forming, solving, verifying) [s].
+    /// Wall time of the whole call (forming, solving, verifying) (s).
     pub wall_time_s: f64,
     /// Eigenvalues (re, im) of A + BρK at the first vertex.
     pub closed_loop_eigs: Vec<[f64; 2]>,

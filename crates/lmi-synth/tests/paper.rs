@@ -69,3 +69,17 @@ fn paper_case_feasibility_form_full_and_reduced() {
         }
     }
 }
+
+/// Determinism: the same problem gives a bit-identical K on 1 and 2 threads.
+#[test]
+fn same_answer_on_one_and_two_threads() {
+    let (B, LB, v) = common::paper_like(6, common::v_cruise());
+    let mut answers = Vec::new();
+    for threads in [1, 2] {
+        let mut o = SynthesisOptions::default();
+        o.solver.threads = threads;
+        let s = synthesize(B.as_ref(), LB.as_ref(), std::slice::from_ref(&v), &o).unwrap();
+        answers.push((s.K, s.iterations, s.objective.to_bits()));
+    }
+    assert_eq!(answers[0], answers[1]);
+}

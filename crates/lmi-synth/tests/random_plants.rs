@@ -36,28 +36,84 @@ fn case() -> impl Strategy<Value = (usize, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 24, failure_persistence: None, ..ProptestConfig::default() })]
 
+    /// Generic plants: the paper's form (feasibility) must succeed for every stabilizable
+    /// plant with a matched disturbance (the eliminated LMI does not depend on λ then).
     #[test]
     fn random_plants_synthesize_and_verify((n, a, b, rho, l) in case()) {
         let (B, LB, v) = plant(n, &a, &b, &rho, &l);
-        for objective in [Objective::default(), Objective::Feasibility { lambda: 1.0 }] {
-            let o = SynthesisOptions { objective: objective.clone(), lambda: Some(1.0), ..Default::default() };
+        for form in [FormChoice::Auto, FormChoice::Reduced] {
+            let o = SynthesisOptions { objective: Objective::Feasibility { lambda: 1.0 }, form, ..Default::default() };
             let s = synthesize(B.as_ref(), LB.as_ref(), std::slice::from_ref(&v), &o)
-                .unwrap_or_else(|e| panic!("{objective:?}: {e}"));
+                .unwrap_or_else(|e| panic!("{form:?}: {e}"));
             prop_assert!(s.verification.passed);
             prop_assert!(s.verification.omega_max_eig < 0.0);
             prop_assert!(s.closed_loop_max_real_eig < 0.0);
-            if let Objective::MinGain { decay_rate, .. } = objective {
-                prop_assert!(s.closed_loop_max_real_eig < -decay_rate);
-                // K·H1·Kᵀ ⪯ γI and H1 ⪰ h1_min·I bound the gain.
-                let k = s.K.to_faer();
-                let smax = k.singular_values().unwrap()[0];
-                prop_assert!(smax <= s.gain_bound.unwrap() * (1.0 + 1e-6));
-            }
             let g = verify(std::slice::from_ref(&v), s.K.to_faer().as_ref()).unwrap();
             prop_assert!(g.stable);
         }
+    }
+}
+
+/// Train-like plants (spec 3 with random masses, stiffness, damping, faults, speed).
+fn train_like(
+    m: &[f64],
+    kappa: f64,
+    b: f64,
+    rho: &[f64],
+    lb: f64,
+) -> (Mat<f64>, Mat<f64>, PlantVertex) {
+    let n = m.len();
+    let mut A = Mat::<f64>::zeros(2 * n, 2 * n);
+    let mut B = Mat::<f64>::zeros(2 * n, n);
+    for i in 0..n {
+        A[(i, n + i)] = 1.0;
+        let k = kappa / m[i];
+        if i > 0 {
+            A[(n + i, i - 1)] = k;
+            A[(n + i, i)] -= k;
+        }
+        if i + 1 < n {
+            A[(n + i, i + 1)] = k;
+            A[(n + i, i)] -= k;
+        }
+        A[(n + i, n + i)] = -b;
+        B[(n + i, i)] = 1.0 / m[i];
+    }
+    let B_rho = Mat::from_fn(2 * n, n, |i, j| B[(i, j)] * rho[j]);
+    let LB = Mat::from_fn(n, n, |i, j| if i == j { lb / m[i] } else { 0.0 });
+    (B, LB, PlantVertex { A, B_rho })
+}
+
+fn train_case() -> impl Strategy<Value = (Vec<f64>, f64, f64, Vec<f64>, f64)> {
+    (1usize..=4).prop_flat_map(|n| {
+        (
+            prop::collection::vec(5e4f64..2e5, n),
+            2e4f64..2e5,
+            0.01f64..0.2,
+            prop::collection::vec(0.5f64..1.0, n),
+            1e4f64..1e5,
+        )
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Train-like plants: the default objective (decay rate 1, minimum gain) succeeds,
+    /// certifies the decay rate and bounds ‖K‖₂.
+    #[test]
+    fn random_train_plants_min_gain((m, kappa, b, rho, lb) in train_case()) {
+        let (B, LB, v) = train_like(&m, kappa, b, &rho, lb);
+        let s = synthesize(B.as_ref(), LB.as_ref(), std::slice::from_ref(&v), &SynthesisOptions::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+        prop_assert!(s.verification.passed);
+        prop_assert!(s.closed_loop_max_real_eig < -1.0);
+        let k = s.K.to_faer();
+        let smax = k.singular_values().unwrap()[0];
+        prop_assert!(smax <= s.gain_bound.unwrap() * (1.0 + 1e-6));
+        prop_assert!(s.K.max_abs() < 1e7);
     }
 }
 

@@ -88,7 +88,7 @@ pub struct LmiSolution {
     pub objective_dual: f64,
     /// Interior-point iterations.
     pub iterations: u32,
-    /// Clarabel's solve time [s] (setup and solve).
+    /// Clarabel's solve time (s) (setup and solve).
     pub solve_time_s: f64,
     /// Primal residual.
     pub r_prim: f64,

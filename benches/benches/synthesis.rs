@@ -1,0 +1,80 @@
+//! Theorem 2 synthesis (lmi-synth) for n = 3, 6, 12, 24: paper masses and ρ = (1, 0.8, 0.6)
+//! repeated, v* = the paper's cruise speed. See docs/synthesis.md for the figures.
+//!
+//! - `synthesis/feasibility`: the paper's form (λ = 1e-5), which `synthesize` solves as the
+//!   eliminated LMI (H3 removed by the projection lemma), n = 3 … 24.
+//! - `synthesis/min_gain`: the default objective (reduced 4n form), n = 3 … 12; n = 24 takes
+//!   about a minute per solve and is measured once in docs/synthesis.md instead.
+//!
+//! Every configuration is solved and verified once before it is timed; a status other than
+//! Solved or a failed verification aborts the bench.
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use faer::Mat;
+use lmi_synth::{Objective, PlantVertex, SynthesisOptions, synthesize};
+use std::hint::black_box;
+use train_model::{PerUnit, TrackParams, TrainModel, TrainParams};
+
+fn plant(n: usize) -> (Mat<f64>, Mat<f64>, PlantVertex) {
+    let base = [9.58e4, 9.56e4, 9.58e4];
+    let rb = [1.0, 0.8, 0.6];
+    let masses: Vec<f64> = (0..n).map(|i| base[i % 3]).collect();
+    let rho: Vec<f64> = (0..n).map(|i| rb[i % 3]).collect();
+    let train = TrainParams {
+        masses_kg: masses.clone(),
+        davis_a: PerUnit::Scalar(2.031),
+        davis_b: PerUnit::Scalar(0.0622),
+        davis_c: 0.00187,
+        coupler_stiffness: 8e4,
+        spacing_m: 46.6,
+        g: 9.8,
+    };
+    let track = TrackParams {
+        curve_length_m: 1000.0,
+        curve_angle_rad: 2.0943951,
+        slope_rad: 0.0087266,
+        tunnel_length_m: 5000.0,
+        segments: Vec::new(),
+    };
+    let model = TrainModel::new(&train, &track, &rho).expect("paper parameters are valid");
+    let (a, t, d) = (0.8f64, 150.0f64, 2265.3f64);
+    let v_cruise = (a * t - ((a * t).powi(2) - 4.0 * a * d).sqrt()) / 2.0;
+    let em = model.error_model(v_cruise);
+    let LB = Mat::from_fn(n, n, |i, j| if i == j { 3e4 / masses[i] } else { 0.0 });
+    let B_rho = em.B_rho(&rho);
+    (em.B.clone(), LB, PlantVertex { A: em.A.clone(), B_rho })
+}
+
+fn bench_group(c: &mut Criterion, name: &str, sizes: &[usize], opts: &SynthesisOptions) {
+    let mut g = c.benchmark_group(name);
+    g.sample_size(10);
+    for &n in sizes {
+        let (B, LB, v) = plant(n);
+        let vs = [v];
+        let s = synthesize(B.as_ref(), LB.as_ref(), &vs, opts)
+            .unwrap_or_else(|e| panic!("{name} n = {n}: {e}"));
+        assert_eq!(s.status, "Solved");
+        assert!(s.verification.passed);
+        eprintln!(
+            "{name} n = {n}: {:?} form, {} iterations, Clarabel {:.3} s, max|K| {:.3e}, λmax(Ω) {:.2e}",
+            s.form,
+            s.iterations,
+            s.solve_time_s,
+            s.K.max_abs(),
+            s.verification.omega_max_eig
+        );
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| synthesize(black_box(B.as_ref()), LB.as_ref(), &vs, opts).unwrap())
+        });
+    }
+    g.finish();
+}
+
+fn synthesis(c: &mut Criterion) {
+    let feas = SynthesisOptions { objective: Objective::Feasibility { lambda: 1e-5 }, ..Default::default() };
+    bench_group(c, "synthesis/feasibility", &[3, 6, 12, 24], &feas);
+    bench_group(c, "synthesis/min_gain", &[3, 6, 12], &SynthesisOptions::default());
+}
+
+criterion_group!(benches, synthesis);
+criterion_main!(benches);
