@@ -42,6 +42,9 @@ fn main() {
     if mode.contains("verbose") {
         o.solver.verbose = true;
     }
+    if let Ok(m) = std::env::var("LMI_MARGIN") {
+        o.margin = m.parse().unwrap();
+    }
     let t = std::time::Instant::now();
     match synthesize(B.as_ref(), LB.as_ref(), &[v], &o) {
         Ok(s) => {
