@@ -45,7 +45,7 @@ impl DiscreteObserver {
         s
     }
 
-    /// Re-initializes the state from `X0` as at construction (`P = −L X0`, `X̂ = X0`, `d̂ = 0`).
+    /// Re-initializes the state from `X0` as at construction (`P = −L X0`, `ζ = B⁺X0`, `d̂ = 0`).
     ///
     /// # Panics
     /// If `X0.len() != nx`.
@@ -110,7 +110,7 @@ impl DiscreteObserver {
         &self.d_hat
     }
 
-    /// The observer state `z = [P, X̂]`.
+    /// The observer state `z = [P, ζ]` (`ζ = B⁺X̂` for the causal strategy only).
     pub fn state(&self) -> &[f64] {
         &self.z
     }

@@ -11,8 +11,14 @@ use faer::{Mat, MatRef};
 /// Ṗ = −LB·P − LB·L·X − L·(A X + B w_m) − c·sat(ê/δ)
 /// ```
 ///
-/// With the causal strategy a predictor `X̂̇ = A X + B(w_m + d̂) + ℓ(X − X̂)` runs beside `P`.
-/// The observer state is `z = [P, X̂]` (`X̂` only for [`Strategy::IdobcCausal`]).
+/// With the causal strategy the predictor `X̂̇ = A X + B(w_m + d̂) + ℓ(X − X̂)` runs beside
+/// `P`, reduced to `ζ = B⁺X̂ ∈ ℝ^m` (exact, because `ê = −ℓ(B⁺X − ζ)` needs nothing else):
+///
+/// ```text
+/// ζ̇ = B⁺A·X + (w_m + d̂) + ℓ(B⁺X − ζ),   ζ(0) = B⁺X(0)
+/// ```
+///
+/// The observer state is `z = [P, ζ]` (`ζ` only for [`Strategy::IdobcCausal`]).
 ///
 /// Immutable after construction; holds the structured products in row-sparse form, so
 /// [`derivative`](Self::derivative) and [`d_hat`](Self::d_hat) cost one multiply-add per
@@ -26,17 +32,22 @@ pub struct Observer {
     c: f64,
     inv_delta: f64,
     ell: f64,
+    /// `ℓ/δ`: `ê/δ = −(ℓ/δ)(B⁺X − ζ)`.
+    ell_inv_delta: f64,
     LB_dense: Mat<f64>,
     L: Structured,
-    /// `−L·B`.
-    neg_LB: Structured,
+    /// Diagonal of `−L·B`, held densely so that the first pass over `Ṗ` writes it instead of
+    /// zero-filling and accumulating (the fill was a `memset` call on a tiny slice).
+    neg_LB_diag: Vec<f64>,
+    /// `−L·B` without its diagonal (empty when `L·B` is diagonal, as for the train).
+    neg_LB_off: Structured,
     /// `−(LB·L + L·A)`: `Ṗ = −LB(P + w_m) − (LB·L + L·A) X − c·sat(ê/δ)` is eq. 13 regrouped.
     neg_G: Structured,
-    /// `A + B·L`: `X̂̇ = (A + BL) X + B(P + w_m) + ℓ(X − X̂)` is the predictor with `d̂ = P + L X`.
-    F: Structured,
-    B: Structured,
-    /// `−ℓ·B⁺`, so that `ê = (−ℓB⁺)(X − X̂)`.
-    neg_ell_Bplus: Structured,
+    /// `B⁺A + L`: `ζ̇ = (B⁺A + L) X + (P + w_m) + ℓ(B⁺X − ζ)` is the reduced predictor with
+    /// `d̂ = P + L X`.
+    H: Structured,
+    /// `B⁺ = (BᵀB)⁻¹Bᵀ`.
+    Bplus: Structured,
 }
 
 #[inline(always)]
@@ -85,15 +96,14 @@ impl Observer {
         validate::hurwitz(LB.as_ref())?;
         let neg_G = -(&LB * L + L * A);
         let empty = || Structured::from_dense(Mat::<f64>::zeros(0, 0).as_ref());
-        let (F, Bs, neg_ell_Bplus) = if let Strategy::IdobcCausal { .. } = strategy {
+        let (H, Bplus) = if let Strategy::IdobcCausal { .. } = strategy {
             let Bplus = validate::left_inverse(B)?;
             (
-                Structured::from_dense((A + B * L).as_ref()),
-                Structured::from_dense(B),
-                Structured::from_dense((Bplus * (-ell)).as_ref()),
+                Structured::from_dense((&Bplus * A + L).as_ref()),
+                Structured::from_dense(Bplus.as_ref()),
             )
         } else {
-            (empty(), empty(), empty())
+            (empty(), empty())
         };
         Ok(Self {
             nx,
@@ -102,12 +112,15 @@ impl Observer {
             c,
             inv_delta,
             ell,
+            ell_inv_delta: ell * inv_delta,
             L: Structured::from_dense(L),
-            neg_LB: Structured::from_dense((-&LB).as_ref()),
+            neg_LB_diag: (0..m).map(|i| -LB[(i, i)]).collect(),
+            neg_LB_off: Structured::from_dense(
+                Mat::from_fn(m, m, |i, j| if i == j { 0.0 } else { -LB[(i, j)] }).as_ref(),
+            ),
             neg_G: Structured::from_dense(neg_G.as_ref()),
-            F,
-            B: Bs,
-            neg_ell_Bplus,
+            H,
+            Bplus,
             LB_dense: LB,
         })
     }
@@ -122,10 +135,11 @@ impl Observer {
         self.m
     }
 
-    /// Length of the observer state `z`: `m` for `P`, plus `nx` for the causal predictor `X̂`.
+    /// Length of the observer state `z`: `m` for `P`, plus `m` for the causal predictor's
+    /// `ζ = B⁺X̂`.
     pub fn state_len(&self) -> usize {
         match self.strategy {
-            Strategy::IdobcCausal { .. } => self.m + self.nx,
+            Strategy::IdobcCausal { .. } => 2 * self.m,
             _ => self.m,
         }
     }
@@ -143,34 +157,29 @@ impl Observer {
     /// Number of stored matrix values the hot path multiplies per
     /// [`derivative`](Self::derivative) and [`d_hat`](Self::d_hat) (a cost indicator).
     pub fn stored_values(&self) -> usize {
-        [
-            &self.L,
-            &self.neg_LB,
-            &self.neg_G,
-            &self.F,
-            &self.B,
-            &self.neg_ell_Bplus,
-        ]
-        .iter()
-        .map(|s| s.stored())
-        .sum()
+        [&self.L, &self.neg_LB_off, &self.neg_G, &self.H, &self.Bplus]
+            .iter()
+            .map(|s| s.stored())
+            .sum::<usize>()
+            + self.neg_LB_diag.len()
     }
 
     /// Initial observer state from spec section 5: `P(0) = −L X(0)` (so `d̂(0) = 0`) and
-    /// `X̂(0) = X(0)`.
+    /// `X̂(0) = X(0)`, i.e. `ζ(0) = B⁺X(0)`.
     ///
     /// # Panics
     /// If `X0.len() != nx` or `z.len() != state_len()`.
     pub fn init(&self, X0: &[f64], z: &mut [f64]) {
         assert_eq!(X0.len(), self.nx, "X0 must have length nx");
         assert_eq!(z.len(), self.state_len(), "z must have length state_len()");
-        let (P, Xh) = z.split_at_mut(self.m);
+        let (P, zeta) = z.split_at_mut(self.m);
         P.fill(0.0);
         self.L.add_mul(P, X0);
         for p in P.iter_mut() {
             *p = -*p;
         }
-        Xh.copy_from_slice(&X0[..Xh.len()]);
+        zeta.fill(0.0);
+        self.Bplus.add_mul(zeta, X0);
     }
 
     /// The estimate `d̂ = P + L X` for observer state `z` and plant state `X`.
@@ -216,35 +225,45 @@ impl Observer {
                 && e_true.is_none_or(|e| e.len() == m),
             "derivative: slice lengths must be z, dz: state_len(), X: nx, w_m, e_true: m"
         );
-        let (P, Xh) = z.split_at(m);
-        let (dP, dXh) = dz.split_at_mut(m);
-        let (c, k) = (self.c, self.inv_delta);
-        // dP starts as the switching term −c·sat(ê/δ), then the linear part is added.
+        let (P, zeta) = z.split_at(m);
+        let (dP, dzeta) = dz.split_at_mut(m);
+        let c = self.c;
+        let diag = &self.neg_LB_diag[..m];
+        // dP starts as the diagonal part of −LB(P + w_m) plus the switching term −c·sat(ê/δ);
+        // the rest of the linear part is added after.
         match (self.strategy, e_true) {
             (Strategy::IdobcOracle { .. }, Some(e)) if c != 0.0 => {
-                for (d, &e) in dP.iter_mut().zip(e) {
-                    *d = -c * sat(e * k);
+                let k = self.inv_delta;
+                for ((((d, &e), &g), &p), &w) in dP.iter_mut().zip(e).zip(diag).zip(P).zip(w_m) {
+                    *d = g * (p + w) - c * sat(e * k);
                 }
             }
-            (Strategy::IdobcCausal { .. }, _) if c != 0.0 => {
-                dP.fill(0.0);
-                self.neg_ell_Bplus.add_mul_diff(dP, X, Xh);
-                for d in dP.iter_mut() {
-                    *d = -c * sat(*d * k);
+            (Strategy::IdobcCausal { .. }, _) => {
+                // dζ holds r = B⁺X − ζ first (ê = −ℓr), then becomes ζ̇.
+                for (d, &q) in dzeta.iter_mut().zip(zeta) {
+                    *d = -q;
+                }
+                self.Bplus.add_mul(dzeta, X);
+                let k = self.ell_inv_delta;
+                for ((((d, &r), &g), &p), &w) in
+                    dP.iter_mut().zip(&*dzeta).zip(diag).zip(P).zip(w_m)
+                {
+                    *d = g * (p + w) - c * sat(-r * k);
+                }
+                let ell = self.ell;
+                for ((d, &p), &w) in dzeta.iter_mut().zip(P).zip(w_m) {
+                    *d = ell * *d + (p + w);
+                }
+                self.H.add_mul(dzeta, X);
+            }
+            _ => {
+                for (((d, &g), &p), &w) in dP.iter_mut().zip(diag).zip(P).zip(w_m) {
+                    *d = g * (p + w);
                 }
             }
-            _ => dP.fill(0.0),
         }
-        self.neg_LB.add_mul_sum(dP, P, w_m);
+        self.neg_LB_off.add_mul_sum(dP, P, w_m);
         self.neg_G.add_mul(dP, X);
-        if let Strategy::IdobcCausal { .. } = self.strategy {
-            let ell = self.ell;
-            for ((d, &x), &xh) in dXh.iter_mut().zip(X).zip(Xh) {
-                *d = ell * (x - xh);
-            }
-            self.F.add_mul(dXh, X);
-            self.B.add_mul_sum(dXh, P, w_m);
-        }
     }
 
     /// Checked [`derivative`](Self::derivative): typed errors for wrong slice lengths and

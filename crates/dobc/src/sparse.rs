@@ -84,23 +84,6 @@ impl Structured {
             Structured::Rows(r) => r.apply(out, |j| x[j] + y[j]),
         }
     }
-
-    /// `out += M (x − y)` without forming `x − y`.
-    #[inline(always)]
-    pub(crate) fn add_mul_diff(&self, out: &mut [f64], x: &[f64], y: &[f64]) {
-        match self {
-            Structured::Diagonals(d) => d.apply(out, |xs, v, o| {
-                let n = v.len();
-                for (((o, &a), &b), &c) in
-                    o.iter_mut().zip(v).zip(&x[xs..xs + n]).zip(&y[xs..xs + n])
-                {
-                    *o += a * (b - c);
-                }
-            }),
-            Structured::Entries(e) => e.apply(out, x, y, |a, b| a - b),
-            Structured::Rows(r) => r.apply(out, |j| x[j] - y[j]),
-        }
-    }
 }
 
 /// Storage by diagonals: diagonal `k` covers rows `lo..hi` with `x` indices from `xlo`,
@@ -252,17 +235,16 @@ mod tests {
         let (r, c) = (M.nrows(), M.ncols());
         let x: Vec<f64> = (0..c).map(|j| 1.0 + j as f64 * 0.5).collect();
         let y: Vec<f64> = (0..c).map(|j| (j as f64).sin()).collect();
-        for (kind, f) in [(0, 1.0), (1, 1.0), (2, -1.0)] {
+        for kind in [0, 1] {
             let mut out: Vec<f64> = (0..r).map(|i| i as f64).collect();
             match kind {
                 0 => S.add_mul(&mut out, &x),
-                1 => S.add_mul_sum(&mut out, &x, &y),
-                _ => S.add_mul_diff(&mut out, &x, &y),
+                _ => S.add_mul_sum(&mut out, &x, &y),
             }
             for i in 0..r {
                 let exact: f64 = i as f64
                     + (0..c)
-                        .map(|j| M[(i, j)] * (x[j] + if kind == 0 { 0.0 } else { f * y[j] }))
+                        .map(|j| M[(i, j)] * (x[j] + if kind == 0 { 0.0 } else { y[j] }))
                         .sum::<f64>();
                 assert!(
                     (out[i] - exact).abs() <= 1e-14 * exact.abs().max(1.0),

@@ -16,6 +16,9 @@ pub enum Strategy {
         delta: f64,
     },
     /// Realizable IDOBC: `ê = −ℓ·B⁺(X − X̂)` from a state predictor `X̂` (spec section 5).
+    ///
+    /// Only `ζ = B⁺X̂` enters `ê`, so the observer carries `ζ ∈ ℝ^m` instead of `X̂ ∈ ℝ^nx`
+    /// (an exact reduction, see [`Observer`](crate::Observer)).
     IdobcCausal {
         /// Switching gain `c ≥ 0` (units of d per second).
         c: f64,

@@ -29,7 +29,7 @@ fn valid_plant_builds_for_every_strategy() {
         assert_eq!(
             o.state_len(),
             if matches!(s, Strategy::IdobcCausal { .. }) {
-                3
+                2
             } else {
                 1
             }
