@@ -100,54 +100,73 @@ pub struct RecoveryWindow {
     pub band: f64,
 }
 
+/// Per-unit running sums and extrema (array of structs: one bounds check per unit and sample).
+#[derive(Clone, Copy, Debug)]
+struct UnitAcc {
+    x_sum: f64,
+    x_max: f64,
+    x_min: f64,
+    v_sum: f64,
+    v_max: f64,
+    v_min: f64,
+    e_sum: f64,
+    e_max: f64,
+    /// Coupler behind this unit (unused for the last unit).
+    c_min: f64,
+    c_max: f64,
+}
+
+/// Recovery tracking of one signal: the sample after its last exceedance in the window
+/// (NaN: never exceeded) and whether the latest window sample was outside the band.
+#[derive(Clone, Copy, Debug)]
+struct RecAcc {
+    from: f64,
+    out: bool,
+}
+
 /// Streaming accumulator of [`Metrics`]: O(n) work per sample, no allocation after `new`.
 #[derive(Clone, Debug)]
 pub struct MetricsAccumulator {
     n: usize,
     samples: u64,
-    x_sum: Vec<f64>,
-    x_max: Vec<f64>,
-    x_min: Vec<f64>,
-    v_sum: Vec<f64>,
-    v_max: Vec<f64>,
-    v_min: Vec<f64>,
-    e_sum: Vec<f64>,
-    e_max: Vec<f64>,
-    c_min: Vec<f64>,
-    c_max: Vec<f64>,
+    units: Vec<UnitAcc>,
     energy_j: f64,
     last: Option<(f64, f64)>,
     recovery: Option<RecoveryWindow>,
-    /// Per unit, then (index n) for max_i |x̃_i|: the sample after the last exceedance in the
-    /// window (NaN: not yet exceeded).
-    rec_from: Vec<f64>,
-    /// Whether the window's last sample seen so far was outside the band.
-    rec_out: Vec<bool>,
+    /// Per unit, then (index n) for max_i |x̃_i|.
+    rec: Vec<RecAcc>,
     rec_seen: bool,
 }
 
 impl MetricsAccumulator {
     /// An empty accumulator for `n` units.
     pub fn new(n: usize, recovery: Option<RecoveryWindow>) -> Self {
-        let v = |x: f64| vec![x; n];
+        let u = UnitAcc {
+            x_sum: 0.0,
+            x_max: f64::NEG_INFINITY,
+            x_min: f64::INFINITY,
+            v_sum: 0.0,
+            v_max: f64::NEG_INFINITY,
+            v_min: f64::INFINITY,
+            e_sum: 0.0,
+            e_max: 0.0,
+            c_min: f64::INFINITY,
+            c_max: f64::NEG_INFINITY,
+        };
         Self {
             n,
             samples: 0,
-            x_sum: v(0.0),
-            x_max: v(f64::NEG_INFINITY),
-            x_min: v(f64::INFINITY),
-            v_sum: v(0.0),
-            v_max: v(f64::NEG_INFINITY),
-            v_min: v(f64::INFINITY),
-            e_sum: v(0.0),
-            e_max: v(0.0),
-            c_min: vec![f64::INFINITY; n.saturating_sub(1)],
-            c_max: vec![f64::NEG_INFINITY; n.saturating_sub(1)],
+            units: vec![u; n],
             energy_j: 0.0,
             last: None,
             recovery,
-            rec_from: vec![f64::NAN; n + 1],
-            rec_out: vec![false; n + 1],
+            rec: vec![
+                RecAcc {
+                    from: f64::NAN,
+                    out: false
+                };
+                n + 1
+            ],
             rec_seen: false,
         }
     }
@@ -158,23 +177,25 @@ impl MetricsAccumulator {
     pub fn push(&mut self, t: f64, x_err: &[f64], v_err: &[f64], e: &[f64], power_w: f64) {
         let n = self.n;
         let (x_err, v_err, e) = (&x_err[..n], &v_err[..n], &e[..n]);
+        let units = &mut self.units[..n];
         for i in 0..n {
+            let u = &mut units[i];
             let x = x_err[i];
-            self.x_sum[i] += x.abs();
-            self.x_max[i] = self.x_max[i].max(x);
-            self.x_min[i] = self.x_min[i].min(x);
+            u.x_sum += x.abs();
+            u.x_max = u.x_max.max(x);
+            u.x_min = u.x_min.min(x);
             let v = v_err[i];
-            self.v_sum[i] += v.abs();
-            self.v_max[i] = self.v_max[i].max(v);
-            self.v_min[i] = self.v_min[i].min(v);
+            u.v_sum += v.abs();
+            u.v_max = u.v_max.max(v);
+            u.v_min = u.v_min.min(v);
             let a = e[i].abs();
-            self.e_sum[i] += a;
-            self.e_max[i] = self.e_max[i].max(a);
-        }
-        for i in 0..n.saturating_sub(1) {
-            let c = x_err[i] - x_err[i + 1];
-            self.c_min[i] = self.c_min[i].min(c);
-            self.c_max[i] = self.c_max[i].max(c);
+            u.e_sum += a;
+            u.e_max = u.e_max.max(a);
+            if i + 1 < n {
+                let c = x - x_err[i + 1];
+                u.c_min = u.c_min.min(c);
+                u.c_max = u.c_max.max(c);
+            }
         }
         let p = power_w.max(0.0);
         if let Some((t0, p0)) = self.last {
@@ -185,24 +206,30 @@ impl MetricsAccumulator {
             && t >= w.t_on
             && t <= w.t_end
         {
-            self.rec_seen = true;
-            let mut worst: f64 = 0.0;
-            for i in 0..=n {
-                let a = if i < n {
-                    let a = x_err[i].abs();
-                    worst = worst.max(a);
-                    a
-                } else {
-                    worst
-                };
-                let out = a > w.band;
-                if self.rec_out[i] && !out {
-                    self.rec_from[i] = t;
-                }
-                self.rec_out[i] = out;
-            }
+            self.track_recovery(t, w.band, x_err);
         }
         self.samples += 1;
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn track_recovery(&mut self, t: f64, band: f64, x_err: &[f64]) {
+        self.rec_seen = true;
+        let mut worst: f64 = 0.0;
+        for (i, r) in self.rec.iter_mut().enumerate() {
+            let a = match x_err.get(i) {
+                Some(x) => {
+                    worst = worst.max(x.abs());
+                    x.abs()
+                }
+                None => worst,
+            };
+            let out = a > band;
+            if r.out && !out {
+                r.from = t;
+            }
+            r.out = out;
+        }
     }
 
     /// Number of samples pushed so far.
@@ -212,11 +239,11 @@ impl MetricsAccumulator {
 
     fn recovery_of(&self, i: usize) -> Option<f64> {
         let w = self.recovery?;
-        if !self.rec_seen || self.rec_out[i] {
+        let r = self.rec[i];
+        if !self.rec_seen || r.out {
             return None;
         }
-        let from = self.rec_from[i];
-        Some(if from.is_nan() { 0.0 } else { from - w.t_on })
+        Some(if r.from.is_nan() { 0.0 } else { r.from - w.t_on })
     }
 
     /// The metrics of the samples pushed so far (NaN statistics when there are none).
@@ -228,50 +255,45 @@ impl MetricsAccumulator {
             mne: min,
             mae: sum / count,
         };
-        let mut per_unit = Vec::with_capacity(n);
-        for i in 0..n {
-            per_unit.push(UnitMetrics {
-                position_m: stats(self.x_sum[i], self.x_max[i], self.x_min[i], s),
-                speed_mps: stats(self.v_sum[i], self.v_max[i], self.v_min[i], s),
+        let per_unit: Vec<UnitMetrics> = self
+            .units
+            .iter()
+            .enumerate()
+            .map(|(i, u)| UnitMetrics {
+                position_m: stats(u.x_sum, u.x_max, u.x_min, s),
+                speed_mps: stats(u.v_sum, u.v_max, u.v_min, s),
                 estimation_n: EstimationStats {
-                    mae: self.e_sum[i] / s,
-                    max_abs: self.e_max[i],
+                    mae: u.e_sum / s,
+                    max_abs: u.e_max,
                 },
-                coupler_m: (i + 1 < n).then(|| Range {
-                    min: self.c_min[i],
-                    max: self.c_max[i],
+                coupler_m: (i + 1 < n).then_some(Range {
+                    min: u.c_min,
+                    max: u.c_max,
                 }),
                 recovery_time_s: self.recovery_of(i),
-            });
-        }
+            })
+            .collect();
         let total = s * n as f64;
-        let fold = |v: &[f64], f: fn(f64, f64) -> f64, init: f64| v.iter().copied().fold(init, f);
-        let sum = |v: &[f64]| v.iter().sum::<f64>();
+        let u = &self.units;
+        let max = |f: fn(&UnitAcc) -> f64, init: f64| u.iter().map(f).fold(init, f64::max);
+        let min = |f: fn(&UnitAcc) -> f64| u.iter().map(f).fold(f64::INFINITY, f64::min);
+        let sum = |f: fn(&UnitAcc) -> f64| u.iter().map(f).sum::<f64>();
+        let couplers = &u[..n.saturating_sub(1)];
         let coupler_m = if n > 1 {
             Range {
-                min: fold(&self.c_min, f64::min, f64::INFINITY),
-                max: fold(&self.c_max, f64::max, f64::NEG_INFINITY),
+                min: couplers.iter().map(|c| c.c_min).fold(f64::INFINITY, f64::min),
+                max: couplers.iter().map(|c| c.c_max).fold(f64::NEG_INFINITY, f64::max),
             }
         } else {
             Range { min: 0.0, max: 0.0 }
         };
         Metrics {
-            position_m: stats(
-                sum(&self.x_sum),
-                fold(&self.x_max, f64::max, f64::NEG_INFINITY),
-                fold(&self.x_min, f64::min, f64::INFINITY),
-                total,
-            ),
-            speed_mps: stats(
-                sum(&self.v_sum),
-                fold(&self.v_max, f64::max, f64::NEG_INFINITY),
-                fold(&self.v_min, f64::min, f64::INFINITY),
-                total,
-            ),
+            position_m: stats(sum(|u| u.x_sum), max(|u| u.x_max, f64::NEG_INFINITY), min(|u| u.x_min), total),
+            speed_mps: stats(sum(|u| u.v_sum), max(|u| u.v_max, f64::NEG_INFINITY), min(|u| u.v_min), total),
             coupler_m,
             estimation_n: EstimationStats {
-                mae: sum(&self.e_sum) / total,
-                max_abs: fold(&self.e_max, f64::max, 0.0),
+                mae: sum(|u| u.e_sum) / total,
+                max_abs: max(|u| u.e_max, 0.0),
             },
             energy_kwh: self.energy_j / 3.6e6,
             recovery_time_s: self.recovery_of(n),

@@ -1,11 +1,13 @@
 //! The closed-loop right-hand side and the fixed-step RK4 driver.
 //!
-//! The integrated state is y = [x_1..x_n, v_1..v_n, z], with z the observer state (P, and the
-//! predictor X̂ for the causal IDOBC). One evaluation of the right-hand side at (t, y):
-//! 1. reference (x_r, v_r, a_r) and X = [x̃, ṽ] (spec 2);
+//! The integrated state is y = [X, z]: the error state X = [x̃, ṽ] of spec 2 (not the absolute
+//! positions, whose size, ~10³ m, would swamp millimetre errors in an adaptive error norm and
+//! cost digits in RK4) and z the observer state (P, and the predictor X̂ for the causal IDOBC).
+//! One evaluation of the right-hand side at (t, y):
+//! 1. reference (x_r, v_r, a_r) and the absolute state x_i = x̃_i + x_r − (i−1)S, v_i = ṽ_i + v_r;
 //! 2. d̂ = P + L X (depends on z only, so the control law can use it: no algebraic loop);
 //! 3. u_i = (u_e,i − d̂_i)/ρ̂_i + [K X]_i (spec 4);
-//! 4. plant derivative with the physical ρ and O(t) (spec 1);
+//! 4. plant derivative with the physical ρ and O(t) (spec 1), Ẋ = [ẋ − v_r, v̇ − a_r];
 //! 5. the truth d = M·(dṽ/dt − [A X]_v) − w_m with dṽ/dt = v̇ − a_r, and e = d̂ − d (spec 3);
 //! 6. observer derivative (spec 5), the oracle being given e.
 //!
@@ -15,7 +17,7 @@
 use std::borrow::Cow;
 
 use dobc::Observer;
-use train_model::{Profile, TrainModel};
+use train_model::{Profile, Reference, TrainModel};
 
 use super::{Prepared, RunOutcome, RunSpec, StrategyKind};
 use crate::disturbance::Disturbance;
@@ -74,11 +76,19 @@ pub(super) struct Loop<'a> {
     /// (i−1)·S.
     offset: Vec<f64>,
     a_v: SparseRows,
+    /// The same rows dense (n × 2n), for the unrolled small-n path.
+    a_v_dense: Vec<f64>,
     accel: bool,
+    /// Time of the cached reference, u_e and O (NaN: none yet).
+    t_cached: f64,
+    r: Reference,
     // Outputs of the latest evaluation.
     pub(super) x_r: f64,
     pub(super) v_r: f64,
     pub(super) X: Vec<f64>,
+    /// Absolute state [x, v] and its derivative, for the plant.
+    abs: Vec<f64>,
+    ds: Vec<f64>,
     pub(super) d_hat: Vec<f64>,
     u_e: Vec<f64>,
     pub(super) u: Vec<f64>,
@@ -116,10 +126,18 @@ impl<'a> Loop<'a> {
             inv_rho_hat: rho_hat.iter().map(|r| 1.0 / r).collect(),
             rho_hat,
             a_v: SparseRows::velocity_rows(p.error_model.A.as_ref(), n),
+            a_v_dense: (n..2 * n)
+                .flat_map(|i| (0..2 * n).map(move |j| (i, j)))
+                .map(|(i, j)| p.error_model.A[(i, j)])
+                .collect(),
             accel: s.sim.feedforward_accel,
+            t_cached: f64::NAN,
+            r: Reference { x: 0.0, v: 0.0, a: 0.0 },
             x_r: 0.0,
             v_r: 0.0,
             X: vec![0.0; 2 * n],
+            abs: vec![0.0; 2 * n],
+            ds: vec![0.0; 2 * n],
             d_hat: vec![0.0; n],
             u_e: vec![0.0; n],
             u: vec![0.0; n],
@@ -136,14 +154,12 @@ impl<'a> Loop<'a> {
         2 * self.n + self.obs.state_len()
     }
 
-    /// y(0): units at their reference positions and speeds (X(0) = 0), P(0) = −L X(0),
+    /// y(0): every unit on its reference (X(0) = 0), P(0) = −L X(0),
     /// X̂(0) = X(0) (spec 5).
     pub(super) fn initial(&self) -> Vec<f64> {
         let n = self.n;
         let mut y = vec![0.0; self.dim()];
-        let r = self.profile.sample(0.0);
         let X0 = vec![0.0; 2 * n];
-        self.model.state_from_error(r.x, r.v, &X0, &mut y[..2 * n]);
         self.obs.init(&X0, &mut y[2 * n..]);
         y
     }
@@ -151,18 +167,36 @@ impl<'a> Loop<'a> {
     /// dy/dt at (t, y); leaves the signals of this evaluation in the output fields.
     #[inline]
     pub(super) fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let n = self.n;
-        let r = self.profile.sample(t);
-        let (s, z) = y.split_at(2 * n);
-        let (ds, dz) = dy.split_at_mut(2 * n);
+        self.rhs_n::<0>(t, y, dy)
+    }
+
+    /// [`Loop::rhs`] for a compile-time unit count `N` (0: the run's n). With N fixed every
+    /// short loop unrolls and its bounds checks vanish; `rk4` picks N for small trains.
+    #[inline(always)]
+    fn rhs_n<const N: usize>(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let n = if N == 0 { self.n } else { N };
+        debug_assert_eq!(n, self.n);
+        // Reference, u_e and O depend on t only, and RK4 evaluates each time twice (k2/k3 at
+        // t + h/2, k4 of one step and k1 of the next at t_{k+1}): compute them once per time.
+        if t.to_bits() != self.t_cached.to_bits() {
+            self.r = self.profile.sample(t);
+            self.model.feedforward(self.r.v, self.r.a, self.accel, &mut self.u_e);
+            self.dist.eval(t, &mut self.o);
+            self.t_cached = t;
+        }
+        let r = self.r;
+        let (Xs, z) = y.split_at(2 * n);
+        let (dX, dz) = dy.split_at_mut(2 * n);
         let X = &mut self.X[..2 * n];
+        X.copy_from_slice(&Xs[..2 * n]);
+        // The plant works on absolute positions and speeds (spec 1).
+        let s = &mut self.abs[..2 * n];
         let offset = &self.offset[..n];
         for i in 0..n {
-            X[i] = s[i] - r.x + offset[i];
-            X[n + i] = s[n + i] - r.v;
+            s[i] = X[i] + r.x - offset[i];
+            s[n + i] = X[n + i] + r.v;
         }
         self.obs.d_hat(z, X, &mut self.d_hat);
-        self.model.feedforward(r.v, r.a, self.accel, &mut self.u_e);
         let (d_hat, u_e, u) = (&self.d_hat[..n], &self.u_e[..n], &mut self.u[..n]);
         let inv = &self.inv_rho_hat[..n];
         for i in 0..n {
@@ -173,14 +207,30 @@ impl<'a> Loop<'a> {
             }
             u[i] = (u_e[i] - d_hat[i]) * inv[i] + kx;
         }
-        self.dist.eval(t, &mut self.o);
+        let ds = &mut self.ds[..2 * n];
         self.model.derivative(t, s, u, &self.o, ds);
+        let dX = &mut dX[..2 * n];
+        for i in 0..n {
+            dX[i] = ds[i] - r.v;
+            dX[n + i] = ds[n + i] - r.a;
+        }
         let (w_m, d, e) = (&mut self.w_m[..n], &mut self.d[..n], &mut self.e[..n]);
         let (rho, rho_hat, m) = (&self.rho[..n], &self.rho_hat[..n], &self.masses[..n]);
         let mut power = 0.0;
         for i in 0..n {
             w_m[i] = rho_hat[i] * u[i] - u_e[i];
-            d[i] = m[i] * (ds[n + i] - r.a - self.a_v.row_dot(i, X)) - w_m[i];
+            // Unrolled dense rows when n is a constant, the exact non-zeros otherwise.
+            let ax = if N != 0 {
+                let a = &self.a_v_dense[i * 2 * n..(i + 1) * 2 * n];
+                let mut ax = 0.0;
+                for j in 0..2 * n {
+                    ax += a[j] * X[j];
+                }
+                ax
+            } else {
+                self.a_v.row_dot(i, X)
+            };
+            d[i] = m[i] * (dX[n + i] - ax) - w_m[i];
             e[i] = d_hat[i] - d[i];
             power += rho[i] * u[i] * s[n + i];
         }
@@ -233,6 +283,24 @@ pub(super) fn all_finite(y: &[f64]) -> bool {
     y.iter().sum::<f64>().is_finite()
 }
 
+/// Fixed-step RK4 with the unit count known at compile time for small trains.
+fn rk4_any(
+    lp: &mut Loop<'_>,
+    steps: u64,
+    dt: f64,
+    y: &mut [f64],
+    acc: &mut MetricsAccumulator,
+    rec: &mut Option<&mut TraceRecorder>,
+) -> Option<f64> {
+    match lp.n {
+        2 => rk4::<2>(lp, steps, dt, y, acc, rec),
+        3 => rk4::<3>(lp, steps, dt, y, acc, rec),
+        4 => rk4::<4>(lp, steps, dt, y, acc, rec),
+        6 => rk4::<6>(lp, steps, dt, y, acc, rec),
+        _ => rk4::<0>(lp, steps, dt, y, acc, rec),
+    }
+}
+
 /// Runs one strategy of a prepared scenario.
 pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecorder>) -> RunOutcome {
     let mut lp = Loop::new(p, spec);
@@ -243,7 +311,7 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
     let mut y = lp.initial();
     let dt = p.scenario.sim.dt_s;
     let diverged_at_s = match p.scenario.sim.integrator {
-        Integrator::Rk4 => rk4(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec),
+        Integrator::Rk4 => rk4_any(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec),
         Integrator::Dopri5 => super::dopri5::run(&mut lp, p, &mut y, &mut acc, &mut rec),
     };
     RunOutcome {
@@ -254,7 +322,7 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
 
 /// Classical RK4 over `steps` steps of `dt`; t_k = k·dt as a product (spec 8). Returns the
 /// divergence time, if any.
-fn rk4(
+fn rk4<const N: usize>(
     lp: &mut Loop<'_>,
     steps: u64,
     dt: f64,
@@ -271,23 +339,23 @@ fn rk4(
     let (h2, h6) = (0.5 * dt, dt / 6.0);
     for k in 0..steps {
         let t = k as f64 * dt;
-        lp.rhs(t, y, &mut k1);
+        lp.rhs_n::<N>(t, y, &mut k1);
         if !lp.sample(t, acc, rec, false) {
             return Some(t);
         }
         for j in 0..dim {
             tmp[j] = y[j] + h2 * k1[j];
         }
-        lp.rhs(t + h2, &tmp, &mut k2);
+        lp.rhs_n::<N>(t + h2, &tmp, &mut k2);
         for j in 0..dim {
             tmp[j] = y[j] + h2 * k2[j];
         }
-        lp.rhs(t + h2, &tmp, &mut k3);
+        lp.rhs_n::<N>(t + h2, &tmp, &mut k3);
         for j in 0..dim {
             tmp[j] = y[j] + dt * k3[j];
         }
         let t1 = (k + 1) as f64 * dt;
-        lp.rhs(t1, &tmp, &mut k4);
+        lp.rhs_n::<N>(t1, &tmp, &mut k4);
         for j in 0..dim {
             y[j] += h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
         }

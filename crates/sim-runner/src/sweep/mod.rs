@@ -33,7 +33,7 @@ pub use files::{
     FORMAT, MANIFEST, Manifest, RUNS, SUMMARY, read_manifest, read_runs, write_atomic,
 };
 pub use merge::merge;
-pub use plan::{RunKey, ScenarioId, SweepConfig, fnv1a64_hex};
+pub use plan::{MAX_THREADS, RunKey, ScenarioId, SweepConfig, fnv1a64_hex};
 pub use record::{RunRecord, RunRecordBody};
 pub use run::{NoProgress, SweepOutcome, SweepProgress, preflight, run_sweep};
 pub use summary::{SUMMARY_FORMAT, flatten_numeric, nearest_rank, summarize};

@@ -9,6 +9,9 @@ use super::error::SweepError;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
+/// Upper limit on `--threads` (a typo like 20000 should be an error, not 20000 OS threads).
+pub const MAX_THREADS: usize = 1024;
+
 /// The scenario a sweep belongs to: its name and a hash of its canonical JSON.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -114,8 +117,11 @@ impl SweepConfig {
                 format!("{} is not I/N with 0 <= I < N", self.shard),
             ));
         }
-        if self.threads == 0 {
-            return Err(SweepError::arg("--threads", "must be at least 1"));
+        if self.threads == 0 || self.threads > MAX_THREADS {
+            return Err(SweepError::arg(
+                "--threads",
+                format!("{} is not in 1..={MAX_THREADS}", self.threads),
+            ));
         }
         self.total_runs()?;
         Ok(())

@@ -1,0 +1,40 @@
+//! One closed-loop run of the paper case (spec 8): 150 s at dt = 1 ms with RK4, per strategy,
+//! no traces (issue 5: at most 30 ms on one core, aim 10 ms). The gain is synthesized once,
+//! outside the measurement; a fixed-step dopri5 comparison run is included for reference.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use sim_runner::scenario::Integrator;
+use sim_runner::{RunSpec, Scenario, StrategyKind, prepare};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn paper() -> Scenario {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/paper.json");
+    Scenario::load(path.as_ref()).expect("scenarios/paper.json")
+}
+
+fn closed_loop(c: &mut Criterion) {
+    let scenario = paper();
+    let prepared = prepare(&scenario).expect("paper case prepares");
+    let mut g = c.benchmark_group("closed_loop_paper_150s_rk4_1ms");
+    g.sample_size(20).measurement_time(Duration::from_secs(6)).warm_up_time(Duration::from_secs(1));
+    for k in StrategyKind::ALL {
+        let spec = RunSpec::new(k);
+        g.bench_function(k.as_str(), |b| {
+            b.iter(|| black_box(prepared.run(black_box(&spec), None)))
+        });
+    }
+    g.finish();
+
+    let mut dp = scenario.clone();
+    dp.sim.integrator = Integrator::Dopri5;
+    let prepared = prepare(&dp).expect("paper case prepares");
+    let mut g = c.benchmark_group("closed_loop_paper_150s_dopri5");
+    g.sample_size(10).measurement_time(Duration::from_secs(6)).warm_up_time(Duration::from_secs(1));
+    let spec = RunSpec::new(StrategyKind::IdobcCausal);
+    g.bench_function("idobc_causal", |b| b.iter(|| black_box(prepared.run(black_box(&spec), None))));
+    g.finish();
+}
+
+criterion_group!(benches, closed_loop);
+criterion_main!(benches);
