@@ -1,4 +1,4 @@
-//! Shared by the examples: the paper's design model built by hand from spec 3.
+//! The paper's design model built by hand from spec 3 (the example stays independent of train-model).
 use faer::Mat;
 use lmi_synth::PlantVertex;
 
@@ -28,6 +28,3 @@ pub fn plant(m: &[f64], rho: &[f64], v_star: f64) -> (Mat<f64>, Mat<f64>, PlantV
     let B_rho = Mat::from_fn(2 * n, n, |i, j| B[(i, j)] * rho[j]);
     (B, LB, PlantVertex { A, B_rho })
 }
-
-#[allow(dead_code)]
-fn main() {}

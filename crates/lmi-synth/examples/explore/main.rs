@@ -1,5 +1,6 @@
-//! Exploration: cargo run --release --example explore -- n lambda decay h1min [full]
-#[path = "plant.rs"]
+//! Exploration of the synthesis (figures in docs/synthesis.md):
+//! `cargo run --release -p lmi-synth --example explore -- n lambda decay h1_min [feas,full,noscale,qdldl,nochordal,verbose]`,
+//! margin from the environment variable `LMI_MARGIN`.
 mod plant;
 use lmi_synth::*;
 
@@ -66,10 +67,12 @@ fn main() {
                 s.closed_loop_max_real_eig
             );
             println!(
-                "max|K| {:.4e} scaling s {:?} e {}",
+                "max|K| {:.4e} scaling s {:?} e {} t {:?} form {:?}",
                 s.K.max_abs(),
                 &s.scaling.s[..n.min(3)],
-                s.scaling.e
+                s.scaling.e,
+                &s.scaling.t,
+                s.form
             );
             if n <= 3 {
                 for r in s.K.rows() {
