@@ -44,6 +44,8 @@ enum Command {
     Merge(commands::merge::MergeArgs),
     /// The linear design model (n, masses, v*, A, B, B_rho, L·B).
     Model(commands::model::ModelArgs),
+    /// Run the criterion benches (benches/) and print every median.
+    Bench(commands::bench::BenchArgs),
 }
 
 /// clap's error as one line: its text up to the first blank line, folded.
@@ -77,6 +79,7 @@ fn main() -> ExitCode {
         Command::Sweep(a) => commands::sweep::main(a),
         Command::Merge(a) => commands::merge::main(a),
         Command::Model(a) => commands::model::main(a),
+        Command::Bench(a) => commands::bench::main(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

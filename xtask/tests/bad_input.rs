@@ -216,6 +216,10 @@ fn bad_sweep_arguments() {
     sweep(&["--seeds", "2", "--shard", "a/2"], "--shard");
     sweep(&["--seeds", "2", "--threads", "0"], "--threads");
     sweep(
+        &["--seeds", "2", "--threads", "5000"],
+        "--threads: 5000 is not in 1..=1024",
+    );
+    sweep(
         &["--seeds", "2", "--strategies", "tdobc,pid"],
         "--strategies: unknown strategy \"pid\"",
     );

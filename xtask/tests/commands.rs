@@ -304,3 +304,42 @@ fn diverging_runs_are_recorded_and_the_sweep_goes_on() {
     assert_eq!(sum["by_strategy"]["tdobc"]["diverged"], 2);
     fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn bench_summary_reads_criterion_medians() {
+    let target = temp_path("bench-target");
+    let d = target.join("criterion/sweep_paper_200x3/threads/2/new");
+    fs::create_dir_all(&d).unwrap();
+    fs::write(
+        d.join("estimates.json"),
+        r#"{"median":{"confidence_interval":{"confidence_level":0.95,"lower_bound":2.5e9,"upper_bound":2.75e9},"point_estimate":2.625e9,"standard_error":1.0}}"#,
+    )
+    .unwrap();
+    fs::write(
+        d.join("benchmark.json"),
+        r#"{"full_id":"sweep_paper_200x3/threads/2"}"#,
+    )
+    .unwrap();
+    let o = xtask()
+        .args(["bench", "--summary-only"])
+        .env("CARGO_TARGET_DIR", &target)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("sweep_paper_200x3/threads/2")
+            && out.contains("2.625 s")
+            && out.contains("[2.500 s .. 2.750 s]"),
+        "{out}"
+    );
+    fs::remove_dir_all(&target).unwrap();
+    let empty = temp_path("bench-empty");
+    let o = xtask()
+        .args(["bench", "--summary-only"])
+        .env("CARGO_TARGET_DIR", &empty)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("no criterion results"));
+}
