@@ -17,7 +17,9 @@ fn closed_loop(c: &mut Criterion) {
     let scenario = paper();
     let prepared = prepare(&scenario).expect("paper case prepares");
     let mut g = c.benchmark_group("closed_loop_paper_150s_rk4_1ms");
-    g.sample_size(20).measurement_time(Duration::from_secs(6)).warm_up_time(Duration::from_secs(1));
+    g.sample_size(20)
+        .measurement_time(Duration::from_secs(6))
+        .warm_up_time(Duration::from_secs(1));
     for k in StrategyKind::ALL {
         let spec = RunSpec::new(k);
         g.bench_function(k.as_str(), |b| {
@@ -30,9 +32,13 @@ fn closed_loop(c: &mut Criterion) {
     dp.sim.integrator = Integrator::Dopri5;
     let prepared = prepare(&dp).expect("paper case prepares");
     let mut g = c.benchmark_group("closed_loop_paper_150s_dopri5");
-    g.sample_size(10).measurement_time(Duration::from_secs(6)).warm_up_time(Duration::from_secs(1));
+    g.sample_size(10)
+        .measurement_time(Duration::from_secs(6))
+        .warm_up_time(Duration::from_secs(1));
     let spec = RunSpec::new(StrategyKind::IdobcCausal);
-    g.bench_function("idobc_causal", |b| b.iter(|| black_box(prepared.run(black_box(&spec), None))));
+    g.bench_function("idobc_causal", |b| {
+        b.iter(|| black_box(prepared.run(black_box(&spec), None)))
+    });
     g.finish();
 }
 

@@ -1,4 +1,4 @@
-//! External disturbance forces O_i(t) [N] (spec 1; positive values resist motion).
+//! External disturbance forces O_i(t) \[N\] (spec 1; positive values resist motion).
 //!
 //! [`DisturbanceParams`] is the scenario's `"disturbance"` object, tagged by `"kind"`:
 //! - `none`: O ≡ 0.
@@ -24,22 +24,23 @@ use serde::{Deserialize, Serialize};
 use crate::rng::{STREAM_NOISE, STREAM_R, Stream};
 
 /// The scenario's `"disturbance"` object (spec 9), tagged by `"kind"`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum DisturbanceParams {
     /// No external force.
+    #[default]
     None,
     /// Spec 8: A·sin(φ + s·r·t) on [t_on, t_off].
     PaperSine {
-        /// A [N].
+        /// A \[N\].
         amplitude_n: f64,
-        /// φ [rad].
+        /// φ \[rad\].
         phase_rad: f64,
-        /// s [1/s] (the paper's 0.1).
+        /// s \[1/s\] (the paper's 0.1).
         freq_scale: f64,
-        /// Onset [s].
+        /// Onset \[s\].
         t_on_s: f64,
-        /// End [s] (inclusive).
+        /// End \[s\] (inclusive).
         t_off_s: f64,
         /// r ∈ [0, 1]; used when the run has no seed. Default 0.5.
         #[serde(default = "default_r")]
@@ -50,11 +51,11 @@ pub enum DisturbanceParams {
     },
     /// A constant force switched on at t_on (and off at t_off, if given).
     Step {
-        /// A [N].
+        /// A \[N\].
         amplitude_n: f64,
-        /// Onset [s].
+        /// Onset \[s\].
         t_on_s: f64,
-        /// End [s] (exclusive); default never.
+        /// End \[s\] (exclusive); default never.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         t_off_s: Option<f64>,
         /// 1-based units it acts on (default: all).
@@ -63,13 +64,13 @@ pub enum DisturbanceParams {
     },
     /// A linear rise from 0 to A over `rise_s`, then held.
     Ramp {
-        /// Final value A [N].
+        /// Final value A \[N\].
         amplitude_n: f64,
-        /// Start of the rise [s].
+        /// Start of the rise \[s\].
         t_on_s: f64,
-        /// Rise time [s] (> 0).
+        /// Rise time \[s\] (> 0).
         rise_s: f64,
-        /// End [s] (exclusive); default never.
+        /// End \[s\] (exclusive); default never.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         t_off_s: Option<f64>,
         /// 1-based units it acts on (default: all).
@@ -78,11 +79,11 @@ pub enum DisturbanceParams {
     },
     /// A raised-cosine gust pulse of peak A.
     Gust {
-        /// Peak A [N].
+        /// Peak A \[N\].
         amplitude_n: f64,
-        /// Start [s].
+        /// Start \[s\].
         t_on_s: f64,
-        /// Pulse length [s] (> 0).
+        /// Pulse length \[s\] (> 0).
         duration_s: f64,
         /// 1-based units it acts on (default: all).
         #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -90,17 +91,17 @@ pub enum DisturbanceParams {
     },
     /// Band-limited Gaussian noise (see the module docs).
     Noise {
-        /// Knot standard deviation [N].
+        /// Knot standard deviation \[N\].
         std_n: f64,
-        /// Band limit [Hz] (> 0): knots every 1/(2·bandwidth_hz) s.
+        /// Band limit \[Hz\] (> 0): knots every 1/(2·bandwidth_hz) s.
         bandwidth_hz: f64,
         /// Seed used when the run has no seed. Default 0.
         #[serde(default)]
         seed: u64,
-        /// Start [s]; default 0.
+        /// Start \[s\]; default 0.
         #[serde(default)]
         t_on_s: f64,
-        /// End [s]; default the end of the run.
+        /// End \[s\]; default the end of the run.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         t_off_s: Option<f64>,
         /// 1-based units it acts on (default: all).
@@ -118,17 +119,11 @@ fn default_r() -> f64 {
     0.5
 }
 
-impl Default for DisturbanceParams {
-    fn default() -> Self {
-        Self::None
-    }
-}
-
 /// A disturbance field that failed validation.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("{field} = {value}: expected {expected}")]
 pub struct DisturbanceError {
-    /// JSON path of the field, e.g. `disturbance.terms[1].rise_s`.
+    /// JSON path of the field, e.g. `disturbance.terms\[1\].rise_s`.
     pub field: String,
     /// The offending value as written.
     pub value: String,
@@ -136,7 +131,12 @@ pub struct DisturbanceError {
     pub expected: &'static str,
 }
 
-fn err(prefix: &str, name: &str, value: impl std::fmt::Display, expected: &'static str) -> DisturbanceError {
+fn err(
+    prefix: &str,
+    name: &str,
+    value: impl std::fmt::Display,
+    expected: &'static str,
+) -> DisturbanceError {
     DisturbanceError {
         field: format!("{prefix}.{name}"),
         value: value.to_string(),
@@ -175,7 +175,12 @@ fn time_window(prefix: &str, on: f64, off: Option<f64>) -> Result<(), Disturbanc
 fn check_units(prefix: &str, units: &Option<Vec<usize>>, n: usize) -> Result<(), DisturbanceError> {
     if let Some(u) = units {
         if u.is_empty() {
-            return Err(err(prefix, "units", "[]", "a non-empty list of unit numbers"));
+            return Err(err(
+                prefix,
+                "units",
+                "[]",
+                "a non-empty list of unit numbers",
+            ));
         }
         for (k, &i) in u.iter().enumerate() {
             if i == 0 || i > n {
@@ -298,8 +303,12 @@ impl DisturbanceParams {
         let mut b = Vec::new();
         for t in self.leaves() {
             match t {
-                Self::PaperSine { t_on_s, t_off_s, .. } => b.extend([*t_on_s, *t_off_s]),
-                Self::Step { t_on_s, t_off_s, .. } => {
+                Self::PaperSine {
+                    t_on_s, t_off_s, ..
+                } => b.extend([*t_on_s, *t_off_s]),
+                Self::Step {
+                    t_on_s, t_off_s, ..
+                } => {
                     b.push(*t_on_s);
                     b.extend(*t_off_s);
                 }
@@ -315,7 +324,9 @@ impl DisturbanceParams {
                 Self::Gust {
                     t_on_s, duration_s, ..
                 } => b.extend([*t_on_s, t_on_s + duration_s]),
-                Self::Noise { t_on_s, t_off_s, .. } => {
+                Self::Noise {
+                    t_on_s, t_off_s, ..
+                } => {
                     b.push(*t_on_s);
                     b.extend(*t_off_s);
                 }
@@ -363,12 +374,37 @@ impl DisturbanceParams {
 /// One compiled term.
 #[derive(Clone, Debug)]
 enum Shape {
-    Sine { a: f64, phase: f64, omega: f64, on: f64, off: f64 },
-    Step { a: f64, on: f64, off: f64 },
-    Ramp { a: f64, on: f64, rise: f64, off: f64 },
-    Gust { a: f64, on: f64, len: f64 },
+    Sine {
+        a: f64,
+        phase: f64,
+        omega: f64,
+        on: f64,
+        off: f64,
+    },
+    Step {
+        a: f64,
+        on: f64,
+        off: f64,
+    },
+    Ramp {
+        a: f64,
+        on: f64,
+        rise: f64,
+        off: f64,
+    },
+    Gust {
+        a: f64,
+        on: f64,
+        len: f64,
+    },
     /// Knots `knots[i * count + j]` at t_on + j·h for unit i.
-    Noise { on: f64, off: f64, h: f64, count: usize, knots: Vec<f64> },
+    Noise {
+        on: f64,
+        off: f64,
+        h: f64,
+        count: usize,
+        knots: Vec<f64>,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -736,14 +772,20 @@ mod tests {
         if let DisturbanceParams::PaperSine { r, .. } = &mut q {
             *r = 1.5;
         }
-        assert_eq!(q.validate("disturbance", 3).unwrap_err().field, "disturbance.r");
+        assert_eq!(
+            q.validate("disturbance", 3).unwrap_err().field,
+            "disturbance.r"
+        );
         let s = DisturbanceParams::Step {
             amplitude_n: 1.0,
             t_on_s: 0.0,
             t_off_s: None,
             units: Some(vec![4]),
         };
-        assert_eq!(s.validate("disturbance", 3).unwrap_err().field, "disturbance.units[0]");
+        assert_eq!(
+            s.validate("disturbance", 3).unwrap_err().field,
+            "disturbance.units[0]"
+        );
     }
 
     #[test]
@@ -753,8 +795,10 @@ mod tests {
         )
         .unwrap();
         assert_eq!(p, paper());
-        let e = serde_json::from_str::<DisturbanceParams>(r#"{"kind":"step","amplitude_n":1,"t_on_s":0,"bogus":1}"#)
-            .unwrap_err();
+        let e = serde_json::from_str::<DisturbanceParams>(
+            r#"{"kind":"step","amplitude_n":1,"t_on_s":0,"bogus":1}"#,
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("bogus"), "{e}");
         let e = serde_json::from_str::<DisturbanceParams>(r#"{"kind":"wobble"}"#).unwrap_err();
         assert!(e.to_string().contains("wobble"), "{e}");

@@ -7,7 +7,7 @@
 //! - `position_m` / `speed_mps`: MPE = max, MNE = min, MAE = mean |·| over all units and samples.
 //! - `coupler_m`: min and max of the coupler deformation x_i − x_{i+1} − S = x̃_i − x̃_{i+1}
 //!   over all couplers and samples (a single unit has no coupler: both are reported as 0).
-//! - `estimation_n`: mean |e| and max |e| [N].
+//! - `estimation_n`: mean |e| and max |e| \[N\].
 //! - `energy_kwh`: traction energy ∫ max(Σ ρ_i u_i v_i, 0) dt by the trapezoidal rule on the
 //!   samples (p⁺ = max(p, 0) is sampled, then integrated), divided by 3.6·10⁶ J/kWh.
 //! - `recovery_time_s`: see [`RecoveryWindow`].
@@ -37,7 +37,7 @@ pub struct Range {
     pub max: f64,
 }
 
-/// Estimation-error statistics |e| = |d̂ − d| [N].
+/// Estimation-error statistics |e| = |d̂ − d| \[N\].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EstimationStats {
     /// Mean |e|.
@@ -49,32 +49,32 @@ pub struct EstimationStats {
 /// Metrics of one unit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct UnitMetrics {
-    /// x̃_i statistics [m].
+    /// x̃_i statistics \[m\].
     pub position_m: ErrorStats,
-    /// ṽ_i statistics [m/s].
+    /// ṽ_i statistics \[m/s\].
     pub speed_mps: ErrorStats,
-    /// e_i statistics [N].
+    /// e_i statistics \[N\].
     pub estimation_n: EstimationStats,
-    /// Deformation of the coupler behind this unit (x_i − x_{i+1} − S) [m]; None for the last unit.
+    /// Deformation of the coupler behind this unit (x_i − x_{i+1} − S) \[m\]; None for the last unit.
     pub coupler_m: Option<Range>,
-    /// Recovery time of x̃_i alone (see [`RecoveryWindow`]) [s].
+    /// Recovery time of x̃_i alone (see [`RecoveryWindow`]) \[s\].
     pub recovery_time_s: Option<f64>,
 }
 
 /// Metrics of one run (spec 10's per-strategy object).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
-    /// x̃ statistics over all units [m].
+    /// x̃ statistics over all units \[m\].
     pub position_m: ErrorStats,
-    /// ṽ statistics over all units [m/s].
+    /// ṽ statistics over all units \[m/s\].
     pub speed_mps: ErrorStats,
-    /// Coupler deformation range over all couplers [m].
+    /// Coupler deformation range over all couplers \[m\].
     pub coupler_m: Range,
-    /// Estimation error statistics over all units [N].
+    /// Estimation error statistics over all units \[N\].
     pub estimation_n: EstimationStats,
-    /// Traction energy [kWh].
+    /// Traction energy \[kWh\].
     pub energy_kwh: f64,
-    /// Recovery time after the disturbance onset, on max_i |x̃_i| (see [`RecoveryWindow`]) [s].
+    /// Recovery time after the disturbance onset, on max_i |x̃_i| (see [`RecoveryWindow`]) \[s\].
     pub recovery_time_s: Option<f64>,
     /// Number of samples the metrics are computed on.
     pub samples: u64,
@@ -92,11 +92,11 @@ pub struct Metrics {
 /// sample (or the run has no onset).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RecoveryWindow {
-    /// Disturbance onset [s].
+    /// Disturbance onset \[s\].
     pub t_on: f64,
-    /// End of the window [s].
+    /// End of the window \[s\].
     pub t_end: f64,
-    /// Band half-width [m].
+    /// Band half-width \[m\].
     pub band: f64,
 }
 
@@ -243,7 +243,11 @@ impl MetricsAccumulator {
         if !self.rec_seen || r.out {
             return None;
         }
-        Some(if r.from.is_nan() { 0.0 } else { r.from - w.t_on })
+        Some(if r.from.is_nan() {
+            0.0
+        } else {
+            r.from - w.t_on
+        })
     }
 
     /// The metrics of the samples pushed so far (NaN statistics when there are none).
@@ -281,15 +285,31 @@ impl MetricsAccumulator {
         let couplers = &u[..n.saturating_sub(1)];
         let coupler_m = if n > 1 {
             Range {
-                min: couplers.iter().map(|c| c.c_min).fold(f64::INFINITY, f64::min),
-                max: couplers.iter().map(|c| c.c_max).fold(f64::NEG_INFINITY, f64::max),
+                min: couplers
+                    .iter()
+                    .map(|c| c.c_min)
+                    .fold(f64::INFINITY, f64::min),
+                max: couplers
+                    .iter()
+                    .map(|c| c.c_max)
+                    .fold(f64::NEG_INFINITY, f64::max),
             }
         } else {
             Range { min: 0.0, max: 0.0 }
         };
         Metrics {
-            position_m: stats(sum(|u| u.x_sum), max(|u| u.x_max, f64::NEG_INFINITY), min(|u| u.x_min), total),
-            speed_mps: stats(sum(|u| u.v_sum), max(|u| u.v_max, f64::NEG_INFINITY), min(|u| u.v_min), total),
+            position_m: stats(
+                sum(|u| u.x_sum),
+                max(|u| u.x_max, f64::NEG_INFINITY),
+                min(|u| u.x_min),
+                total,
+            ),
+            speed_mps: stats(
+                sum(|u| u.v_sum),
+                max(|u| u.v_max, f64::NEG_INFINITY),
+                min(|u| u.v_min),
+                total,
+            ),
             coupler_m,
             estimation_n: EstimationStats {
                 mae: sum(|u| u.e_sum) / total,
@@ -346,7 +366,15 @@ mod tests {
         let mut m = MetricsAccumulator::new(1, Some(w));
         // Outside the band before the window does not count; inside the window the error
         // leaves the band at t = 2 and 3 and is back from t = 4 on.
-        for (t, x) in [(0.0, 9.0), (1.0, 0.1), (2.0, 1.0), (3.0, -0.6), (4.0, 0.2), (5.0, 0.4), (6.0, 3.0)] {
+        for (t, x) in [
+            (0.0, 9.0),
+            (1.0, 0.1),
+            (2.0, 1.0),
+            (3.0, -0.6),
+            (4.0, 0.2),
+            (5.0, 0.4),
+            (6.0, 3.0),
+        ] {
             m.push(t, &[x], &[0.0], &[0.0], 0.0);
         }
         let r = m.finish();
@@ -359,7 +387,13 @@ mod tests {
         let mut b = MetricsAccumulator::new(1, Some(w));
         for t in 0..7 {
             a.push(t as f64, &[0.1], &[0.0], &[0.0], 0.0);
-            b.push(t as f64, &[if t >= 4 { 1.0 } else { 0.0 }], &[0.0], &[0.0], 0.0);
+            b.push(
+                t as f64,
+                &[if t >= 4 { 1.0 } else { 0.0 }],
+                &[0.0],
+                &[0.0],
+                0.0,
+            );
         }
         assert_eq!(a.finish().recovery_time_s, Some(0.0));
         assert_eq!(b.finish().recovery_time_s, None);
@@ -387,7 +421,14 @@ mod tests {
         let mut m = MetricsAccumulator::new(2, None);
         m.push(0.0, &[0.0; 2], &[0.0; 2], &[0.0; 2], 0.0);
         let v = serde_json::to_value(m.finish()).unwrap();
-        for k in ["position_m", "speed_mps", "coupler_m", "estimation_n", "energy_kwh", "per_unit"] {
+        for k in [
+            "position_m",
+            "speed_mps",
+            "coupler_m",
+            "estimation_n",
+            "energy_kwh",
+            "per_unit",
+        ] {
             assert!(v.get(k).is_some(), "{k}");
         }
         assert!(v["position_m"].get("mpe").is_some());

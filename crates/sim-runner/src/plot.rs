@@ -25,7 +25,9 @@ const LEFT: f64 = 80.0;
 const RIGHT: f64 = 20.0;
 const TOP: f64 = 36.0;
 const BOTTOM: f64 = 48.0;
-const COLORS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"];
+const COLORS: [&str; 6] = [
+    "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",
+];
 const BUCKETS: usize = 1000;
 
 /// "Nice" tick positions (steps 1, 2, 5 × 10ᵏ) covering [lo, hi].
@@ -61,7 +63,11 @@ fn reduce(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
                 kmax = k;
             }
         }
-        let (a, c) = if kmin <= kmax { (kmin, kmax) } else { (kmax, kmin) };
+        let (a, c) = if kmin <= kmax {
+            (kmin, kmax)
+        } else {
+            (kmax, kmin)
+        };
         out.push((x[a], y[a]));
         if c != a {
             out.push((x[c], y[c]));
@@ -82,14 +88,24 @@ fn fmt_tick(v: f64) -> String {
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// A complete SVG document with one chart.
 pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> String {
     let reduced: Vec<Vec<(f64, f64)>> = series.iter().map(|s| reduce(&s.x, &s.y)).collect();
-    let pts = reduced.iter().flatten().filter(|(x, y)| x.is_finite() && y.is_finite());
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let pts = reduced
+        .iter()
+        .flatten()
+        .filter(|(x, y)| x.is_finite() && y.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for &(x, y) in pts {
         x0 = x0.min(x);
         x1 = x1.max(x);
@@ -118,7 +134,12 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}" font-family="sans-serif" font-size="12">"#
     );
     let _ = writeln!(s, r#"<rect width="{W}" height="{H}" fill="white"/>"#);
-    let _ = writeln!(s, r#"<text x="{}" y="22" text-anchor="middle" font-size="14">{}</text>"#, W / 2.0, esc(title));
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="22" text-anchor="middle" font-size="14">{}</text>"#,
+        W / 2.0,
+        esc(title)
+    );
     for t in ticks(x0, x1, 8) {
         let x = sx(t);
         let _ = writeln!(
@@ -140,8 +161,17 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
             fmt_tick(t)
         );
     }
-    let _ = writeln!(s, r#"<rect x="{LEFT}" y="{TOP}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#);
-    let _ = writeln!(s, r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#, LEFT + pw / 2.0, H - 10.0, esc(x_label));
+    let _ = writeln!(
+        s,
+        r#"<rect x="{LEFT}" y="{TOP}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
+        LEFT + pw / 2.0,
+        H - 10.0,
+        esc(x_label)
+    );
     let _ = writeln!(
         s,
         r#"<text x="16" y="{:.1}" text-anchor="middle" transform="rotate(-90 16 {:.1})">{}</text>"#,
@@ -158,10 +188,20 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
                 pen = false;
                 continue;
             }
-            let _ = write!(d, "{}{:.1},{:.1} ", if pen { "L" } else { "M" }, sx(x), sy(y));
+            let _ = write!(
+                d,
+                "{}{:.1},{:.1} ",
+                if pen { "L" } else { "M" },
+                sx(x),
+                sy(y)
+            );
             pen = true;
         }
-        let _ = writeln!(s, r#"<path d="{}" fill="none" stroke="{color}" stroke-width="1.2"/>"#, d.trim_end());
+        let _ = writeln!(
+            s,
+            r#"<path d="{}" fill="none" stroke="{color}" stroke-width="1.2"/>"#,
+            d.trim_end()
+        );
         let ly = TOP + 14.0 + 16.0 * k as f64;
         let lx = LEFT + pw - 130.0;
         let _ = writeln!(
@@ -201,22 +241,42 @@ pub fn figures(traces: &Traces) -> Vec<(String, String)> {
         };
         out.push((
             "fig05_target_position.svg".into(),
-            line_chart("Target position x_r(t)", "t [s]", "x_r [m]", &[target(&tr.x_r, "x_r")]),
+            line_chart(
+                "Target position x_r(t)",
+                "t [s]",
+                "x_r [m]",
+                &[target(&tr.x_r, "x_r")],
+            ),
         ));
         out.push((
             "fig05_target_speed.svg".into(),
-            line_chart("Target speed v_r(t)", "t [s]", "v_r [m/s]", &[target(&tr.v_r, "v_r")]),
+            line_chart(
+                "Target speed v_r(t)",
+                "t [s]",
+                "v_r [m/s]",
+                &[target(&tr.v_r, "v_r")],
+            ),
         ));
     }
     for tr in &traces.runs {
         let st = &tr.strategy;
         out.push((
             format!("{st}_position_error.svg"),
-            line_chart(&format!("Position error ({st})"), "t [s]", "x̃ [m]", &per_unit(tr, &tr.x_err, "unit")),
+            line_chart(
+                &format!("Position error ({st})"),
+                "t [s]",
+                "x̃ [m]",
+                &per_unit(tr, &tr.x_err, "unit"),
+            ),
         ));
         out.push((
             format!("{st}_speed_error.svg"),
-            line_chart(&format!("Speed error ({st})"), "t [s]", "ṽ [m/s]", &per_unit(tr, &tr.v_err, "unit")),
+            line_chart(
+                &format!("Speed error ({st})"),
+                "t [s]",
+                "ṽ [m/s]",
+                &per_unit(tr, &tr.v_err, "unit"),
+            ),
         ));
         let couplers: Vec<Series> = (0..tr.n.saturating_sub(1))
             .map(|i| Series {
@@ -227,12 +287,22 @@ pub fn figures(traces: &Traces) -> Vec<(String, String)> {
             .collect();
         out.push((
             format!("{st}_coupler.svg"),
-            line_chart(&format!("Coupler deformation ({st})"), "t [s]", "x_i − x_{i+1} − S [m]", &couplers),
+            line_chart(
+                &format!("Coupler deformation ({st})"),
+                "t [s]",
+                "x_i − x_{i+1} − S [m]",
+                &couplers,
+            ),
         ));
         let e: Vec<f64> = tr.d_hat.iter().zip(&tr.d).map(|(a, b)| a - b).collect();
         out.push((
             format!("{st}_estimation_error.svg"),
-            line_chart(&format!("Estimation error d̂ − d ({st})"), "t [s]", "e [N]", &per_unit(tr, &e, "unit")),
+            line_chart(
+                &format!("Estimation error d̂ − d ({st})"),
+                "t [s]",
+                "e [N]",
+                &per_unit(tr, &e, "unit"),
+            ),
         ));
     }
     out
@@ -244,7 +314,10 @@ mod tests {
 
     #[test]
     fn nice_ticks() {
-        assert_eq!(ticks(0.0, 150.0, 8), (0..=7).map(|k| k as f64 * 20.0).collect::<Vec<_>>());
+        assert_eq!(
+            ticks(0.0, 150.0, 8),
+            (0..=7).map(|k| k as f64 * 20.0).collect::<Vec<_>>()
+        );
         let t = ticks(-0.0031, 0.0012, 6);
         assert!(t.contains(&0.0) && t.len() >= 4 && t.len() <= 10, "{t:?}");
     }
@@ -254,7 +327,16 @@ mod tests {
         let x: Vec<f64> = (0..20_000).map(|k| k as f64 * 0.01).collect();
         let mut y = vec![0.0; x.len()];
         y[12_345] = 5.0;
-        let svg = line_chart("t <1>", "t [s]", "y", &[Series { label: "a&b".into(), x, y }]);
+        let svg = line_chart(
+            "t <1>",
+            "t [s]",
+            "y",
+            &[Series {
+                label: "a&b".into(),
+                x,
+                y,
+            }],
+        );
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
         assert!(svg.contains("t &lt;1&gt;") && svg.contains("a&amp;b"));
         // The spike survives the reduction: some path point sits at the top of the plot.

@@ -91,7 +91,7 @@ pub fn run_report(prepared: &Prepared, traces: bool) -> Result<(Report, Option<T
     Ok((report, traces.then_some(Traces { runs })))
 }
 
-/// The paper's Table 3 (position error [m]) and Table 4 (speed error [m/s]): (MPE, MNE, MAE)
+/// The paper's Table 3 (position error \[m\]) and Table 4 (speed error \[m/s\]): (MPE, MNE, MAE)
 /// of IDOBC and TDOBC (spec 8).
 pub const PAPER_TABLE3: [(&str, [f64; 3]); 2] = [
     ("IDOBC", [2.7326e-4, -7.8091e-4, 2.1734e-5]),
@@ -132,7 +132,13 @@ pub fn paper_comparison(report: &Report) -> String {
             let paper = paper_row(k, table);
             let _ = write!(s, "| {} ", k.as_str());
             for j in 0..3 {
-                let _ = write!(s, "| {:.4e} | {:.4e} | {:.3} ", ours[j], paper[j], ours[j] / paper[j]);
+                let _ = write!(
+                    s,
+                    "| {:.4e} | {:.4e} | {:.3} ",
+                    ours[j],
+                    paper[j],
+                    ours[j] / paper[j]
+                );
             }
             let _ = writeln!(s, "|");
         }
@@ -141,7 +147,7 @@ pub fn paper_comparison(report: &Report) -> String {
     let _ = writeln!(s, "Other metrics\n");
     let _ = writeln!(
         s,
-        "| strategy | coupler min [m] | coupler max [m] | |e| mean [N] | |e| max [N] | energy [kWh] | recovery [s] | diverged at [s] |"
+        "| strategy | coupler min [m] | coupler max [m] | e MAE [N] | e max abs [N] | energy [kWh] | recovery [s] | diverged at [s] |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
     for k in StrategyKind::ALL {
@@ -174,7 +180,12 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
 /// Writes `report.json`, `traces.csv` (when `traces` is given) and the SVG figures (when
 /// `plots`; they need the traces) into `dir`, creating it. Every file is rendered in memory
 /// first, written to a temporary name and renamed, so a failure leaves no half-written output.
-pub fn write_outputs(dir: &Path, report: &Report, traces: Option<&Traces>, plots: bool) -> Result<(), SimError> {
+pub fn write_outputs(
+    dir: &Path,
+    report: &Report,
+    traces: Option<&Traces>,
+    plots: bool,
+) -> Result<(), SimError> {
     let mut files: Vec<(String, Vec<u8>)> = Vec::new();
     let json = serde_json::to_vec_pretty(report).map_err(|e| SimError::Io {
         path: dir.join("report.json"),
@@ -183,7 +194,8 @@ pub fn write_outputs(dir: &Path, report: &Report, traces: Option<&Traces>, plots
     files.push(("report.json".into(), json));
     if let Some(tr) = traces {
         let mut csv = Vec::new();
-        tr.write_csv(&mut csv).map_err(io_err(&dir.join("traces.csv")))?;
+        tr.write_csv(&mut csv)
+            .map_err(io_err(&dir.join("traces.csv")))?;
         files.push(("traces.csv".into(), csv));
     }
     if plots {

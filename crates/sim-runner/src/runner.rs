@@ -163,12 +163,18 @@ fn rho_hat_of(scenario: &Scenario, rho: &[f64]) -> Vec<f64> {
     }
 }
 
-fn build(scenario: Scenario, reuse: Option<(&SynthesisReport, &[f64])>) -> Result<Prepared, SimError> {
+fn build(
+    scenario: Scenario,
+    reuse: Option<(&SynthesisReport, &[f64])>,
+) -> Result<Prepared, SimError> {
     let rho = scenario.rho();
     let n = scenario.n();
     let model = TrainModel::new(&scenario.train, &scenario.track, &rho)?;
     let profile = Profile::from_params(&scenario.profile)?;
-    let v_star = scenario.synthesis.v_star_mps.unwrap_or(profile.cruise_speed());
+    let v_star = scenario
+        .synthesis
+        .v_star_mps
+        .unwrap_or(profile.cruise_speed());
     let error_model = model.error_model(v_star);
     let rho_hat = rho_hat_of(&scenario, &rho);
     let L = gain::observer_gain(n, scenario.observer.l_b);
@@ -189,14 +195,26 @@ fn build(scenario: Scenario, reuse: Option<(&SynthesisReport, &[f64])>) -> Resul
             ell: o.predictor_gain,
         },
     ];
-    let mk = |s| dobc::Observer::new(error_model.A.as_ref(), error_model.B.as_ref(), L.as_ref(), s);
+    let mk = |s| {
+        dobc::Observer::new(
+            error_model.A.as_ref(),
+            error_model.B.as_ref(),
+            L.as_ref(),
+            s,
+        )
+    };
     let observers = [mk(strategies[0])?, mk(strategies[1])?, mk(strategies[2])?];
     let steps = scenario.steps();
     let t_end = steps as f64 * scenario.sim.dt_s;
     let mut breakpoints = scenario.disturbance.breakpoints();
     let recovery = scenario.disturbance.onset().map(|t_on| RecoveryWindow {
         t_on,
-        t_end: breakpoints.iter().copied().find(|&b| b > t_on).unwrap_or(t_end).min(t_end),
+        t_end: breakpoints
+            .iter()
+            .copied()
+            .find(|&b| b > t_on)
+            .unwrap_or(t_end)
+            .min(t_end),
         band: scenario.sim.recovery_band_m,
     });
     if let train_model::ProfileParams::Trapezoid { accel_mps2, .. } = scenario.profile {

@@ -84,13 +84,13 @@ fn yes() -> bool {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObserverParams {
-    /// l_b [kg/s] in L = l_b·[0_n, I_n] (spec 8).
+    /// l_b \[kg/s\] in L = l_b·[0_n, I_n] (spec 8).
     pub l_b: f64,
-    /// Switching gain c [N/s] (IDOBC).
+    /// Switching gain c \[N/s\] (IDOBC).
     pub c: f64,
-    /// Saturation width δ [N] (IDOBC).
+    /// Saturation width δ \[N\] (IDOBC).
     pub delta: f64,
-    /// Predictor gain ℓ [1/s] (causal IDOBC).
+    /// Predictor gain ℓ \[1/s\] (causal IDOBC).
     pub predictor_gain: f64,
 }
 
@@ -118,7 +118,7 @@ pub struct SynthesisParams {
     /// LMI objective (default: lmi-synth's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub objective: Option<lmi_synth::Objective>,
-    /// Design speed v* [m/s] of the error model (default: the profile's cruise speed).
+    /// Design speed v* \[m/s\] of the error model (default: the profile's cruise speed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub v_star_mps: Option<f64>,
     /// A gain from elsewhere (n rows of 2n numbers), used as given; no LMI is solved.
@@ -141,7 +141,7 @@ pub enum Integrator {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimParams {
-    /// Step of RK4 and of the metric grid [s].
+    /// Step of RK4 and of the metric grid \[s\].
     pub dt_s: f64,
     /// `rk4` or `dopri5`.
     pub integrator: Integrator,
@@ -149,11 +149,11 @@ pub struct SimParams {
     pub rtol: f64,
     /// Absolute tolerance (dopri5), in the units of each state.
     pub atol: f64,
-    /// Largest step (dopri5) [s].
+    /// Largest step (dopri5) \[s\].
     pub h_max_s: f64,
     /// Include the m_i·a_r term in u_e (spec 2; ours, on by default).
     pub feedforward_accel: bool,
-    /// Half-width of the recovery band on |x̃| [m] (see `metrics::RecoveryWindow`).
+    /// Half-width of the recovery band on |x̃| \[m\] (see `metrics::RecoveryWindow`).
     pub recovery_band_m: f64,
     /// Traces keep every `trace_stride`-th grid sample.
     pub trace_stride: usize,
@@ -228,7 +228,11 @@ impl From<DisturbanceError> for ScenarioError {
     }
 }
 
-fn invalid(field: impl Into<String>, value: impl ToString, expected: impl Into<String>) -> ScenarioError {
+fn invalid(
+    field: impl Into<String>,
+    value: impl ToString,
+    expected: impl Into<String>,
+) -> ScenarioError {
     ScenarioError::Invalid {
         field: field.into(),
         value: value.to_string(),
@@ -257,13 +261,18 @@ const SECTIONS: [&str; 9] = [
 ];
 
 /// Deserializes one section from the parsed tree so that the error can name it.
-fn section<T: serde::de::DeserializeOwned>(obj: &serde_json::Map<String, Value>, key: &str) -> Result<Option<T>, ScenarioError> {
+fn section<T: serde::de::DeserializeOwned>(
+    obj: &serde_json::Map<String, Value>,
+    key: &str,
+) -> Result<Option<T>, ScenarioError> {
     match obj.get(key) {
         None => Ok(None),
-        Some(v) => serde_json::from_value(v.clone()).map(Some).map_err(|e| ScenarioError::Field {
-            field: key.into(),
-            message: e.to_string(),
-        }),
+        Some(v) => serde_json::from_value(v.clone())
+            .map(Some)
+            .map_err(|e| ScenarioError::Field {
+                field: key.into(),
+                message: e.to_string(),
+            }),
     }
 }
 
@@ -294,14 +303,17 @@ impl Scenario {
                 message: format!("unknown field, expected one of {}", SECTIONS.join(", ")),
             });
         }
-        let mut s = Self::sections(obj).map_err(|e| match (e, serde_json::from_str::<Scenario>(text)) {
-            // The direct parse knows the line and column of the offending value.
-            (ScenarioError::Field { field, .. }, Err(direct)) if direct.line() > 0 => ScenarioError::Field {
-                field,
-                message: direct.to_string(),
-            },
-            (e, _) => e,
-        })?;
+        let mut s =
+            Self::sections(obj).map_err(|e| match (e, serde_json::from_str::<Scenario>(text)) {
+                // The direct parse knows the line and column of the offending value.
+                (ScenarioError::Field { field, .. }, Err(direct)) if direct.line() > 0 => {
+                    ScenarioError::Field {
+                        field,
+                        message: direct.to_string(),
+                    }
+                }
+                (e, _) => e,
+            })?;
         s.validate()?;
         if s.faults.rho.is_none() {
             s.faults.rho = Some(vec![1.0; s.train.n()]);
@@ -339,7 +351,10 @@ impl Scenario {
 
     /// Physical ρ (all 1 when not given).
     pub fn rho(&self) -> Vec<f64> {
-        self.faults.rho.clone().unwrap_or_else(|| vec![1.0; self.n()])
+        self.faults
+            .rho
+            .clone()
+            .unwrap_or_else(|| vec![1.0; self.n()])
     }
 
     /// Number of RK4 steps / metric intervals N = T/dt: T/dt rounded when it is within
@@ -350,7 +365,8 @@ impl Scenario {
 
     fn profile_duration(&self) -> f64 {
         match self.profile {
-            ProfileParams::Trapezoid { duration_s, .. } | ProfileParams::JerkLimited { duration_s, .. } => duration_s,
+            ProfileParams::Trapezoid { duration_s, .. }
+            | ProfileParams::JerkLimited { duration_s, .. } => duration_s,
         }
     }
 
@@ -396,14 +412,21 @@ impl Scenario {
         let t = profile.duration();
         positive("sim.dt_s", s.dt_s)?;
         if s.dt_s > t {
-            return Err(invalid("sim.dt_s", s.dt_s, format!("a step <= the profile duration {t} s")));
+            return Err(invalid(
+                "sim.dt_s",
+                s.dt_s,
+                format!("a step <= the profile duration {t} s"),
+            ));
         }
         let q = t / s.dt_s;
         if q > MAX_STEPS {
             return Err(invalid(
                 "sim.dt_s",
                 s.dt_s,
-                format!("a step giving at most 1e8 steps over {t} s (this gives {q:.3e}); use dt_s >= {:e}", t / MAX_STEPS),
+                format!(
+                    "a step giving at most 1e8 steps over {t} s (this gives {q:.3e}); use dt_s >= {:e}",
+                    t / MAX_STEPS
+                ),
             ));
         }
         positive("sim.rtol", s.rtol)?;
@@ -436,7 +459,11 @@ pub fn check_gain(K: &[Vec<f64>], n: usize) -> Result<(), ScenarioError> {
         }
         for (j, v) in row.iter().enumerate() {
             if !v.is_finite() {
-                return Err(invalid(format!("synthesis.K[{i}][{j}]"), v, "a finite number"));
+                return Err(invalid(
+                    format!("synthesis.K[{i}][{j}]"),
+                    v,
+                    "a finite number",
+                ));
             }
         }
     }
@@ -447,7 +474,11 @@ pub fn check_gain(K: &[Vec<f64>], n: usize) -> Result<(), ScenarioError> {
 pub fn steps(t: f64, dt: f64) -> u64 {
     let q = t / dt;
     let r = q.round();
-    if (q - r).abs() <= 1e-9 * q.max(1.0) { r as u64 } else { q.ceil() as u64 }
+    if (q - r).abs() <= 1e-9 * q.max(1.0) {
+        r as u64
+    } else {
+        q.ceil() as u64
+    }
 }
 
 /// serde_json appends " at line L column C"; the Syntax variant prints them itself.

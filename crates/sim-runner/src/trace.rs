@@ -13,23 +13,23 @@ pub struct Trace {
     pub strategy: String,
     /// Number of units.
     pub n: usize,
-    /// Sample times [s].
+    /// Sample times \[s\].
     pub t: Vec<f64>,
-    /// Target position x_r [m].
+    /// Target position x_r \[m\].
     pub x_r: Vec<f64>,
-    /// Target speed v_r [m/s].
+    /// Target speed v_r \[m/s\].
     pub v_r: Vec<f64>,
-    /// Position errors x̃_i [m].
+    /// Position errors x̃_i \[m\].
     pub x_err: Vec<f64>,
-    /// Speed errors ṽ_i [m/s].
+    /// Speed errors ṽ_i \[m/s\].
     pub v_err: Vec<f64>,
-    /// Lumped disturbance d_i (truth of spec 3) [N].
+    /// Lumped disturbance d_i (truth of spec 3) \[N\].
     pub d: Vec<f64>,
-    /// Estimate d̂_i [N].
+    /// Estimate d̂_i \[N\].
     pub d_hat: Vec<f64>,
-    /// Command u_i [N].
+    /// Command u_i \[N\].
     pub u: Vec<f64>,
-    /// External force O_i(t) [N].
+    /// External force O_i(t) \[N\].
     pub o: Vec<f64>,
 }
 
@@ -68,11 +68,11 @@ pub struct TraceRecorder {
 /// One sample as the simulator sees it.
 #[derive(Clone, Copy, Debug)]
 pub struct TraceSample<'a> {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
-    /// x_r [m].
+    /// x_r \[m\].
     pub x_r: f64,
-    /// v_r [m/s].
+    /// v_r \[m/s\].
     pub v_r: f64,
     /// x̃ (n).
     pub x_err: &'a [f64],
@@ -159,7 +159,10 @@ impl Traces {
         let n = self.runs.first().map_or(0, |r| r.n);
         write!(w, "strategy,t_s,x_r_m,v_r_mps")?;
         for i in 1..=n {
-            write!(w, ",x_err_{i}_m,v_err_{i}_mps,d_{i}_n,d_hat_{i}_n,u_{i}_n,o_{i}_n")?;
+            write!(
+                w,
+                ",x_err_{i}_m,v_err_{i}_mps,d_{i}_n,d_hat_{i}_n,u_{i}_n,o_{i}_n"
+            )?;
         }
         writeln!(w)?;
         for r in &self.runs {
@@ -167,7 +170,11 @@ impl Traces {
                 write!(w, "{},{},{},{}", r.strategy, r.t[k], r.x_r[k], r.v_r[k])?;
                 for i in 0..r.n {
                     let j = k * r.n + i;
-                    write!(w, ",{},{},{},{},{},{}", r.x_err[j], r.v_err[j], r.d[j], r.d_hat[j], r.u[j], r.o[j])?;
+                    write!(
+                        w,
+                        ",{},{},{},{},{},{}",
+                        r.x_err[j], r.v_err[j], r.d[j], r.d_hat[j], r.u[j], r.o[j]
+                    )?;
                 }
                 writeln!(w)?;
             }

@@ -17,9 +17,14 @@ fn short() -> &'static Prepared {
 }
 
 fn short_scenario() -> Scenario {
-    let mut v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(format!("{}/../../scenarios/paper.json", env!("CARGO_MANIFEST_DIR"))).unwrap())
-            .unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(format!(
+            "{}/../../scenarios/paper.json",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap(),
+    )
+    .unwrap();
     v["profile"] = serde_json::json!({"kind": "trapezoid", "distance_m": 300, "duration_s": 40, "accel_mps2": 0.8});
     v["disturbance"]["t_on_s"] = 10.into();
     v["disturbance"]["t_off_s"] = 20.into();
@@ -33,7 +38,10 @@ fn same_spec_gives_bit_identical_metrics() {
         let a = p.run(&RunSpec::new(k), None);
         let b = p.run(&RunSpec::new(k), None);
         assert_eq!(a, b);
-        assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+        assert_eq!(
+            serde_json::to_string(&a).unwrap(),
+            serde_json::to_string(&b).unwrap()
+        );
         assert!(a.diverged_at_s.is_none());
         assert_eq!(a.metrics.samples, p.steps() + 1);
     }
@@ -62,7 +70,11 @@ fn seeds_draw_r() {
 fn destabilizing_gain_is_recorded_as_diverged() {
     let mut s = short_scenario();
     // Positive position feedback of 1e9 N/m: the loop blows up within seconds.
-    s.synthesis.K = Some((0..3).map(|i| (0..6).map(|j| if j == i { 1e9 } else { 0.0 }).collect()).collect());
+    s.synthesis.K = Some(
+        (0..3)
+            .map(|i| (0..6).map(|j| if j == i { 1e9 } else { 0.0 }).collect())
+            .collect(),
+    );
     let p = prepare(&s).unwrap();
     assert_eq!(p.synthesis().status, "given");
     assert!(p.synthesis().closed_loop_max_real_eig > 0.0);
@@ -75,7 +87,11 @@ fn destabilizing_gain_is_recorded_as_diverged() {
     // The sample count matches the grid up to the divergence time.
     let dt = s.sim.dt_s;
     let k = (t / dt).round() as u64;
-    assert!(out.metrics.samples == k || out.metrics.samples == k + 1, "{} vs {k}", out.metrics.samples);
+    assert!(
+        out.metrics.samples == k || out.metrics.samples == k + 1,
+        "{} vs {k}",
+        out.metrics.samples
+    );
 }
 
 #[test]
@@ -89,7 +105,10 @@ fn given_gain_is_used_as_is() {
     assert_eq!(p.synthesis().K.rows(), K);
     assert!(p.synthesis().H1.is_none() && p.synthesis().lambda.is_none());
     let eig = p.synthesis().closed_loop_max_real_eig;
-    assert!((eig - p0.synthesis().closed_loop_max_real_eig).abs() < 1e-6 * eig.abs().max(1.0), "{eig}");
+    assert!(
+        (eig - p0.synthesis().closed_loop_max_real_eig).abs() < 1e-6 * eig.abs().max(1.0),
+        "{eig}"
+    );
     // Same K, same runs.
     let spec = RunSpec::new(StrategyKind::IdobcOracle);
     assert_eq!(p.run(&spec, None).metrics, p0.run(&spec, None).metrics);
@@ -106,7 +125,12 @@ fn rk4_and_dopri5_agree() {
         let b = dp.run(&RunSpec::new(k), None).metrics;
         assert_eq!(a.samples, b.samples);
         let rel = |x: f64, y: f64| (x - y).abs() / x.abs().max(1e-300);
-        assert!(rel(a.position_m.mae, b.position_m.mae) < 1e-3, "{k}: {} vs {}", a.position_m.mae, b.position_m.mae);
+        assert!(
+            rel(a.position_m.mae, b.position_m.mae) < 1e-3,
+            "{k}: {} vs {}",
+            a.position_m.mae,
+            b.position_m.mae
+        );
         assert!(rel(a.speed_mps.mae, b.speed_mps.mae) < 1e-3, "{k}");
         assert!(rel(a.energy_kwh, b.energy_kwh) < 1e-6, "{k}");
         assert!(rel(a.coupler_m.min, b.coupler_m.min) < 1e-3, "{k}");
@@ -120,7 +144,12 @@ fn faults_and_with_rho() {
     let q = p.with_rho(&[1.0, 1.0, 0.5]).unwrap();
     assert_eq!(q.rho_hat(), &[1.0, 1.0, 0.5]);
     assert_ne!(q.gain(), p.gain(), "a known fault re-synthesizes K");
-    assert!(p.with_rho(&[1.0, 2.0, 0.5]).unwrap_err().to_string().contains("rho[1]"));
+    assert!(
+        p.with_rho(&[1.0, 2.0, 0.5])
+            .unwrap_err()
+            .to_string()
+            .contains("rho[1]")
+    );
     assert!(p.with_rho(&[1.0]).is_err());
 
     let mut s = short_scenario();
@@ -140,8 +169,14 @@ fn faults_and_with_rho() {
         rho: Some(vec![1.0, 1.0, 1.0]),
     };
     assert!(p.check_spec(&spec).is_ok());
-    assert_ne!(p.run(&spec, None).metrics, p.run(&RunSpec::new(StrategyKind::Tdobc), None).metrics);
-    let bad = RunSpec { rho: Some(vec![0.5]), ..spec };
+    assert_ne!(
+        p.run(&spec, None).metrics,
+        p.run(&RunSpec::new(StrategyKind::Tdobc), None).metrics
+    );
+    let bad = RunSpec {
+        rho: Some(vec![0.5]),
+        ..spec
+    };
     assert!(p.check_spec(&bad).is_err());
 }
 
@@ -162,7 +197,10 @@ fn traces_match_metrics() {
     // Recording does not change the run.
     assert_eq!(out, p.run(&RunSpec::new(StrategyKind::Tdobc), None));
     // At t = T the target is (D, 0).
-    assert_eq!((*tr.x_r.last().unwrap(), *tr.v_r.last().unwrap()), (300.0, 0.0));
+    assert_eq!(
+        (*tr.x_r.last().unwrap(), *tr.v_r.last().unwrap()),
+        (300.0, 0.0)
+    );
 }
 
 #[test]
@@ -172,7 +210,8 @@ fn outputs_are_written_atomically() {
     let dir = std::env::temp_dir().join(format!("sim-runner-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     report::write_outputs(&dir, &rep, traces.as_ref(), true).unwrap();
-    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
     for k in ["tdobc", "idobc_oracle", "idobc_causal"] {
         let s = &json["strategies"][k];
         for f in ["position_m", "speed_mps"] {
@@ -183,7 +222,15 @@ fn outputs_are_written_atomically() {
         assert!(s["coupler_m"]["min"].is_number() && s["estimation_n"]["max_abs"].is_number());
         assert!(s["energy_kwh"].is_number());
     }
-    for f in ["K", "lambda", "status", "closed_loop_max_real_eig", "H1", "H2", "H3"] {
+    for f in [
+        "K",
+        "lambda",
+        "status",
+        "closed_loop_max_real_eig",
+        "H1",
+        "H2",
+        "H3",
+    ] {
         assert!(!json["synthesis"][f].is_null(), "synthesis.{f}");
     }
     assert_eq!(json["synthesis"]["K"].as_array().unwrap().len(), 3);
@@ -197,13 +244,21 @@ fn outputs_are_written_atomically() {
         .filter(|n| n.ends_with(".svg"))
         .collect();
     assert_eq!(svgs.len(), 2 + 4 * 3, "{svgs:?}");
-    assert!(!std::fs::read_dir(&dir).unwrap().any(|e| e.unwrap().file_name().to_string_lossy().ends_with(".tmp")));
+    assert!(
+        !std::fs::read_dir(&dir).unwrap().any(|e| e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .ends_with(".tmp"))
+    );
     // Plots without traces are refused before anything is written.
     let dir2 = dir.join("none");
     assert!(report::write_outputs(&dir2, &rep, None, true).is_err());
     assert!(!dir2.exists());
     let table = report::paper_comparison(&rep);
-    assert!(table.contains("Table 3") && table.contains("idobc_causal") && table.contains("4.3076e-4"));
+    assert!(
+        table.contains("Table 3") && table.contains("idobc_causal") && table.contains("4.3076e-4")
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

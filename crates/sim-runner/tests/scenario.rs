@@ -1,10 +1,14 @@
 //! Scenario loading: defaults and every kind of bad input, each naming its field.
 
-use sim_runner::scenario::{Integrator, ScenarioError};
 use sim_runner::Scenario;
+use sim_runner::scenario::{Integrator, ScenarioError};
 
 fn paper_text() -> String {
-    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper.json")).unwrap()
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/paper.json"
+    ))
+    .unwrap()
 }
 
 /// The paper scenario with `edit` applied to its JSON tree.
@@ -44,7 +48,10 @@ fn defaults_fill_omitted_sections() {
     assert_eq!(s.sim.dt_s, 1e-3);
     assert!(s.sim.feedforward_accel);
     assert_eq!(s.faults.rho, Some(vec![1.0; 3]));
-    assert_eq!(s.disturbance, sim_runner::disturbance::DisturbanceParams::None);
+    assert_eq!(
+        s.disturbance,
+        sim_runner::disturbance::DisturbanceParams::None
+    );
     // A partly given section keeps the other defaults.
     let s = edited(|v| v["observer"] = serde_json::json!({"c": 1000})).unwrap();
     assert_eq!((s.observer.c, s.observer.l_b), (1000.0, 3e4));
@@ -52,7 +59,9 @@ fn defaults_fill_omitted_sections() {
         v["disturbance"].as_object_mut().unwrap().remove("r");
     })
     .unwrap();
-    assert!(matches!(s.disturbance, sim_runner::disturbance::DisturbanceParams::PaperSine { r, .. } if r == 0.5));
+    assert!(
+        matches!(s.disturbance, sim_runner::disturbance::DisturbanceParams::PaperSine { r, .. } if r == 0.5)
+    );
 }
 
 #[test]
@@ -60,7 +69,9 @@ fn malformed_json_gives_line_and_column() {
     let e = Scenario::from_json_str("{\n  \"name\": \"x\",\n  \"train\": { oops }\n}").unwrap_err();
     assert!(matches!(e, ScenarioError::Syntax { line: 3, .. }), "{e}");
     assert!(e.to_string().contains("line 3"), "{e}");
-    let e = Scenario::from_json_str(&paper_text().replace("\"davis_a\": 2.031", "\"davis_a\": 1e999")).unwrap_err();
+    let e =
+        Scenario::from_json_str(&paper_text().replace("\"davis_a\": 2.031", "\"davis_a\": 1e999"))
+            .unwrap_err();
     assert!(e.to_string().contains("line"), "{e}");
 }
 
@@ -75,7 +86,10 @@ fn unknown_fields_are_named() {
     let t = err_text(|v| v["train"]["mass"] = 1.into());
     assert!(t.starts_with("train:") && t.contains("mass"), "{t}");
     let t = err_text(|v| v["disturbance"]["kind"] = "earthquake".into());
-    assert!(t.starts_with("disturbance:") && t.contains("earthquake"), "{t}");
+    assert!(
+        t.starts_with("disturbance:") && t.contains("earthquake"),
+        "{t}"
+    );
 }
 
 #[test]
@@ -103,16 +117,26 @@ fn rho_checks() {
     let t = err_text(|v| v["faults"]["rho"] = serde_json::json!([1.0, 0.0, 0.6]));
     assert!(t.starts_with("faults.rho[1]"), "{t}");
     let t = err_text(|v| v["faults"]["rho"] = serde_json::json!([1.0, 0.8, 1.5]));
-    assert!(t.starts_with("faults.rho[2]") && t.contains("(0, 1]"), "{t}");
+    assert!(
+        t.starts_with("faults.rho[2]") && t.contains("(0, 1]"),
+        "{t}"
+    );
 }
 
 #[test]
 fn gain_shape_checks() {
-    let t = err_text(|v| v["synthesis"]["K"] = serde_json::json!([[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0]]));
+    let t = err_text(|v| {
+        v["synthesis"]["K"] = serde_json::json!([[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0]])
+    });
     assert!(t.starts_with("synthesis.K ="), "{t}");
-    let t = err_text(|v| v["synthesis"]["K"] = serde_json::json!([[0, 0, 0, 0, 0, 0], [0, 0, 0], [0, 0, 0, 0, 0, 0]]));
+    let t = err_text(|v| {
+        v["synthesis"]["K"] = serde_json::json!([[0, 0, 0, 0, 0, 0], [0, 0, 0], [0, 0, 0, 0, 0, 0]])
+    });
     assert!(t.starts_with("synthesis.K[1]"), "{t}");
-    let ok = edited(|v| v["synthesis"]["K"] = serde_json::json!([[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0]]));
+    let ok = edited(|v| {
+        v["synthesis"]["K"] =
+            serde_json::json!([[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0]])
+    });
     assert!(ok.is_ok());
 }
 
@@ -133,7 +157,10 @@ fn time_step_checks() {
 #[test]
 fn other_ranges() {
     let t = err_text(|v| v["profile"]["accel_mps2"] = 0.1.into());
-    assert!(t.contains("profile") && t.contains("cannot be reached"), "{t}");
+    assert!(
+        t.contains("profile") && t.contains("cannot be reached"),
+        "{t}"
+    );
     let t = err_text(|v| v["observer"]["delta"] = 0.into());
     assert!(t.starts_with("observer.delta"), "{t}");
     let t = err_text(|v| v["observer"]["c"] = (-1).into());

@@ -132,7 +132,11 @@ impl<'a> Loop<'a> {
                 .collect(),
             accel: s.sim.feedforward_accel,
             t_cached: f64::NAN,
-            r: Reference { x: 0.0, v: 0.0, a: 0.0 },
+            r: Reference {
+                x: 0.0,
+                v: 0.0,
+                a: 0.0,
+            },
             x_r: 0.0,
             v_r: 0.0,
             X: vec![0.0; 2 * n],
@@ -180,7 +184,8 @@ impl<'a> Loop<'a> {
         // t + h/2, k4 of one step and k1 of the next at t_{k+1}): compute them once per time.
         if t.to_bits() != self.t_cached.to_bits() {
             self.r = self.profile.sample(t);
-            self.model.feedforward(self.r.v, self.r.a, self.accel, &mut self.u_e);
+            self.model
+                .feedforward(self.r.v, self.r.a, self.accel, &mut self.u_e);
             self.dist.eval(t, &mut self.o);
             self.t_cached = t;
         }

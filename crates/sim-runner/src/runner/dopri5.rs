@@ -65,7 +65,8 @@ pub(super) fn run(
     let t_end = n_steps as f64 * dt;
     let dim = y.len();
     let z = || vec![0.0; dim];
-    let (mut k1, mut k2, mut k3, mut k4, mut k5, mut k6, mut k7) = (z(), z(), z(), z(), z(), z(), z());
+    let (mut k1, mut k2, mut k3, mut k4, mut k5, mut k6, mut k7) =
+        (z(), z(), z(), z(), z(), z(), z());
     let (mut y1, mut yt, mut r5, mut scratch) = (z(), z(), z(), z());
 
     lp.rhs(0.0, y, &mut k1);
@@ -100,14 +101,21 @@ pub(super) fn run(
             lp.rhs(t + C4 * hh, &yt, &mut k4);
             stage(&mut yt, &[(A51, &k1), (A52, &k2), (A53, &k3), (A54, &k4)]);
             lp.rhs(t + C5 * hh, &yt, &mut k5);
-            stage(&mut yt, &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)]);
+            stage(
+                &mut yt,
+                &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)],
+            );
             let t_new = if last { stop } else { t + hh };
             lp.rhs(t_new, &yt, &mut k6);
-            stage(&mut y1, &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)]);
+            stage(
+                &mut y1,
+                &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)],
+            );
             lp.rhs(t_new, &y1, &mut k7);
             let mut err2 = 0.0;
             for j in 0..dim {
-                let e = hh * (E1 * k1[j] + E3 * k3[j] + E4 * k4[j] + E5 * k5[j] + E6 * k6[j] + E7 * k7[j]);
+                let e = hh
+                    * (E1 * k1[j] + E3 * k3[j] + E4 * k4[j] + E5 * k5[j] + E6 * k6[j] + E7 * k7[j]);
                 let sc = atol + rtol * y[j].abs().max(y1[j].abs());
                 err2 += (e / sc) * (e / sc);
             }
@@ -117,7 +125,11 @@ pub(super) fn run(
                 h = 0.2 * hh;
                 continue;
             }
-            let fac = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
+            let fac = if err == 0.0 {
+                5.0
+            } else {
+                (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+            };
             if err > 1.0 {
                 h = hh * fac.min(1.0);
                 continue;
@@ -131,7 +143,13 @@ pub(super) fn run(
                 }
                 if !dense_ready {
                     for j in 0..dim {
-                        r5[j] = hh * (D1 * k1[j] + D3 * k3[j] + D4 * k4[j] + D5 * k5[j] + D6 * k6[j] + D7 * k7[j]);
+                        r5[j] = hh
+                            * (D1 * k1[j]
+                                + D3 * k3[j]
+                                + D4 * k4[j]
+                                + D5 * k5[j]
+                                + D6 * k6[j]
+                                + D7 * k7[j]);
                     }
                     dense_ready = true;
                 }

@@ -28,7 +28,7 @@ pub struct SynthesisReport {
     /// Certificate H3.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub H3: Option<Matrix>,
-    /// Design speed v* of the error model [m/s].
+    /// Design speed v* of the error model \[m/s\].
     pub v_star_mps: f64,
     /// The controller's ρ̂ the gain was designed for.
     pub rho_hat: Vec<f64>,
