@@ -412,3 +412,27 @@ fn resume_after_sigkill() {
     fs::remove_dir_all(&d).unwrap();
     fs::remove_dir_all(&reference).unwrap();
 }
+
+#[test]
+fn rho_grid_values_are_exact_decimals_not_accumulated() {
+    let axis = sweep::rho_axis("0.1:0.1").unwrap();
+    let typed: Vec<f64> = [
+        "0.1", "0.2", "0.3", "0.4", "0.5", "0.6", "0.7", "0.8", "0.9", "1",
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
+    assert_eq!(axis, typed);
+    // Accumulating would not give these: 0.1 + 0.1 + 0.1 != 0.3.
+    assert_ne!(0.1 + 0.1 + 0.1, typed[2]);
+    assert_eq!(
+        sweep::rho_axis("0.55:0.15").unwrap(),
+        vec![0.55, 0.7, 0.85, 1.0]
+    );
+    assert_eq!(sweep::rho_axis("1:0.1").unwrap(), vec![1.0]);
+    let grid = sweep::rho_grid("0.6:0.2", 3).unwrap();
+    assert_eq!(grid.len(), 27);
+    assert_eq!(grid[0], vec![0.6, 0.6, 0.6]);
+    assert_eq!(grid[1], vec![0.6, 0.6, 0.8]);
+    assert_eq!(grid[26], vec![1.0, 1.0, 1.0]);
+}

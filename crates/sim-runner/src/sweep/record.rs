@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 pub struct RunRecordBody {
     /// The run's metrics as JSON (e.g. `serde_json::to_value(&outcome.metrics)`).
     pub metrics: serde_json::Value,
-    /// `Some(t)`: the run diverged (non-finite state) at time t [s]; its metrics cover [0, t).
+    /// `Some(t)`: the run diverged (non-finite state) at time t (seconds); its metrics cover the samples before t.
     pub diverged_at_s: Option<f64>,
 }
 
