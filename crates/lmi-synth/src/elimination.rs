@@ -51,35 +51,54 @@ pub(crate) fn psi(data: &Theorem2Data, H1: &Mat<f64>) -> Mat<f64> {
     out
 }
 
-/// Adds N_Uᵀ Ψ(H1) N_U ⪯ −margin·I and H1 ⪰ margin·I; returns H1.
+/// Adds H1 ⪰ margin·I (or H1 ⪰ `h1_floor` when given; the caller makes sure the floor is
+/// at least margin·I) and N_Uᵀ Ψ_v(H1) N_U ⪯ −margin·I at every vertex v (N from that
+/// vertex's Bρ); returns H1. The condition at each vertex is necessary for a common H3;
+/// whether one H3 serves all vertices is settled afterwards (stage 2 of `MinCondition`).
 pub(crate) fn add_eliminated(
     data: &Theorem2Data,
     lmi: &mut LmiProblem,
     margin: f64,
+    h1_floor: Option<&Mat<f64>>,
 ) -> Result<Var, LmiError> {
-    let v = &data.vertices[0];
-    let nx = v.A.nrows();
+    let nx = data.B.nrows();
     let p = data.C1.nrows();
-    let N = left_null_space(&v.B_rho).map_err(|_| LmiError::NonFinite {
-        constraint: "ker B_rho".into(),
-    })?;
-    let Nt = N.transpose().to_owned();
     let H1 = lmi.symmetric(nx);
-    lmi.add(
-        "H1 > 0",
-        &BlockMatrix::single(H1.expr()),
-        Sense::Psd,
-        margin,
-    )?;
+    match h1_floor {
+        None => lmi.add(
+            "H1 > 0",
+            &BlockMatrix::single(H1.expr()),
+            Sense::Psd,
+            margin,
+        )?,
+        Some(f) => lmi.add(
+            "H1 >= floor",
+            &BlockMatrix::single(H1.expr() - Expr::constant(f.clone())),
+            Sense::Psd,
+            0.0,
+        )?,
+    }
     let r = reduced_observer_term(&data.B, &data.LB, data.lambda);
-    let w = (Expr::left_mul(&v.A, H1) + data.decay_rate * H1.expr()).sym() + Expr::constant(r);
-    let w = w.premul(&Nt).postmul(&N);
-    let z = Expr::left_mul(&data.C1, H1).postmul(&N);
-    let mut om = BlockMatrix::new(&[N.ncols(), p]);
-    om.set(0, 0, w)
-        .set(1, 0, z)
-        .set(1, 1, Expr::identity(p, -1.0));
-    lmi.add("Omega (H3 eliminated)", &om, Sense::Nsd, margin)?;
+    for (i, v) in data.vertices.iter().enumerate() {
+        let N = left_null_space(&v.B_rho).map_err(|_| LmiError::NonFinite {
+            constraint: format!("ker B_rho (vertex {i})"),
+        })?;
+        let Nt = N.transpose().to_owned();
+        let w = (Expr::left_mul(&v.A, H1) + data.decay_rate * H1.expr()).sym()
+            + Expr::constant(r.clone());
+        let w = w.premul(&Nt).postmul(&N);
+        let z = Expr::left_mul(&data.C1, H1).postmul(&N);
+        let mut om = BlockMatrix::new(&[N.ncols(), p]);
+        om.set(0, 0, w)
+            .set(1, 0, z)
+            .set(1, 1, Expr::identity(p, -1.0));
+        let name = if data.vertices.len() == 1 {
+            "Omega (H3 eliminated)".to_string()
+        } else {
+            format!("Omega (H3 eliminated, vertex {i})")
+        };
+        lmi.add(&name, &om, Sense::Nsd, margin)?;
+    }
     Ok(H1)
 }
 

@@ -13,6 +13,7 @@ use faer_lapack as _;
 
 mod elimination;
 mod error;
+mod finsler;
 pub mod lmi;
 mod matrix;
 pub mod robust;
@@ -22,8 +23,12 @@ pub mod theorem2;
 mod verify;
 
 pub use error::{SolverReport, SynthError};
+pub use finsler::FINSLER_SAFETY;
 pub use matrix::{Matrix, RaggedRows};
 pub use robust::robust_vertices;
-pub use synth::{DEFAULT_LAMBDA, FormChoice, Objective, Synthesis, SynthesisOptions, synthesize};
+pub use synth::{
+    DEFAULT_LAMBDA, FormChoice, Objective, STAGE1_DECAY_FACTOR, Synthesis, SynthesisOptions,
+    synthesize,
+};
 pub use theorem2::{Form, PlantVertex, Theorem2Data, Theorem2Vars};
 pub use verify::{GainVerification, Verification, VerifyError, omega, verify, verify_certificate};

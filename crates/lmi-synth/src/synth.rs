@@ -2,6 +2,7 @@
 
 use crate::elimination::{add_eliminated, rebuild_H3};
 use crate::error::{SolverReport, SynthError};
+use crate::finsler::finsler_H3;
 use crate::lmi::{BlockMatrix, Expr, LmiProblem, Sense, SolverOptions};
 use crate::matrix::Matrix;
 use crate::scaling::Scaling;
@@ -33,6 +34,37 @@ pub enum Objective {
         /// h1_min > 0, in the caller's (unscaled) coordinates.
         h1_min: f64,
     },
+    /// Two stages with small cones only (docs/synthesis.md, section 2.1), for large n:
+    /// 1. the eliminated LMI (H3 removed, one 3n cone per vertex) at the decay rate
+    ///    [`STAGE1_DECAY_FACTOR`]·α with H1 ⪰ h1_min·I, minimising trace(H1): the smallest
+    ///    Lyapunov matrix above the floor (κ(H1) ≤ trace(H1)/h1_min);
+    /// 2. H3 = −(σ/2)·B̂ᵀ (Finsler; B̂ the mean Bρ over the vertices), σ the smallest value
+    ///    that makes the full Ω_α ⪯ −εI at every vertex at the decay rate α (bisection with
+    ///    Cholesky tests in f64) times [`FINSLER_SAFETY`](crate::FINSLER_SAFETY).
+    ///
+    /// Not the joint optimum of [`Objective::MinGain`]: the gains come out about 3–4×
+    /// larger (docs/synthesis.md). λ is `SynthesisOptions::lambda` (default
+    /// [`DEFAULT_LAMBDA`]); `Synthesis::objective` reports trace(H1).
+    TwoStage {
+        /// α > 0 (1/s): Re eig(A + BρK) < −α at every vertex. Must be positive: the slack
+        /// 2(STAGE1_DECAY_FACTOR − 1)·α·H1 between the stages is what keeps σ, hence K,
+        /// independent of the margin ε.
+        decay_rate: f64,
+        /// h1_min > 0, in the caller's (unscaled) coordinates.
+        h1_min: f64,
+    },
+}
+
+/// Stage 1 of [`Objective::TwoStage`] asks for this multiple of the decay rate, so that
+/// stage 2's Finsler gain meets α with room to spare (docs/synthesis.md, section 2.1).
+pub const STAGE1_DECAY_FACTOR: f64 = 1.25;
+
+/// What the solve has to deliver besides Ω ≺ 0.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Goal {
+    Feasibility,
+    MinGain,
+    TwoStage,
 }
 
 impl Default for Objective {
@@ -48,15 +80,16 @@ impl Default for Objective {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum FormChoice {
-    /// Eliminated for the feasibility objective at one vertex, else reduced (4n), when L·B
-    /// is symmetric positive definite; else full (6n).
+    /// Eliminated for the feasibility objective at one vertex and for `TwoStage`, else
+    /// reduced (4n), when L·B is symmetric positive definite; else full (6n).
     #[default]
     Auto,
     /// Always the paper's 6n×6n Ω.
     Full,
     /// The 4n×4n form; an error when L·B is not symmetric positive definite.
     Reduced,
-    /// The reduced form with H3 eliminated (feasibility objective, one vertex).
+    /// The reduced form with H3 eliminated (feasibility objective at one vertex, or
+    /// `TwoStage`).
     Eliminated,
 }
 
@@ -108,7 +141,8 @@ pub struct Synthesis {
     pub H2: Option<Matrix>,
     /// H3 (n×2n).
     pub H3: Option<Matrix>,
-    /// Objective value (in the caller's units: γ for MinGain, 0 for feasibility).
+    /// Objective value (in the caller's units: γ for MinGain, trace(H1) for TwoStage, 0
+    /// for feasibility).
     pub objective: f64,
     /// For MinGain: the bound √(γ/h1_min) ≥ ‖K‖₂.
     pub gain_bound: Option<f64>,
@@ -201,13 +235,19 @@ pub fn synthesize(
             format!("{} is not a finite number ≥ 0", opts.margin),
         ));
     }
-    let (lambda, decay_rate, h1_min) = match opts.objective {
-        Objective::Feasibility { lambda } => (lambda, 0.0, None),
-        Objective::MinGain { decay_rate, h1_min } => {
+    let (goal, lambda, decay_rate, h1_min) = match opts.objective {
+        Objective::Feasibility { lambda } => (Goal::Feasibility, lambda, 0.0, None),
+        Objective::MinGain { decay_rate, h1_min } | Objective::TwoStage { decay_rate, h1_min } => {
             if !(decay_rate.is_finite() && decay_rate >= 0.0) {
                 return Err(invalid(
                     "objective.decay_rate",
                     format!("{decay_rate} is not a finite number ≥ 0"),
+                ));
+            }
+            if matches!(opts.objective, Objective::TwoStage { .. }) && decay_rate <= 0.0 {
+                return Err(invalid(
+                    "objective.decay_rate",
+                    format!("{decay_rate}: the two_stage objective needs a decay rate > 0"),
                 ));
             }
             if !(h1_min.is_finite() && h1_min > 0.0) {
@@ -216,7 +256,12 @@ pub fn synthesize(
                     format!("{h1_min} is not a finite number > 0"),
                 ));
             }
+            let goal = match opts.objective {
+                Objective::MinGain { .. } => Goal::MinGain,
+                _ => Goal::TwoStage,
+            };
             (
+                goal,
                 opts.lambda.unwrap_or(DEFAULT_LAMBDA),
                 decay_rate,
                 Some(h1_min),
@@ -230,8 +275,25 @@ pub fn synthesize(
         ));
     }
     let spd = symmetric_positive_definite(LB);
-    let feasibility = h1_min.is_none();
+    let feasibility = goal == Goal::Feasibility;
     let form = match opts.form {
+        _ if goal == Goal::TwoStage => match opts.form {
+            FormChoice::Auto | FormChoice::Eliminated if spd => Form::Eliminated,
+            FormChoice::Auto | FormChoice::Eliminated => {
+                return Err(invalid(
+                    "form",
+                    "the two_stage objective solves the eliminated form, which needs L·B symmetric positive definite".into(),
+                ));
+            }
+            other => {
+                return Err(invalid(
+                    "form",
+                    format!(
+                        "{other:?}: the two_stage objective solves the eliminated form (use auto or eliminated)"
+                    ),
+                ));
+            }
+        },
         FormChoice::Full => Form::Full,
         FormChoice::Auto if !spd => Form::Full,
         FormChoice::Reduced | FormChoice::Eliminated if !spd => {
@@ -243,7 +305,7 @@ pub fn synthesize(
         FormChoice::Eliminated if !(feasibility && vertices.len() == 1) => {
             return Err(invalid(
                 "form",
-                "the eliminated form serves the feasibility objective at a single vertex".into(),
+                "the eliminated form serves the feasibility objective at a single vertex, or the two_stage objective".into(),
             ));
         }
         FormChoice::Auto if feasibility && vertices.len() == 1 => Form::Eliminated,
@@ -279,13 +341,26 @@ pub fn synthesize(
     });
     let mut lmi = LmiProblem::new();
     let (H1v, H3v, H2v) = if form == Form::Eliminated {
-        (add_eliminated(&sd, &mut lmi, opts.margin)?, None, None)
+        let H1 = if goal == Goal::TwoStage {
+            let mut sd1 = sd.clone();
+            sd1.decay_rate = decay_rate * STAGE1_DECAY_FACTOR;
+            add_eliminated(&sd1, &mut lmi, opts.margin, floor.as_ref())?
+        } else {
+            add_eliminated(&sd, &mut lmi, opts.margin, floor.as_ref())?
+        };
+        if goal == Goal::TwoStage {
+            // trace(H1) = trace(T·H̄1·T) = Σ tᵢ²·H̄1ᵢᵢ, in the caller's units.
+            for i in 0..2 * n {
+                lmi.q[H1.scalar_index(i, i)] += scaling.t[i].powi(2);
+            }
+        }
+        (H1, None, None)
     } else {
         let v = sd.add_to(&mut lmi, form, opts.margin, floor.as_ref())?;
         (v.H1, Some(v.H3), v.H2)
     };
     let mut gamma_ref = 1.0;
-    let gamma = if h1_min.is_some() {
+    if goal == Goal::MinGain {
         // [[H1, H3ᵀ], [H3, γI]] ⪰ 0 is, scaled, [[H̄1, H̄3ᵀ], [H̄3, γ S⁻²]] ⪰ 0; γ = γ_ref·γ̄.
         gamma_ref = scaling.s.iter().fold(0.0f64, |m, s| m.max(*s)).powi(2);
         let g = lmi.scalar();
@@ -302,10 +377,7 @@ pub fn synthesize(
             .set(1, 1, Expr::scalar_times(g, &sdiag));
         lmi.add("gain bound", &gb, Sense::Psd, 0.0)?;
         lmi.minimize_scalar(g, 1.0);
-        Some(g)
-    } else {
-        None
-    };
+    }
 
     let sol = lmi.solve(&opts.solver)?;
     let report = SolverReport::from(&sol);
@@ -320,6 +392,20 @@ pub fn synthesize(
     let H1s = sol.value(H1v);
     let H3s = match H3v {
         Some(v) => sol.value(v),
+        None if goal == Goal::TwoStage => match finsler_H3(&sd, &H1s, opts.margin) {
+            Some((_sigma, H3)) => H3,
+            None => {
+                // No common Finsler gain exists for these vertices: report the certificate
+                // with K = 0 as what failed.
+                let H1 = scaling.unscale_H1(&H1s);
+                let H2 = LB.to_owned() * faer::Scale(lambda);
+                let zero = Mat::zeros(n, 2 * n);
+                return Err(SynthError::VerificationFailed {
+                    report,
+                    verification: Box::new(verify_certificate(&data, &H1, &H2, &zero, &zero)?),
+                });
+            }
+        },
         None => rebuild_H3(&sd, &H1s)?,
     };
     let H1 = scaling.unscale_H1(&H1s);
@@ -355,9 +441,10 @@ pub fn synthesize(
             verification: Box::new(verification),
         });
     }
-    let objective = match gamma {
-        Some(_) => sol.objective * gamma_ref,
-        None => 0.0,
+    let objective = match goal {
+        Goal::MinGain => sol.objective * gamma_ref,
+        Goal::TwoStage => sol.objective,
+        Goal::Feasibility => 0.0,
     };
     Ok(Synthesis {
         K: Matrix::from_faer(K.as_ref()),
@@ -368,7 +455,10 @@ pub fn synthesize(
         H2: Some(Matrix::from_faer(H2.as_ref())),
         H3: Some(Matrix::from_faer(H3.as_ref())),
         objective,
-        gain_bound: h1_min.map(|h| (objective / h).sqrt()),
+        gain_bound: match goal {
+            Goal::MinGain => h1_min.map(|h| (objective / h).sqrt()),
+            _ => None,
+        },
         iterations: sol.iterations,
         solve_time_s: sol.solve_time_s,
         wall_time_s: wall.elapsed().as_secs_f64(),

@@ -1,5 +1,5 @@
 //! Exploration of the synthesis (figures in docs/synthesis.md):
-//! `cargo run --release -p lmi-synth --example explore -- n lambda decay h1_min [feas,full,noscale,qdldl,nochordal,verbose]`,
+//! `cargo run --release -p lmi-synth --example explore -- n lambda decay h1_min [feas,two,full,noscale,qdldl,nochordal,verbose]`,
 //! margin from the environment variable `LMI_MARGIN`.
 mod plant;
 use lmi_synth::*;
@@ -22,6 +22,11 @@ fn main() {
     };
     o.objective = if mode.contains("feas") {
         Objective::Feasibility { lambda }
+    } else if mode.contains("two") {
+        Objective::TwoStage {
+            decay_rate: decay,
+            h1_min: h1,
+        }
     } else {
         Objective::MinGain {
             decay_rate: decay,
@@ -65,6 +70,10 @@ fn main() {
                 s.verification.H1_min_eig,
                 s.verification.H2_min_eig,
                 s.closed_loop_max_real_eig
+            );
+            println!(
+                "norm2(K) {:.4e}",
+                s.K.to_faer().singular_values().unwrap()[0]
             );
             println!(
                 "max|K| {:.4e} scaling s {:?} e {} t {:?} form {:?}",
