@@ -171,13 +171,15 @@ impl<'a> Loop<'a> {
     /// dy/dt at (t, y); leaves the signals of this evaluation in the output fields.
     #[inline]
     pub(super) fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
-        self.rhs_n::<0>(t, y, dy)
+        self.rhs_n::<0, true>(t, y, dy)
     }
 
     /// [`Loop::rhs`] for a compile-time unit count `N` (0: the run's n). With N fixed every
     /// short loop unrolls and its bounds checks vanish; `rk4` picks N for small trains.
+    /// `SAMPLE = false` (inner RK4 stages) skips the sample-only outputs (truth, power)
+    /// unless the oracle needs the truth.
     #[inline(always)]
-    fn rhs_n<const N: usize>(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+    fn rhs_n<const N: usize, const SAMPLE: bool>(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         let n = if N == 0 { self.n } else { N };
         debug_assert_eq!(n, self.n);
         // Reference, u_e and O depend on t only, and RK4 evaluates each time twice (k2/k3 at
@@ -221,27 +223,32 @@ impl<'a> Loop<'a> {
         }
         let (w_m, d, e) = (&mut self.w_m[..n], &mut self.d[..n], &mut self.e[..n]);
         let (rho, rho_hat, m) = (&self.rho[..n], &self.rho_hat[..n], &self.masses[..n]);
-        let mut power = 0.0;
         for i in 0..n {
             w_m[i] = rho_hat[i] * u[i] - u_e[i];
-            // Unrolled dense rows when n is a constant, the exact non-zeros otherwise.
-            let ax = if N != 0 {
-                let a = &self.a_v_dense[i * 2 * n..(i + 1) * 2 * n];
-                let mut ax = 0.0;
-                for j in 0..2 * n {
-                    ax += a[j] * X[j];
-                }
-                ax
-            } else {
-                self.a_v.row_dot(i, X)
-            };
-            d[i] = m[i] * (dX[n + i] - ax) - w_m[i];
-            e[i] = d_hat[i] - d[i];
-            power += rho[i] * u[i] * s[n + i];
         }
-        self.power = power;
-        self.x_r = r.x;
-        self.v_r = r.v;
+        // The truth is needed by the oracle at every stage, by the others only at samples.
+        if SAMPLE || self.oracle {
+            let mut power = 0.0;
+            for i in 0..n {
+                // Unrolled dense rows when n is a constant, the exact non-zeros otherwise.
+                let ax = if N != 0 {
+                    let a = &self.a_v_dense[i * 2 * n..(i + 1) * 2 * n];
+                    let mut ax = 0.0;
+                    for j in 0..2 * n {
+                        ax += a[j] * X[j];
+                    }
+                    ax
+                } else {
+                    self.a_v.row_dot(i, X)
+                };
+                d[i] = m[i] * (dX[n + i] - ax) - w_m[i];
+                e[i] = d_hat[i] - d[i];
+                power += rho[i] * u[i] * s[n + i];
+            }
+            self.power = power;
+            self.x_r = r.x;
+            self.v_r = r.v;
+        }
         let e_true = if self.oracle { Some(&*e) } else { None };
         self.obs.derivative(z, X, w_m, e_true, dz);
     }
@@ -344,23 +351,23 @@ fn rk4<const N: usize>(
     let (h2, h6) = (0.5 * dt, dt / 6.0);
     for k in 0..steps {
         let t = k as f64 * dt;
-        lp.rhs_n::<N>(t, y, &mut k1);
+        lp.rhs_n::<N, true>(t, y, &mut k1);
         if !lp.sample(t, acc, rec, false) {
             return Some(t);
         }
         for j in 0..dim {
             tmp[j] = y[j] + h2 * k1[j];
         }
-        lp.rhs_n::<N>(t + h2, &tmp, &mut k2);
+        lp.rhs_n::<N, false>(t + h2, &tmp, &mut k2);
         for j in 0..dim {
             tmp[j] = y[j] + h2 * k2[j];
         }
-        lp.rhs_n::<N>(t + h2, &tmp, &mut k3);
+        lp.rhs_n::<N, false>(t + h2, &tmp, &mut k3);
         for j in 0..dim {
             tmp[j] = y[j] + dt * k3[j];
         }
         let t1 = (k + 1) as f64 * dt;
-        lp.rhs_n::<N>(t1, &tmp, &mut k4);
+        lp.rhs_n::<N, false>(t1, &tmp, &mut k4);
         for j in 0..dim {
             y[j] += h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
         }
