@@ -4,7 +4,9 @@
 //! - `synthesis/feasibility`: the paper's form (λ = 1e-5), which `synthesize` solves as the
 //!   eliminated LMI (H3 removed by the projection lemma), n = 3 … 24.
 //! - `synthesis/min_gain`: the default objective (reduced 4n form), n = 3 … 12; n = 24 takes
-//!   about a minute per solve and is measured once in docs/synthesis.md instead.
+//!   minutes per solve and is measured once in docs/synthesis.md instead.
+//! - `synthesis/two_stage`: `Objective::TwoStage` (α = 1, h1_min = 1e-3): the eliminated LMI
+//!   for H1, then the Finsler gain by bisection, n = 3 … 24.
 //!
 //! Every configuration is solved and verified once before it is timed; a status other than
 //! Solved or a failed verification aborts the bench.
@@ -56,11 +58,13 @@ fn bench_group(c: &mut Criterion, name: &str, sizes: &[usize], opts: &SynthesisO
         assert_eq!(s.status, "Solved");
         assert!(s.verification.passed);
         eprintln!(
-            "{name} n = {n}: {:?} form, {} iterations, Clarabel {:.3} s, max|K| {:.3e}, λmax(Ω) {:.2e}",
+            "{name} n = {n}: {:?} form, {} iterations, Clarabel {:.3} s, max|K| {:.3e}, ‖K‖₂ {:.3e}, max Re eig {:.4}, λmax(Ω) {:.2e}",
             s.form,
             s.iterations,
             s.solve_time_s,
             s.K.max_abs(),
+            s.K.to_faer().singular_values().expect("finite K")[0],
+            s.closed_loop_max_real_eig,
             s.verification.omega_max_eig
         );
         g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
@@ -74,6 +78,11 @@ fn synthesis(c: &mut Criterion) {
     let feas = SynthesisOptions { objective: Objective::Feasibility { lambda: 1e-5 }, ..Default::default() };
     bench_group(c, "synthesis/feasibility", &[3, 6, 12, 24], &feas);
     bench_group(c, "synthesis/min_gain", &[3, 6, 12], &SynthesisOptions::default());
+    let two = SynthesisOptions {
+        objective: Objective::TwoStage { decay_rate: 1.0, h1_min: 1e-3 },
+        ..Default::default()
+    };
+    bench_group(c, "synthesis/two_stage", &[3, 6, 12, 24], &two);
 }
 
 criterion_group!(benches, synthesis);
