@@ -308,32 +308,70 @@ fn diverging_runs_are_recorded_and_the_sweep_goes_on() {
 #[test]
 fn bench_summary_reads_criterion_medians() {
     let target = temp_path("bench-target");
-    let d = target.join("criterion/sweep_paper_200x3/threads/2/new");
-    fs::create_dir_all(&d).unwrap();
+    let bench = target.join("criterion/sweep_paper_200x3/threads/2");
+    let estimates = |median: f64| {
+        format!(
+            r#"{{"median":{{"confidence_interval":{{"confidence_level":0.95,"lower_bound":{},"upper_bound":{}}},"point_estimate":{median},"standard_error":1.0}},"median_abs_dev":{{"confidence_interval":{{"confidence_level":0.95,"lower_bound":1e8,"upper_bound":2e8}},"point_estimate":1.5e8,"standard_error":1.0}}}}"#,
+            median - 1.25e8,
+            median + 1.25e8
+        )
+    };
+    for (dir, median) in [("new", 2.625e9), ("main", 2.1e9)] {
+        fs::create_dir_all(bench.join(dir)).unwrap();
+        fs::write(bench.join(dir).join("estimates.json"), estimates(median)).unwrap();
+    }
     fs::write(
-        d.join("estimates.json"),
-        r#"{"median":{"confidence_interval":{"confidence_level":0.95,"lower_bound":2.5e9,"upper_bound":2.75e9},"point_estimate":2.625e9,"standard_error":1.0}}"#,
-    )
-    .unwrap();
-    fs::write(
-        d.join("benchmark.json"),
+        bench.join("new/benchmark.json"),
         r#"{"full_id":"sweep_paper_200x3/threads/2"}"#,
     )
     .unwrap();
+    fs::create_dir_all(bench.join("report")).unwrap();
+    fs::write(bench.join("report/index.html"), "<html></html>").unwrap();
+
     let o = xtask()
         .args(["bench", "--summary-only"])
         .env("CARGO_TARGET_DIR", &target)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
-    let out = stdout(&o);
+    let md = fs::read_to_string(target.join("bench/summary.md")).unwrap();
+    assert_eq!(stdout(&o).lines().next(), md.lines().next());
     assert!(
-        out.contains("sweep_paper_200x3/threads/2")
-            && out.contains("2.625 s")
-            && out.contains("[2.500 s .. 2.750 s]"),
-        "{out}"
+        md.contains(
+            "| `sweep_paper_200x3/threads/2` | 2.625 s | 2.500 s .. 2.750 s | 150.000 ms | – |"
+        ) && md.contains("[html](../criterion/sweep_paper_200x3/threads/2/report/index.html)"),
+        "{md}"
     );
+    let json: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(target.join("bench/summary.json")).unwrap())
+            .unwrap();
+    let row = &json["rows"][0];
+    assert_eq!(row["id"], "sweep_paper_200x3/threads/2");
+    assert!((row["median_s"].as_f64().unwrap() - 2.625).abs() < 1e-12);
+    assert!(row["change"].is_null());
+
+    // Against the saved baseline "main": 2.625 / 2.1 − 1 = +25 %.
+    let o = xtask()
+        .args(["bench", "--summary-only", "--baseline", "main"])
+        .env("CARGO_TARGET_DIR", &target)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = fs::read_to_string(target.join("bench/summary.md")).unwrap();
+    assert!(
+        md.contains("| +25.0 % |") && md.contains("baseline `main`"),
+        "{md}"
+    );
+    // A baseline nobody saved is an input error.
+    let o = xtask()
+        .args(["bench", "--summary-only", "--baseline", "nosuch"])
+        .env("CARGO_TARGET_DIR", &target)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("baseline \"nosuch\""), "{}", stderr(&o));
     fs::remove_dir_all(&target).unwrap();
+
     let empty = temp_path("bench-empty");
     let o = xtask()
         .args(["bench", "--summary-only"])
