@@ -7,6 +7,9 @@
 //! - [`theorem2`]: Ω of eq. (23) on that layer, full 6n×6n or the exact 4n×4n reduction.
 //! - [`synthesize`]: scaling, solve, map back, f64 verification; typed errors, never an
 //!   unverified K.
+//! - Objectives ([`Objective`]): the paper's feasibility form, the default minimum gain
+//!   (reduced 4n form), and a two-stage design with small cones only for large n
+//!   (eliminated LMI for H1, then the Finsler gain by bisection).
 
 // Clarabel's SDP cone calls eight BLAS/LAPACK routines; faer-lapack provides them.
 use faer_lapack as _;
