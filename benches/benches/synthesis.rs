@@ -44,7 +44,14 @@ fn plant(n: usize) -> (Mat<f64>, Mat<f64>, PlantVertex) {
     let em = model.error_model(v_cruise);
     let LB = Mat::from_fn(n, n, |i, j| if i == j { 3e4 / masses[i] } else { 0.0 });
     let B_rho = em.B_rho(&rho);
-    (em.B.clone(), LB, PlantVertex { A: em.A.clone(), B_rho })
+    (
+        em.B.clone(),
+        LB,
+        PlantVertex {
+            A: em.A.clone(),
+            B_rho,
+        },
+    )
 }
 
 fn bench_group(c: &mut Criterion, name: &str, sizes: &[usize], opts: &SynthesisOptions) {
@@ -75,11 +82,22 @@ fn bench_group(c: &mut Criterion, name: &str, sizes: &[usize], opts: &SynthesisO
 }
 
 fn synthesis(c: &mut Criterion) {
-    let feas = SynthesisOptions { objective: Objective::Feasibility { lambda: 1e-5 }, ..Default::default() };
+    let feas = SynthesisOptions {
+        objective: Objective::Feasibility { lambda: 1e-5 },
+        ..Default::default()
+    };
     bench_group(c, "synthesis/feasibility", &[3, 6, 12, 24], &feas);
-    bench_group(c, "synthesis/min_gain", &[3, 6, 12], &SynthesisOptions::default());
+    bench_group(
+        c,
+        "synthesis/min_gain",
+        &[3, 6, 12],
+        &SynthesisOptions::default(),
+    );
     let two = SynthesisOptions {
-        objective: Objective::TwoStage { decay_rate: 1.0, h1_min: 1e-3 },
+        objective: Objective::TwoStage {
+            decay_rate: 1.0,
+            h1_min: 1e-3,
+        },
         ..Default::default()
     };
     bench_group(c, "synthesis/two_stage", &[3, 6, 12, 24], &two);
