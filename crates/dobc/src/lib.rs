@@ -21,5 +21,5 @@ pub use discrete::DiscreteObserver;
 pub use error::ObserverError;
 pub use iss::{IssBound, iss_bound};
 pub use lyapunov::{KRONECKER_MAX_N, lyapunov, relative_residual};
-pub use observer::Observer;
+pub use observer::{FixedObserver, Observer};
 pub use strategy::Strategy;

@@ -300,6 +300,177 @@ impl Observer {
     }
 }
 
+impl Observer {
+    /// The same observer with fixed sizes `M = m()`, `NX = nx()` and dense rows, for hot loops
+    /// whose sizes are known at compile time (every short loop unrolls, no bounds checks, no
+    /// dispatch on the storage kind). None when the sizes differ, or when a matrix is stored
+    /// by rows (large, unstructured), whose sums run in another order.
+    ///
+    /// Its products sum every row in increasing column order, as [`derivative`](Self::derivative)
+    /// and [`d_hat`](Self::d_hat) do over the stored non-zeros, so the results agree bit for bit
+    /// for finite inputs (the extra terms are exact zeros).
+    ///
+    /// ```
+    /// use dobc::{Observer, Strategy};
+    /// use faer::mat;
+    /// let A = mat![[0.0, 1.0], [-2.0, -0.5]];
+    /// let B = mat![[0.0], [1.0]];
+    /// let L = mat![[0.0, 30.0]];
+    /// let obs = Observer::new(A.as_ref(), B.as_ref(), L.as_ref(), Strategy::Tdobc).unwrap();
+    /// let fixed = obs.fixed::<1, 2>().unwrap();
+    /// let (z, X, w) = ([0.3], [0.1, -0.2], [1.5]);
+    /// let (mut d, mut dz) = ([0.0], [0.0]);
+    /// obs.d_hat(&z, &X, &mut d);
+    /// obs.derivative(&z, &X, &w, None, &mut dz);
+    /// assert_eq!(fixed.d_hat(&z, &X), d);
+    /// let mut dP = [0.0];
+    /// fixed.derivative_tdobc(&z, &X, &w, &mut dP);
+    /// assert_eq!(dP, dz);
+    /// assert!(obs.fixed::<2, 4>().is_none());
+    /// ```
+    pub fn fixed<const M: usize, const NX: usize>(&self) -> Option<FixedObserver<M, NX>> {
+        let all = [&self.L, &self.neg_LB_off, &self.neg_G, &self.H, &self.Bplus];
+        if self.m != M || self.nx != NX || !all.iter().all(|s| s.sums_by_column()) {
+            return None;
+        }
+        fn dense<const R: usize, const C: usize>(s: &Structured) -> [[f64; C]; R] {
+            let mut out = [[0.0; C]; R];
+            s.for_each(|i, j, v| out[i][j] = v);
+            out
+        }
+        let mut neg_LB_diag = [0.0; M];
+        neg_LB_diag.copy_from_slice(&self.neg_LB_diag);
+        Some(FixedObserver {
+            strategy: self.strategy,
+            c: self.c,
+            inv_delta: self.inv_delta,
+            ell: self.ell,
+            ell_inv_delta: self.ell_inv_delta,
+            L: dense(&self.L),
+            neg_LB_diag,
+            neg_LB_off: (self.neg_LB_off.stored() > 0).then(|| dense(&self.neg_LB_off)),
+            neg_G: dense(&self.neg_G),
+            H: dense(&self.H),
+            Bplus: dense(&self.Bplus),
+        })
+    }
+}
+
+/// An [`Observer`] with compile-time sizes (`M` channels, `NX` plant states) and dense rows,
+/// from [`Observer::fixed`]. One method per strategy, so that a loop specialised on the
+/// strategy carries no dispatch; each equals [`Observer::derivative`] for that strategy.
+#[derive(Debug, Clone)]
+pub struct FixedObserver<const M: usize, const NX: usize> {
+    strategy: Strategy,
+    c: f64,
+    inv_delta: f64,
+    ell: f64,
+    ell_inv_delta: f64,
+    L: [[f64; NX]; M],
+    neg_LB_diag: [f64; M],
+    /// None when `L·B` is diagonal (the train): the loop is skipped, not run over zeros.
+    neg_LB_off: Option<[[f64; M]; M]>,
+    neg_G: [[f64; NX]; M],
+    H: [[f64; NX]; M],
+    Bplus: [[f64; NX]; M],
+}
+
+/// `out[i] += Σ_j M[i][j]·x[j]`, j increasing (the order of the sparse kernels).
+#[inline(always)]
+fn add_rows<const R: usize, const C: usize>(out: &mut [f64; R], M: &[[f64; C]; R], x: &[f64; C]) {
+    for i in 0..R {
+        let mut o = out[i];
+        for j in 0..C {
+            o += M[i][j] * x[j];
+        }
+        out[i] = o;
+    }
+}
+
+impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
+    /// The strategy of the observer it was made from.
+    pub fn strategy(&self) -> Strategy {
+        self.strategy
+    }
+
+    /// `d̂ = P + L X` ([`Observer::d_hat`]).
+    #[inline(always)]
+    pub fn d_hat(&self, P: &[f64; M], X: &[f64; NX]) -> [f64; M] {
+        let mut d = *P;
+        add_rows(&mut d, &self.L, X);
+        d
+    }
+
+    /// The part of `Ṗ` common to every strategy, after the diagonal term.
+    #[inline(always)]
+    fn linear_tail(&self, P: &[f64; M], X: &[f64; NX], w_m: &[f64; M], dP: &mut [f64; M]) {
+        if let Some(off) = &self.neg_LB_off {
+            let mut pw = [0.0; M];
+            for i in 0..M {
+                pw[i] = P[i] + w_m[i];
+            }
+            add_rows(dP, off, &pw);
+        }
+        add_rows(dP, &self.neg_G, X);
+    }
+
+    /// `Ṗ` without the switching term (TDOBC, eq. 13 with `c = 0`).
+    #[inline(always)]
+    pub fn derivative_tdobc(&self, P: &[f64; M], X: &[f64; NX], w_m: &[f64; M], dP: &mut [f64; M]) {
+        for i in 0..M {
+            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]);
+        }
+        self.linear_tail(P, X, w_m, dP);
+    }
+
+    /// `Ṗ` of the oracle IDOBC, with `ê = e_true` from the truth.
+    #[inline(always)]
+    pub fn derivative_oracle(
+        &self,
+        P: &[f64; M],
+        X: &[f64; NX],
+        w_m: &[f64; M],
+        e_true: &[f64; M],
+        dP: &mut [f64; M],
+    ) {
+        if self.c == 0.0 {
+            return self.derivative_tdobc(P, X, w_m, dP);
+        }
+        let (c, k) = (self.c, self.inv_delta);
+        for i in 0..M {
+            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]) - c * sat(e_true[i] * k);
+        }
+        self.linear_tail(P, X, w_m, dP);
+    }
+
+    /// `Ṗ` and `ζ̇` of the causal IDOBC (`z = [P, ζ]`).
+    #[inline(always)]
+    pub fn derivative_causal(
+        &self,
+        P: &[f64; M],
+        zeta: &[f64; M],
+        X: &[f64; NX],
+        w_m: &[f64; M],
+        dP: &mut [f64; M],
+        dzeta: &mut [f64; M],
+    ) {
+        // dζ holds r = B⁺X − ζ first (ê = −ℓr), then becomes ζ̇.
+        for i in 0..M {
+            dzeta[i] = -zeta[i];
+        }
+        add_rows(dzeta, &self.Bplus, X);
+        let (c, k, ell) = (self.c, self.ell_inv_delta, self.ell);
+        for i in 0..M {
+            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]) - c * sat(-dzeta[i] * k);
+        }
+        for i in 0..M {
+            dzeta[i] = ell * dzeta[i] + (P[i] + w_m[i]);
+        }
+        add_rows(dzeta, &self.H, X);
+        self.linear_tail(P, X, w_m, dP);
+    }
+}
+
 pub(crate) fn check_len(
     name: &'static str,
     len: usize,

@@ -54,6 +54,37 @@ impl Structured {
         }
     }
 
+    /// Calls `f(i, j, M[i, j])` for every stored entry.
+    pub(crate) fn for_each(&self, mut f: impl FnMut(usize, usize, f64)) {
+        match self {
+            Structured::Diagonals(d) => {
+                for &[lo, hi, xlo, v] in &d.runs {
+                    for (k, i) in (lo..hi).enumerate() {
+                        f(i as usize, (xlo as usize) + k, d.vals[v as usize + k]);
+                    }
+                }
+            }
+            Structured::Entries(e) => {
+                for ((&i, &j), &v) in e.row.iter().zip(&e.col).zip(&e.val) {
+                    f(i as usize, j as usize, v);
+                }
+            }
+            Structured::Rows(r) => {
+                for i in 0..r.ptr.len() - 1 {
+                    for k in r.ptr[i] as usize..r.ptr[i + 1] as usize {
+                        f(i, r.col[k] as usize, r.val[k]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Whether `M x` sums every row in increasing column order (entry and diagonal storage),
+    /// as a dense row loop does.
+    pub(crate) fn sums_by_column(&self) -> bool {
+        !matches!(self, Structured::Rows(_))
+    }
+
     /// `out += M x`.
     #[inline(always)]
     pub(crate) fn add_mul(&self, out: &mut [f64], x: &[f64]) {

@@ -218,6 +218,31 @@ impl TrainModel {
         }
     }
 
+    /// The model with a compile-time unit count `N`, its constants in arrays, for hot loops;
+    /// None unless `N == n`.
+    pub fn fixed<const N: usize>(&self) -> Option<FixedPlant<'_, N>> {
+        if N != self.n {
+            return None;
+        }
+        let arr = |v: &[f64]| -> [f64; N] {
+            let mut a = [0.0; N];
+            a.copy_from_slice(v);
+            a
+        };
+        Some(FixedPlant {
+            masses: arr(&self.masses),
+            davis_a: arr(&self.davis_a),
+            inv_m: arr(&self.inv_m),
+            rho: arr(&self.rho),
+            m_b: arr(&self.m_b),
+            const_force: arr(&self.const_force),
+            drag: self.drag,
+            kappa: self.kappa,
+            spacing: self.spacing,
+            track: (!self.track.is_constant()).then_some(&self.track),
+        })
+    }
+
     /// Feed-forward (equilibrium) force of spec 2 (paper eq. 9):
     /// u_e,i = m_i a_i + m_i b_i v_r + [i=1]·M c_1 v_r² + m_i a_r,
     /// where the last term (ours) is included only when `include_accel` (scenarios: on).
@@ -260,5 +285,65 @@ impl TrainModel {
             error[i] = state[i] - x_r + (i as f64) * self.spacing;
             error[n + i] = state[n + i] - v_r;
         }
+    }
+}
+
+/// A [`TrainModel`] with `N` units known at compile time, from [`TrainModel::fixed`]: the same
+/// operations in the same order as [`TrainModel::derivative`] and [`TrainModel::feedforward`]
+/// (bit-identical results), without bounds checks or loads of the model's vectors.
+#[derive(Clone, Debug)]
+pub struct FixedPlant<'a, const N: usize> {
+    masses: [f64; N],
+    davis_a: [f64; N],
+    inv_m: [f64; N],
+    rho: [f64; N],
+    m_b: [f64; N],
+    const_force: [f64; N],
+    drag: f64,
+    kappa: f64,
+    spacing: f64,
+    /// Some when the additional resistance depends on position.
+    track: Option<&'a TrackResistance>,
+}
+
+impl<const N: usize> FixedPlant<'_, N> {
+    /// v̇ for positions `x`, speeds `v`, command `u` and disturbance `o` (ẋ = v), as
+    /// [`TrainModel::derivative`].
+    #[inline(always)]
+    pub fn acceleration(&self, x: &[f64; N], v: &[f64; N], u: &[f64; N], o: &[f64; N]) -> [f64; N] {
+        let mut dv = [0.0; N];
+        let mut f_prev = 0.0;
+        let mut drag = self.drag * v[0] * v[0];
+        for i in 0..N {
+            let f_i = if i + 1 < N {
+                self.kappa * (x[i] - x[i + 1] - self.spacing)
+            } else {
+                0.0
+            };
+            let mut force = self.rho[i] * u[i] - f_i + f_prev
+                - self.const_force[i]
+                - self.m_b[i] * v[i]
+                - o[i]
+                - drag;
+            if let Some(track) = self.track {
+                force -= self.masses[i] * track.per_kg(x[i]);
+            }
+            dv[i] = force * self.inv_m[i];
+            f_prev = f_i;
+            drag = 0.0;
+        }
+        dv
+    }
+
+    /// u_e as [`TrainModel::feedforward`].
+    #[inline(always)]
+    pub fn feedforward(&self, v_r: f64, a_r: f64, include_accel: bool) -> [f64; N] {
+        let a_r = if include_accel { a_r } else { 0.0 };
+        let mut u_e = [0.0; N];
+        for i in 0..N {
+            u_e[i] = self.masses[i] * (self.davis_a[i] + a_r) + self.m_b[i] * v_r;
+        }
+        u_e[0] += self.drag * v_r * v_r;
+        u_e
     }
 }

@@ -14,9 +14,11 @@
 //! The grid sample at t_k is the first RK4 stage of step k, so sampling costs nothing extra.
 //! Work buffers are allocated once per run; the step loop allocates nothing.
 
+mod fixed;
+
 use std::borrow::Cow;
 
-use dobc::Observer;
+use dobc::{Observer, Strategy};
 use train_model::{Profile, Reference, TrainModel};
 
 use super::{Prepared, RunOutcome, RunSpec, StrategyKind};
@@ -295,7 +297,8 @@ pub(super) fn all_finite(y: &[f64]) -> bool {
     y.iter().sum::<f64>().is_finite()
 }
 
-/// Fixed-step RK4 with the unit count known at compile time for small trains.
+/// Fixed-step RK4: the fixed-size loop for small trains (unit count and strategy known at
+/// compile time), the slice loop otherwise.
 fn rk4_any(
     lp: &mut Loop<'_>,
     steps: u64,
@@ -304,12 +307,24 @@ fn rk4_any(
     acc: &mut MetricsAccumulator,
     rec: &mut Option<&mut TraceRecorder>,
 ) -> Option<f64> {
-    match lp.n {
-        2 => rk4::<2>(lp, steps, dt, y, acc, rec),
-        3 => rk4::<3>(lp, steps, dt, y, acc, rec),
-        4 => rk4::<4>(lp, steps, dt, y, acc, rec),
-        6 => rk4::<6>(lp, steps, dt, y, acc, rec),
-        _ => rk4::<0>(lp, steps, dt, y, acc, rec),
+    use fixed::{CAUSAL, ORACLE, TDOBC};
+    macro_rules! fixed {
+        ($($n:literal),*) => {
+            match (lp.n, lp.obs.strategy()) {
+                $(
+                    ($n, Strategy::Tdobc) => fixed::rk4::<$n, { 2 * $n }, { 3 * $n }, TDOBC>(lp, steps, dt, y, acc, rec),
+                    ($n, Strategy::IdobcOracle { .. }) => fixed::rk4::<$n, { 2 * $n }, { 3 * $n }, ORACLE>(lp, steps, dt, y, acc, rec),
+                    ($n, Strategy::IdobcCausal { .. }) => fixed::rk4::<$n, { 2 * $n }, { 4 * $n }, CAUSAL>(lp, steps, dt, y, acc, rec),
+                )*
+                _ => None,
+            }
+        };
+    }
+    let fast = fixed!(2, 3, 4, 6);
+    match fast {
+        Some(Some(t)) => Some(t),
+        Some(None) => finish(lp, steps, dt, y, acc, rec),
+        None => rk4(lp, steps, dt, y, acc, rec),
     }
 }
 
@@ -334,7 +349,7 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
 
 /// Classical RK4 over `steps` steps of `dt`; t_k = k·dt as a product (spec 8). Returns the
 /// divergence time, if any.
-fn rk4<const N: usize>(
+fn rk4(
     lp: &mut Loop<'_>,
     steps: u64,
     dt: f64,
@@ -351,23 +366,23 @@ fn rk4<const N: usize>(
     let (h2, h6) = (0.5 * dt, dt / 6.0);
     for k in 0..steps {
         let t = k as f64 * dt;
-        lp.rhs_n::<N, true>(t, y, &mut k1);
+        lp.rhs(t, y, &mut k1);
         if !lp.sample(t, acc, rec, false) {
             return Some(t);
         }
         for j in 0..dim {
             tmp[j] = y[j] + h2 * k1[j];
         }
-        lp.rhs_n::<N, false>(t + h2, &tmp, &mut k2);
+        lp.rhs_n::<0, false>(t + h2, &tmp, &mut k2);
         for j in 0..dim {
             tmp[j] = y[j] + h2 * k2[j];
         }
-        lp.rhs_n::<N, false>(t + h2, &tmp, &mut k3);
+        lp.rhs_n::<0, false>(t + h2, &tmp, &mut k3);
         for j in 0..dim {
             tmp[j] = y[j] + dt * k3[j];
         }
         let t1 = (k + 1) as f64 * dt;
-        lp.rhs_n::<N, false>(t1, &tmp, &mut k4);
+        lp.rhs_n::<0, false>(t1, &tmp, &mut k4);
         for j in 0..dim {
             y[j] += h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
         }
@@ -375,7 +390,20 @@ fn rk4<const N: usize>(
             return Some(t1);
         }
     }
+    finish(lp, steps, dt, y, acc, rec)
+}
+
+/// The last sample, at t_n = steps·dt.
+fn finish(
+    lp: &mut Loop<'_>,
+    steps: u64,
+    dt: f64,
+    y: &[f64],
+    acc: &mut MetricsAccumulator,
+    rec: &mut Option<&mut TraceRecorder>,
+) -> Option<f64> {
     let t_n = steps as f64 * dt;
+    let mut k1 = vec![0.0; y.len()];
     lp.rhs(t_n, y, &mut k1);
     if !lp.sample(t_n, acc, rec, true) {
         return Some(t_n);

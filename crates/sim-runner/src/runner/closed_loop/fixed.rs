@@ -1,0 +1,257 @@
+//! The RK4 loop of [`super`] with the unit count and the strategy fixed at compile time.
+//!
+//! Everything the right-hand side reads lives in fixed-size arrays (no bounds checks, no
+//! slice re-borrowing, every short loop unrolled), the observer is the dense
+//! [`FixedObserver`], and the strategy is a type parameter, so a stage has no branch on it.
+//! Reference, feed-forward and O(t) are computed once per distinct time: RK4 evaluates at
+//! t_k (= the previous step's t_{k+1}), twice at t_k + h/2 and at t_{k+1}.
+//!
+//! The operations and their order are those of [`Loop::rhs_n`], so the results are
+//! bit-identical to the slice path (checked by the tests of `runner`).
+
+use dobc::FixedObserver;
+use train_model::Reference;
+use train_model::model::FixedPlant;
+
+use super::{Loop, all_finite};
+use crate::metrics::MetricsAccumulator;
+use crate::trace::{TraceRecorder, TraceSample};
+
+/// Strategy codes for the `S` parameter.
+pub(super) const TDOBC: u8 = 0;
+pub(super) const ORACLE: u8 = 1;
+pub(super) const CAUSAL: u8 = 2;
+
+/// Per-time inputs: reference, u_e, O.
+#[derive(Clone, Copy)]
+struct AtTime<const N: usize> {
+    r: Reference,
+    u_e: [f64; N],
+    o: [f64; N],
+}
+
+/// Outputs of one evaluation that the sample needs.
+#[derive(Clone, Copy)]
+struct Signals<const N: usize> {
+    d_hat: [f64; N],
+    u: [f64; N],
+    d: [f64; N],
+    e: [f64; N],
+    power: f64,
+}
+
+/// The run's constants as arrays.
+struct Kernel<'l, 'a, const N: usize, const NX: usize> {
+    lp: &'l Loop<'a>,
+    plant: FixedPlant<'l, N>,
+    obs: FixedObserver<N, NX>,
+    K: [[f64; NX]; N],
+    a_v: [[f64; NX]; N],
+    inv_rho_hat: [f64; N],
+    rho_hat: [f64; N],
+    rho: [f64; N],
+    masses: [f64; N],
+    offset: [f64; N],
+}
+
+fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
+    let mut a = [0.0; N];
+    a.copy_from_slice(&v[..N]);
+    a
+}
+
+fn rows<const N: usize, const NX: usize>(v: &[f64]) -> [[f64; NX]; N] {
+    let mut a = [[0.0; NX]; N];
+    for (i, r) in a.iter_mut().enumerate() {
+        r.copy_from_slice(&v[i * NX..(i + 1) * NX]);
+    }
+    a
+}
+
+impl<'l, 'a, const N: usize, const NX: usize> Kernel<'l, 'a, N, NX> {
+    #[inline(always)]
+    fn at(&self, t: f64) -> AtTime<N> {
+        let lp = self.lp;
+        let r = lp.profile.sample(t);
+        let u_e = self.plant.feedforward(r.v, r.a, lp.accel);
+        let mut o = [0.0; N];
+        lp.dist.eval(t, &mut o);
+        AtTime { r, u_e, o }
+    }
+
+    /// dy/dt; `TRUTH`: also d, e and power (samples, and every stage for the oracle).
+    #[inline(always)]
+    fn rhs<const D: usize, const S: u8, const TRUTH: bool>(
+        &self,
+        at: &AtTime<N>,
+        y: &[f64; D],
+        dy: &mut [f64; D],
+    ) -> Signals<N> {
+        let r = at.r;
+        let mut X = [0.0; NX];
+        X.copy_from_slice(&y[..NX]);
+        let mut P = [0.0; N];
+        P.copy_from_slice(&y[NX..NX + N]);
+        let (mut sx, mut sv) = ([0.0; N], [0.0; N]);
+        for i in 0..N {
+            sx[i] = X[i] + r.x - self.offset[i];
+            sv[i] = X[N + i] + r.v;
+        }
+        let d_hat = self.obs.d_hat(&P, &X);
+        let mut u = [0.0; N];
+        for i in 0..N {
+            let mut kx = 0.0;
+            for j in 0..NX {
+                kx += self.K[i][j] * X[j];
+            }
+            u[i] = (at.u_e[i] - d_hat[i]) * self.inv_rho_hat[i] + kx;
+        }
+        let dv = self.plant.acceleration(&sx, &sv, &u, &at.o);
+        let mut dX = [0.0; NX];
+        for i in 0..N {
+            dX[i] = sv[i] - r.v;
+            dX[N + i] = dv[i] - r.a;
+        }
+        let mut w_m = [0.0; N];
+        for i in 0..N {
+            w_m[i] = self.rho_hat[i] * u[i] - at.u_e[i];
+        }
+        let (mut d, mut e, mut power) = ([0.0; N], [0.0; N], 0.0);
+        if TRUTH || S == ORACLE {
+            for i in 0..N {
+                let mut ax = 0.0;
+                for j in 0..NX {
+                    ax += self.a_v[i][j] * X[j];
+                }
+                d[i] = self.masses[i] * (dX[N + i] - ax) - w_m[i];
+                e[i] = d_hat[i] - d[i];
+                power += self.rho[i] * u[i] * sv[i];
+            }
+        }
+        dy[..NX].copy_from_slice(&dX);
+        let mut dP = [0.0; N];
+        match S {
+            TDOBC => self.obs.derivative_tdobc(&P, &X, &w_m, &mut dP),
+            ORACLE => self.obs.derivative_oracle(&P, &X, &w_m, &e, &mut dP),
+            _ => {
+                let mut zeta = [0.0; N];
+                zeta.copy_from_slice(&y[NX + N..NX + 2 * N]);
+                let mut dzeta = [0.0; N];
+                self.obs
+                    .derivative_causal(&P, &zeta, &X, &w_m, &mut dP, &mut dzeta);
+                dy[NX + N..NX + 2 * N].copy_from_slice(&dzeta);
+            }
+        }
+        dy[NX..NX + N].copy_from_slice(&dP);
+        Signals {
+            d_hat,
+            u,
+            d,
+            e,
+            power,
+        }
+    }
+}
+
+/// [`Loop::sample`] for the signals of a fixed-size evaluation.
+#[inline(always)]
+fn sample<const N: usize, const NX: usize, const D: usize>(
+    t: f64,
+    at: &AtTime<N>,
+    y: &[f64; D],
+    s: &Signals<N>,
+    acc: &mut MetricsAccumulator,
+    rec: &mut Option<&mut TraceRecorder>,
+) -> bool {
+    let X = &y[..NX];
+    let check: f64 = s.power + s.e.iter().sum::<f64>() + X.iter().sum::<f64>();
+    if !check.is_finite() {
+        return false;
+    }
+    acc.push(t, &X[..N], &X[N..], &s.e, s.power);
+    if let Some(rec) = rec {
+        rec.offer(
+            &TraceSample {
+                t,
+                x_r: at.r.x,
+                v_r: at.r.v,
+                x_err: &X[..N],
+                v_err: &X[N..],
+                d: &s.d,
+                d_hat: &s.d_hat,
+                u: &s.u,
+                o: &at.o,
+            },
+            false,
+        );
+    }
+    true
+}
+
+/// Classical RK4 as in [`super::rk4`], for `N` units, `NX = 2N`, `D = dim y` and strategy `S`.
+/// Leaves y at the last step reached; the divergence time if any. None when the observer has
+/// no fixed form (the caller then takes the slice path).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8>(
+    lp: &Loop<'_>,
+    steps: u64,
+    dt: f64,
+    y_out: &mut [f64],
+    acc: &mut MetricsAccumulator,
+    rec: &mut Option<&mut TraceRecorder>,
+) -> Option<Option<f64>> {
+    debug_assert!(lp.n == N && NX == 2 * N && y_out.len() == D);
+    let obs = lp.obs.fixed::<N, NX>()?;
+    let plant = lp.model.fixed::<N>()?;
+    let k = Kernel::<N, NX> {
+        plant,
+        obs,
+        K: rows(lp.K),
+        a_v: rows(&lp.a_v_dense),
+        inv_rho_hat: arr(&lp.inv_rho_hat),
+        rho_hat: arr(&lp.rho_hat),
+        rho: arr(&lp.rho),
+        masses: arr(&lp.masses),
+        offset: arr(&lp.offset),
+        lp,
+    };
+    let mut y: [f64; D] = arr(y_out);
+    let (mut k1, mut k2, mut k3, mut k4) = ([0.0; D], [0.0; D], [0.0; D], [0.0; D]);
+    let mut tmp = [0.0; D];
+    let (h2, h6) = (0.5 * dt, dt / 6.0);
+    let mut at0 = k.at(0.0);
+    let mut result = None;
+    for step in 0..steps {
+        let t = step as f64 * dt;
+        let s = k.rhs::<D, S, true>(&at0, &y, &mut k1);
+        if !sample::<N, NX, D>(t, &at0, &y, &s, acc, rec) {
+            result = Some(t);
+            break;
+        }
+        let at_half = k.at(t + h2);
+        for j in 0..D {
+            tmp[j] = y[j] + h2 * k1[j];
+        }
+        k.rhs::<D, S, false>(&at_half, &tmp, &mut k2);
+        for j in 0..D {
+            tmp[j] = y[j] + h2 * k2[j];
+        }
+        k.rhs::<D, S, false>(&at_half, &tmp, &mut k3);
+        for j in 0..D {
+            tmp[j] = y[j] + dt * k3[j];
+        }
+        let t1 = (step + 1) as f64 * dt;
+        let at1 = k.at(t1);
+        k.rhs::<D, S, false>(&at1, &tmp, &mut k4);
+        for j in 0..D {
+            y[j] += h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
+        }
+        if !all_finite(&y) {
+            result = Some(t1);
+            break;
+        }
+        at0 = at1;
+    }
+    y_out.copy_from_slice(&y);
+    Some(result)
+}
