@@ -46,9 +46,8 @@ impl From<SimError> for CliError {
             | SimError::Model(_)
             | SimError::Observer(_)
             | SimError::Invalid { .. } => CliError::Input(m),
-            SimError::Synthesis(_) | SimError::Verify(_) | SimError::Io { .. } => {
-                CliError::Failure(m)
-            }
+            SimError::Synthesis(ref s) => CliError::Failure(format!("{m}{}", synthesis_hint(s))),
+            SimError::Verify(_) | SimError::Io { .. } => CliError::Failure(m),
         }
     }
 }
@@ -61,6 +60,22 @@ impl From<SweepError> for CliError {
         } else {
             CliError::Failure(m)
         }
+    }
+}
+
+/// What a user can change when the LMI gives no gain (the scenario fields of docs/scenario.md).
+fn synthesis_hint(e: &lmi_synth::SynthError) -> &'static str {
+    use lmi_synth::SynthError as E;
+    match e {
+        E::Infeasible { .. } => {
+            "; the plant cannot meet the objective: lower synthesis.objective.decay_rate, check \
+             faults.rho and the observer gain, or give a gain of your own as synthesis.K"
+        }
+        E::SolverFailed { .. } | E::VerificationFailed { .. } => {
+            "; try synthesis.objective {\"kind\": \"two_stage\", ...}, a larger synthesis.margin, or \
+             give a gain of your own as synthesis.K"
+        }
+        _ => "",
     }
 }
 

@@ -18,7 +18,8 @@ pub enum SweepError {
     },
     /// The output directory holds another sweep (different scenario or arguments).
     #[error(
-        "{dir} holds a sweep of scenario {scenario} with args {args}; use another --out or delete it",
+        "{dir} holds a sweep of scenario {scenario} with args {args}, but this one is of scenario \
+         {asked_scenario} with args {asked_args}; use another --out or delete it",
         dir = dir.display()
     )]
     OtherSweep {
@@ -28,6 +29,10 @@ pub enum SweepError {
         scenario: String,
         /// The recorded sweep arguments (compact JSON).
         args: String,
+        /// The scenario of the sweep that was asked for.
+        asked_scenario: String,
+        /// The arguments of the sweep that was asked for (compact JSON).
+        asked_args: String,
     },
     /// The output path exists but is not a sweep directory.
     #[error("{}: {message}", path.display())]

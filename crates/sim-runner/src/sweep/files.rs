@@ -131,7 +131,7 @@ pub fn inspect_dir(config: &SweepConfig) -> Result<DirState, SweepError> {
             if bytes == expected.to_bytes() {
                 Ok(DirState::Resume)
             } else {
-                Err(other_sweep(dir, &bytes))
+                Err(other_sweep(dir, &bytes, &expected))
             }
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
@@ -157,12 +157,15 @@ pub fn inspect_dir(config: &SweepConfig) -> Result<DirState, SweepError> {
     }
 }
 
-fn other_sweep(dir: &Path, bytes: &[u8]) -> SweepError {
+fn other_sweep(dir: &Path, bytes: &[u8], asked: &Manifest) -> SweepError {
+    let scenario = |m: &Manifest| format!("{:?} (hash {})", m.scenario.name, m.scenario.hash);
     match serde_json::from_slice::<Manifest>(bytes) {
         Ok(m) => SweepError::OtherSweep {
             dir: dir.to_path_buf(),
-            scenario: format!("{:?} (hash {})", m.scenario.name, m.scenario.hash),
+            scenario: scenario(&m),
             args: m.args_line(),
+            asked_scenario: scenario(asked),
+            asked_args: asked.args_line(),
         },
         Err(e) => SweepError::NotASweepDir {
             path: dir.join(MANIFEST),
