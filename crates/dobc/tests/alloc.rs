@@ -1,25 +1,38 @@
 //! The hot path allocates nothing: a counting global allocator around every call after
-//! construction. Its own test binary so that no other test allocates concurrently.
+//! construction. Only the allocations of the thread under test are counted: the test
+//! harness's own threads (output capture, timing) may allocate at any moment.
 
 mod common;
 
 use dobc::{DiscreteObserver, Observer, Strategy};
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Set on the thread under test only.
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTED.try_with(Cell::get).unwrap_or(false) {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -29,6 +42,11 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn derivative_d_hat_and_step_allocate_nothing() {
+    COUNTED.with(|c| c.set(true));
+    // The counter sees this thread: a Vec made here must show up, or the test proves nothing.
+    let before = ALLOCS.load(Ordering::SeqCst);
+    let probe = std::hint::black_box(vec![1u8; 16]);
+    assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 1, "{probe:?}");
     for n in [1, 3, 24] {
         let (A, B, L) = common::chain_plant(n);
         for strategy in [
