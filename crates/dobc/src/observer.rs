@@ -346,12 +346,12 @@ impl Observer {
             inv_delta: self.inv_delta,
             ell: self.ell,
             ell_inv_delta: self.ell_inv_delta,
-            L: dense(&self.L),
+            L: FixedRows::new(dense(&self.L)),
             neg_LB_diag,
             neg_LB_off: (self.neg_LB_off.stored() > 0).then(|| dense(&self.neg_LB_off)),
-            neg_G: dense(&self.neg_G),
-            H: dense(&self.H),
-            Bplus: dense(&self.Bplus),
+            neg_G: FixedRows::new(dense(&self.neg_G)),
+            H: FixedRows::new(dense(&self.H)),
+            Bplus: FixedRows::new(dense(&self.Bplus)),
         })
     }
 }
@@ -366,13 +366,77 @@ pub struct FixedObserver<const M: usize, const NX: usize> {
     inv_delta: f64,
     ell: f64,
     ell_inv_delta: f64,
-    L: [[f64; NX]; M],
+    L: FixedRows<M, NX>,
     neg_LB_diag: [f64; M],
     /// None when `L·B` is diagonal (the train): the loop is skipped, not run over zeros.
     neg_LB_off: Option<[[f64; M]; M]>,
-    neg_G: [[f64; NX]; M],
-    H: [[f64; NX]; M],
-    Bplus: [[f64; NX]; M],
+    neg_G: FixedRows<M, NX>,
+    H: FixedRows<M, NX>,
+    Bplus: FixedRows<M, NX>,
+}
+
+/// One `M × NX` matrix of a [`FixedObserver`]. For chain plants (`NX = 2M`, X = [positions,
+/// speeds], as the train) the observer's matrices are a tridiagonal position block beside a
+/// diagonal speed block, or the speed diagonal alone; those are stored as such, so that the
+/// product skips the zeros. Every form sums a row in increasing column order.
+#[derive(Debug, Clone)]
+enum FixedRows<const M: usize, const NX: usize> {
+    Dense([[f64; NX]; M]),
+    /// `[sub, diag, super]` of the position block per row, and the speed diagonal.
+    Chain([[f64; 3]; M], [f64; M]),
+    SpeedDiag([f64; M]),
+}
+
+impl<const M: usize, const NX: usize> FixedRows<M, NX> {
+    fn new(a: [[f64; NX]; M]) -> Self {
+        if NX != 2 * M {
+            return Self::Dense(a);
+        }
+        let (mut band, mut diag, mut in_band, mut banded) = ([[0.0; 3]; M], [0.0; M], true, false);
+        for (i, row) in a.iter().enumerate() {
+            for (j, &v) in row.iter().enumerate() {
+                if j == M + i {
+                    diag[i] = v;
+                } else if j < M && j + 1 >= i && j <= i + 1 {
+                    band[i][j + 1 - i] = v;
+                    banded |= v != 0.0;
+                } else if v != 0.0 {
+                    in_band = false;
+                }
+            }
+        }
+        match (in_band, banded) {
+            (false, _) => Self::Dense(a),
+            (true, true) => Self::Chain(band, diag),
+            (true, false) => Self::SpeedDiag(diag),
+        }
+    }
+
+    /// `out[i] += Σ_j A[i][j]·x[j]`, j increasing (the order of the sparse kernels).
+    #[inline(always)]
+    fn add_mul(&self, out: &mut [f64; M], x: &[f64; NX]) {
+        match self {
+            Self::Dense(a) => add_rows(out, a, x),
+            Self::Chain(band, diag) => {
+                for i in 0..M {
+                    let mut o = out[i];
+                    if i > 0 {
+                        o += band[i][0] * x[i - 1];
+                    }
+                    o += band[i][1] * x[i];
+                    if i + 1 < M {
+                        o += band[i][2] * x[i + 1];
+                    }
+                    out[i] = o + diag[i] * x[M + i];
+                }
+            }
+            Self::SpeedDiag(diag) => {
+                for i in 0..M {
+                    out[i] += diag[i] * x[M + i];
+                }
+            }
+        }
+    }
 }
 
 /// `out[i] += Σ_j M[i][j]·x[j]`, j increasing (the order of the sparse kernels).
@@ -397,7 +461,7 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
     #[inline(always)]
     pub fn d_hat(&self, P: &[f64; M], X: &[f64; NX]) -> [f64; M] {
         let mut d = *P;
-        add_rows(&mut d, &self.L, X);
+        self.L.add_mul(&mut d, X);
         d
     }
 
@@ -411,7 +475,7 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
             }
             add_rows(dP, off, &pw);
         }
-        add_rows(dP, &self.neg_G, X);
+        self.neg_G.add_mul(dP, X);
     }
 
     /// `Ṗ` without the switching term (TDOBC, eq. 13 with `c = 0`).
@@ -458,7 +522,7 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
         for i in 0..M {
             dzeta[i] = -zeta[i];
         }
-        add_rows(dzeta, &self.Bplus, X);
+        self.Bplus.add_mul(dzeta, X);
         let (c, k, ell) = (self.c, self.ell_inv_delta, self.ell);
         for i in 0..M {
             dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]) - c * sat(-dzeta[i] * k);
@@ -466,7 +530,7 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
         for i in 0..M {
             dzeta[i] = ell * dzeta[i] + (P[i] + w_m[i]);
         }
-        add_rows(dzeta, &self.H, X);
+        self.H.add_mul(dzeta, X);
         self.linear_tail(P, X, w_m, dP);
     }
 }
@@ -484,5 +548,93 @@ pub(crate) fn check_len(
             len,
             expected,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 3-unit chain plant (tridiagonal position coupling, diagonal speed damping).
+    fn chain() -> (Mat<f64>, Mat<f64>) {
+        let m = 3;
+        let A = Mat::from_fn(2 * m, 2 * m, |i, j| match (i, j) {
+            (i, j) if i < m => f64::from(u8::from(j == i + m)),
+            (i, j) if j < m && (i - m).abs_diff(j) <= 1 => {
+                if i - m == j {
+                    -1.7 - 0.1 * j as f64
+                } else {
+                    0.85
+                }
+            }
+            (i, j) if j == i => -0.06,
+            _ => 0.0,
+        });
+        let B = Mat::from_fn(2 * m, m, |i, j| if i == j + m { 1e-5 } else { 0.0 });
+        (A, B)
+    }
+
+    /// Every strategy, with the chain-structured L of the train and a dense L: the fixed form
+    /// gives the same bits as the sparse kernels.
+    #[test]
+    fn fixed_form_is_bit_identical() {
+        let (A, B) = chain();
+        let L_chain = Mat::from_fn(3, 6, |i, j| if j == i + 3 { 3e4 } else { 0.0 });
+        let L_dense = Mat::from_fn(3, 6, |i, j| {
+            if j == i + 3 {
+                3e4
+            } else {
+                100.0 * (1.0 + i as f64 - 0.3 * j as f64)
+            }
+        });
+        let strategies = [
+            Strategy::Tdobc,
+            Strategy::IdobcOracle {
+                c: 2e4,
+                delta: 50.0,
+            },
+            Strategy::IdobcCausal {
+                c: 2e4,
+                delta: 50.0,
+                ell: 20.0,
+            },
+        ];
+        for L in [&L_chain, &L_dense] {
+            for s in strategies {
+                let obs = Observer::new(A.as_ref(), B.as_ref(), L.as_ref(), s).unwrap();
+                let f = obs.fixed::<3, 6>().unwrap();
+                for k in 0..20 {
+                    let g = |i: usize| ((k * 7 + i * 13) as f64 * 0.37).sin();
+                    let X: [f64; 6] = std::array::from_fn(|i| 0.01 * g(i));
+                    let z: [f64; 6] = std::array::from_fn(|i| 1e3 * g(i + 6));
+                    let w: [f64; 3] = std::array::from_fn(|i| 5e3 * g(i + 12));
+                    let e: [f64; 3] = std::array::from_fn(|i| 80.0 * g(i + 15));
+                    let len = obs.state_len();
+                    let (mut d, mut dz) = ([0.0; 3], [0.0; 6]);
+                    obs.d_hat(&z[..len], &X, &mut d);
+                    assert_eq!(f.d_hat(&z[..3].try_into().unwrap(), &X), d);
+                    let e_true = matches!(s, Strategy::IdobcOracle { .. }).then_some(&e[..]);
+                    obs.derivative(&z[..len], &X, &w, e_true, &mut dz[..len]);
+                    let P: [f64; 3] = z[..3].try_into().unwrap();
+                    let zeta: [f64; 3] = z[3..].try_into().unwrap();
+                    let (mut dP, mut dzeta) = ([0.0; 3], [0.0; 3]);
+                    match s {
+                        Strategy::Tdobc => f.derivative_tdobc(&P, &X, &w, &mut dP),
+                        Strategy::IdobcOracle { .. } => {
+                            f.derivative_oracle(&P, &X, &w, &e, &mut dP)
+                        }
+                        Strategy::IdobcCausal { .. } => {
+                            f.derivative_causal(&P, &zeta, &X, &w, &mut dP, &mut dzeta)
+                        }
+                    }
+                    assert_eq!(dP[..], dz[..3], "{s:?} dP");
+                    if len == 6 {
+                        assert_eq!(dzeta[..], dz[3..], "{s:?} dzeta");
+                    }
+                }
+            }
+        }
+        let obs = Observer::new(A.as_ref(), B.as_ref(), L_chain.as_ref(), Strategy::Tdobc);
+        assert!(obs.unwrap().fixed::<2, 4>().is_none());
     }
 }

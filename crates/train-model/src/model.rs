@@ -347,3 +347,54 @@ impl<const N: usize> FixedPlant<'_, N> {
         u_e
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::TrainModel;
+    use crate::params::{TrackParams, TrackSegment, TrainParams};
+
+    /// The fixed-size plant gives the same bits as the slice methods, with a constant and
+    /// with a segmented track.
+    #[test]
+    fn fixed_plant_is_bit_identical() {
+        let train: TrainParams = serde_json::from_str(
+            r#"{"masses_kg": [95800, 95600, 95800], "davis_a": 2.031, "davis_b": 0.0622,
+            "davis_c": 0.00187, "coupler_stiffness": 80000, "spacing_m": 46.6}"#,
+        )
+        .unwrap();
+        let mut track: TrackParams = serde_json::from_str(
+            r#"{"curve_length_m": 1000, "curve_angle_rad": 2.0943951,
+            "slope_rad": 0.0087266, "tunnel_length_m": 5000}"#,
+        )
+        .unwrap();
+        for segmented in [false, true] {
+            if segmented {
+                track.segments = vec![TrackSegment {
+                    start_m: 100.0,
+                    end_m: 200.0,
+                    curve_angle_rad: None,
+                    curve_length_m: None,
+                    slope_rad: Some(0.02),
+                    tunnel_length_m: None,
+                }];
+            }
+            let model = TrainModel::new(&train, &track, &[1.0, 0.8, 0.6]).unwrap();
+            let f = model.fixed::<3>().unwrap();
+            assert!(model.fixed::<2>().is_none());
+            for k in 0..30 {
+                let g = |i: usize| ((k * 5 + i * 11) as f64 * 0.41).sin();
+                let x: [f64; 3] = std::array::from_fn(|i| 150.0 + 60.0 * g(i) - 46.6 * i as f64);
+                let v: [f64; 3] = std::array::from_fn(|i| 15.0 + g(i + 3));
+                let u: [f64; 3] = std::array::from_fn(|i| 1e5 * g(i + 6));
+                let o: [f64; 3] = std::array::from_fn(|i| 5e3 * g(i + 9));
+                let state: Vec<f64> = x.iter().chain(&v).copied().collect();
+                let mut ds = vec![0.0; 6];
+                model.derivative(0.0, &state, &u, &o, &mut ds);
+                assert_eq!(f.acceleration(&x, &v, &u, &o)[..], ds[3..]);
+                let mut u_e = [0.0; 3];
+                model.feedforward(v[0], g(12), true, &mut u_e);
+                assert_eq!(f.feedforward(v[0], g(12), true), u_e);
+            }
+        }
+    }
+}

@@ -191,8 +191,39 @@ fn sample<const N: usize, const NX: usize, const D: usize>(
 /// Classical RK4 as in [`super::rk4`], for `N` units, `NX = 2N`, `D = dim y` and strategy `S`.
 /// Leaves y at the last step reached; the divergence time if any. None when the observer has
 /// no fixed form (the caller then takes the slice path).
-#[allow(clippy::too_many_arguments)]
 pub(super) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8>(
+    lp: &Loop<'_>,
+    steps: u64,
+    dt: f64,
+    y_out: &mut [f64],
+    acc: &mut MetricsAccumulator,
+    rec: &mut Option<&mut TraceRecorder>,
+) -> Option<Option<f64>> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU supports AVX (checked just above).
+        return unsafe { rk4_avx::<N, NX, D, S>(lp, steps, dt, y_out, acc, rec) };
+    }
+    rk4_body::<N, NX, D, S>(lp, steps, dt, y_out, acc, rec)
+}
+
+/// [`rk4`] compiled with AVX: its three-operand forms save the register copies that SSE2
+/// needs, and as no FMA is enabled, every operation rounds as in the SSE2 build (bit-identical).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn rk4_avx<const N: usize, const NX: usize, const D: usize, const S: u8>(
+    lp: &Loop<'_>,
+    steps: u64,
+    dt: f64,
+    y_out: &mut [f64],
+    acc: &mut MetricsAccumulator,
+    rec: &mut Option<&mut TraceRecorder>,
+) -> Option<Option<f64>> {
+    rk4_body::<N, NX, D, S>(lp, steps, dt, y_out, acc, rec)
+}
+
+#[inline(always)]
+fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8>(
     lp: &Loop<'_>,
     steps: u64,
     dt: f64,
