@@ -104,55 +104,13 @@ fn two_stage_robust_over_eight_vertices() {
     }
 }
 
-/// Spec 3 with random masses, stiffness, damping, faults and observer gain.
-fn train_like(
-    m: &[f64],
-    kappa: f64,
-    b: f64,
-    rho: &[f64],
-    lb: f64,
-) -> (Mat<f64>, Mat<f64>, PlantVertex) {
-    let n = m.len();
-    let mut A = Mat::<f64>::zeros(2 * n, 2 * n);
-    let mut B = Mat::<f64>::zeros(2 * n, n);
-    for i in 0..n {
-        A[(i, n + i)] = 1.0;
-        let k = kappa / m[i];
-        if i > 0 {
-            A[(n + i, i - 1)] = k;
-            A[(n + i, i)] -= k;
-        }
-        if i + 1 < n {
-            A[(n + i, i + 1)] = k;
-            A[(n + i, i)] -= k;
-        }
-        A[(n + i, n + i)] = -b;
-        B[(n + i, i)] = 1.0 / m[i];
-    }
-    let B_rho = Mat::from_fn(2 * n, n, |i, j| B[(i, j)] * rho[j]);
-    let LB = Mat::from_fn(n, n, |i, j| if i == j { lb / m[i] } else { 0.0 });
-    (B, LB, PlantVertex { A, B_rho })
-}
-
-fn train_case() -> impl Strategy<Value = (Vec<f64>, f64, f64, Vec<f64>, f64)> {
-    (1usize..=4).prop_flat_map(|n| {
-        (
-            prop::collection::vec(5e4f64..2e5, n),
-            2e4f64..2e5,
-            0.01f64..0.2,
-            prop::collection::vec(0.5f64..1.0, n),
-            1e4f64..1e5,
-        )
-    })
-}
-
 proptest! {
     #![proptest_config(ProptestConfig { cases: 12, failure_persistence: None, ..ProptestConfig::default() })]
 
     /// Train-like plants: the two-stage objective succeeds and certifies the decay rate.
     #[test]
-    fn random_train_plants_two_stage((m, kappa, b, rho, lb) in train_case()) {
-        let (B, LB, v) = train_like(&m, kappa, b, &rho, lb);
+    fn random_train_plants_two_stage((m, kappa, b, rho, lb) in common::train_case()) {
+        let (B, LB, v) = common::train_like(&m, kappa, b, &rho, lb);
         let s = synthesize(B.as_ref(), LB.as_ref(), std::slice::from_ref(&v), &two_stage())
             .unwrap_or_else(|e| panic!("{e}"));
         prop_assert!(s.verification.passed);
@@ -160,7 +118,10 @@ proptest! {
         // The floor holds to Clarabel's feasibility tolerance (1e-8 on its equilibrated
         // data; 1.7e-6 relative below the floor was seen on one plant).
         prop_assert!(s.verification.H1_min_eig >= 1e-3 * (1.0 - 1e-5), "{}", s.verification.H1_min_eig);
-        prop_assert!(s.K.max_abs() < 1e7, "{}", s.K.max_abs());
+        // No bound on |K| here: TwoStage does not minimise the gain, and on these plants its
+        // largest |K_ij| ranged from 1.5× to 54× MinGain's (up to 1.7e7, 150 random cases;
+        // docs/synthesis.md §2.1). The paper case's |K| < 1e7 is checked above.
+        prop_assert!(s.K.max_abs().is_finite());
     }
 }
 

@@ -3,6 +3,7 @@
 
 use faer::Mat;
 use lmi_synth::PlantVertex;
+use proptest::prelude::*;
 use train_model::{TrackParams, TrainModel, TrainParams};
 
 /// Cruise speed of the paper's trapezoid (spec 8).
@@ -43,4 +44,46 @@ pub fn paper_like(n: usize, v_star: f64) -> (Mat<f64>, Mat<f64>, PlantVertex) {
             B_rho,
         },
     )
+}
+
+/// Train-like plants (spec 3 with random masses, stiffness, damping, faults, speed).
+pub fn train_like(
+    m: &[f64],
+    kappa: f64,
+    b: f64,
+    rho: &[f64],
+    lb: f64,
+) -> (Mat<f64>, Mat<f64>, PlantVertex) {
+    let n = m.len();
+    let mut A = Mat::<f64>::zeros(2 * n, 2 * n);
+    let mut B = Mat::<f64>::zeros(2 * n, n);
+    for i in 0..n {
+        A[(i, n + i)] = 1.0;
+        let k = kappa / m[i];
+        if i > 0 {
+            A[(n + i, i - 1)] = k;
+            A[(n + i, i)] -= k;
+        }
+        if i + 1 < n {
+            A[(n + i, i + 1)] = k;
+            A[(n + i, i)] -= k;
+        }
+        A[(n + i, n + i)] = -b;
+        B[(n + i, i)] = 1.0 / m[i];
+    }
+    let B_rho = Mat::from_fn(2 * n, n, |i, j| B[(i, j)] * rho[j]);
+    let LB = Mat::from_fn(n, n, |i, j| if i == j { lb / m[i] } else { 0.0 });
+    (B, LB, PlantVertex { A, B_rho })
+}
+
+pub fn train_case() -> impl Strategy<Value = (Vec<f64>, f64, f64, Vec<f64>, f64)> {
+    (1usize..=4).prop_flat_map(|n| {
+        (
+            prop::collection::vec(5e4f64..2e5, n),
+            2e4f64..2e5,
+            0.01f64..0.2,
+            prop::collection::vec(0.5f64..1.0, n),
+            1e4f64..1e5,
+        )
+    })
 }
