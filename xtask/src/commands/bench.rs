@@ -38,13 +38,13 @@ pub struct BenchArgs {
 pub struct BenchRow {
     /// Criterion's full id, e.g. `observer/step/idobc_causal/24`.
     pub id: String,
-    /// Median of the sample [s].
+    /// Median of the sample, in seconds.
     pub median_s: f64,
-    /// 95 % confidence interval of the median [s].
+    /// 95 % confidence interval of the median, in seconds.
     pub median_ci_s: [f64; 2],
-    /// Median absolute deviation of the sample [s], when criterion recorded it.
+    /// Median absolute deviation of the sample in seconds, when criterion recorded it.
     pub mad_s: Option<f64>,
-    /// Median of the baseline run [s], when one was asked for and exists.
+    /// Median of the baseline run in seconds, when one was asked for and exists.
     pub baseline_median_s: Option<f64>,
     /// Relative change of the median against the baseline (+0.1 = 10 % slower).
     pub change: Option<f64>,
