@@ -8,7 +8,7 @@
 //! as H3 = −(σ/2)·Bρᵀ (Finsler), σ = 2·σ*, σ* the smallest value that works.
 
 use crate::lmi::{BlockMatrix, Expr, LmiError, LmiProblem, Sense, Var};
-use crate::theorem2::{Theorem2Data, reduced_observer_term};
+use crate::theorem2::{Theorem2Data, add_h1_bound, reduced_observer_term};
 use crate::verify::{VerifyError, sym_eigs};
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
@@ -64,20 +64,7 @@ pub(crate) fn add_eliminated(
     let nx = data.B.nrows();
     let p = data.C1.nrows();
     let H1 = lmi.symmetric(nx);
-    match h1_floor {
-        None => lmi.add(
-            "H1 > 0",
-            &BlockMatrix::single(H1.expr()),
-            Sense::Psd,
-            margin,
-        )?,
-        Some(f) => lmi.add(
-            "H1 >= floor",
-            &BlockMatrix::single(H1.expr() - Expr::constant(f.clone())),
-            Sense::Psd,
-            0.0,
-        )?,
-    }
+    add_h1_bound(lmi, H1, margin, h1_floor)?;
     let r = reduced_observer_term(&data.B, &data.LB, data.lambda);
     for (i, v) in data.vertices.iter().enumerate() {
         let N = left_null_space(&v.B_rho).map_err(|_| LmiError::NonFinite {

@@ -81,20 +81,7 @@ impl Theorem2Data {
             Form::Full => Some(lmi.symmetric(n)),
             Form::Reduced | Form::Eliminated => None,
         };
-        match h1_floor {
-            None => lmi.add(
-                "H1 > 0",
-                &BlockMatrix::single(H1.expr()),
-                Sense::Psd,
-                margin,
-            )?,
-            Some(f) => lmi.add(
-                "H1 >= floor",
-                &BlockMatrix::single(H1.expr() - Expr::constant(f.clone())),
-                Sense::Psd,
-                0.0,
-            )?,
-        }
+        add_h1_bound(lmi, H1, margin, h1_floor)?;
         if let Some(H2) = H2 {
             lmi.add(
                 "H2 > 0",
@@ -145,6 +132,30 @@ impl Theorem2Data {
             }
         }
         Ok(Theorem2Vars { H1, H2, H3 })
+    }
+}
+
+/// H1 ⪰ margin·I, or H1 ⪰ floor when a floor is given (the floor then carries the
+/// strictness, so no margin is added on top). Shared by every form of Theorem 2.
+pub(crate) fn add_h1_bound(
+    lmi: &mut LmiProblem,
+    H1: Var,
+    margin: f64,
+    h1_floor: Option<&Mat<f64>>,
+) -> Result<(), LmiError> {
+    match h1_floor {
+        None => lmi.add(
+            "H1 > 0",
+            &BlockMatrix::single(H1.expr()),
+            Sense::Psd,
+            margin,
+        ),
+        Some(f) => lmi.add(
+            "H1 >= floor",
+            &BlockMatrix::single(H1.expr() - Expr::constant(f.clone())),
+            Sense::Psd,
+            0.0,
+        ),
     }
 }
 
