@@ -11,13 +11,6 @@ pub fn main() -> Result<(), CliError> {
     let sim = super::run::simulate(&scenario, &out, true, true)?;
     outln!("{}", sim_runner::paper_comparison(&sim.report));
     outln!("scenario: {}", scenario_path.display());
-    for f in &sim.files {
-        outln!("wrote {}", f.display());
-    }
-    outln!(
-        "(prepare {:.2} s, simulate and write {:.2} s)",
-        sim.prepare_s,
-        sim.run_s
-    );
+    super::run::print_written(&sim);
     Ok(())
 }

@@ -103,6 +103,12 @@ pub fn main(args: RunArgs) -> Result<(), CliError> {
     let scenario = super::load_scenario(&args.scenario)?;
     let sim = simulate(&scenario, &args.out, args.traces, args.plots)?;
     print_brief(&sim.report);
+    print_written(&sim);
+    Ok(())
+}
+
+/// The files a run wrote and what it cost, after the tables (`run` and `paper`).
+pub fn print_written(sim: &Simulated) {
     for f in &sim.files {
         outln!("wrote {}", f.display());
     }
@@ -111,5 +117,4 @@ pub fn main(args: RunArgs) -> Result<(), CliError> {
         sim.prepare_s,
         sim.run_s
     );
-    Ok(())
 }
