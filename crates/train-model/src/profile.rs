@@ -318,8 +318,10 @@ fn symmetric_sample(
             v: 0.0,
             a: 0.0,
         }
-    } else if t <= 0.0 || t.is_nan() {
-        // t ≤ 0 (and NaN): at rest at the start, X(0) = 0 side.
+    } else if t < 0.0 || t.is_nan() {
+        // Right-continuous at t = 0: the profile starts its first phase at t = 0, so
+        // a_r(0) = a (trapezoid), the value the first RK4 stage must see for the feed-forward
+        // m·a_r. Before the start (and for NaN) the train is at rest.
         Reference::REST
     } else if t < t_accel {
         pulse(t)

@@ -43,13 +43,16 @@ fn check_profile(p: &Profile, a_max: f64, jerk: Option<f64>) {
             a: 0.0
         }
     );
-    assert_eq!(
-        p.sample(0.0),
-        Reference {
-            x: 0.0,
-            v: 0.0,
-            a: 0.0
-        }
+    // Right-continuous at 0: at rest in position and speed, a_r(0) already that of the first
+    // phase (the value just after 0).
+    let r0 = p.sample(0.0);
+    assert_eq!((r0.x, r0.v), (0.0, 0.0));
+    let r_eps = p.sample(1e-9);
+    assert!(
+        (r0.a - r_eps.a).abs() <= jerk.unwrap_or(0.0) * 1e-9 + 1e-15,
+        "a_r(0) = {} but a_r(0+) = {}",
+        r0.a,
+        r_eps.a
     );
     // Left limit at T: the curve really arrives, not just the t ≥ T branch.
     let end = p.sample(t_end * (1.0 - 1e-12));
@@ -246,5 +249,51 @@ proptest! {
         let d = over * jerk_max_distance(t, a, j);
         let is_unreachable = matches!(JerkLimited::new(d, t, a, j), Err(ModelError::Unreachable { .. }));
         prop_assert!(is_unreachable);
+    }
+}
+
+/// The profiles are right-continuous at t = 0: the first phase starts at t = 0, so the
+/// trapezoid's a_r(0) is its acceleration (not the rest value 0), and the jerk-limited profile,
+/// whose acceleration is continuous, gives a_r(0) = 0. Before t = 0 both are at rest.
+#[test]
+fn value_at_t0_is_right_continuous() {
+    let trap = Profile::from_params(&ProfileParams::Trapezoid {
+        distance_m: 2265.3,
+        duration_s: 150.0,
+        accel_mps2: 0.8,
+    })
+    .unwrap();
+    assert_eq!(
+        trap.sample(0.0),
+        Reference {
+            x: 0.0,
+            v: 0.0,
+            a: 0.8
+        }
+    );
+    let jerk = Profile::from_params(&ProfileParams::JerkLimited {
+        distance_m: 2265.3,
+        duration_s: 150.0,
+        accel_mps2: 0.8,
+        jerk_mps3: 0.5,
+    })
+    .unwrap();
+    assert_eq!(
+        jerk.sample(0.0),
+        Reference {
+            x: 0.0,
+            v: 0.0,
+            a: 0.0
+        }
+    );
+    for p in [&trap, &jerk] {
+        let before = p.sample(-1e-12);
+        assert_eq!((before.x, before.v, before.a), (0.0, 0.0, 0.0));
+        // Right-continuity: the limit from above equals the value at 0.
+        let just_after = p.sample(1e-12);
+        assert!(
+            (just_after.a - p.sample(0.0).a).abs() < 1e-10,
+            "{just_after:?}"
+        );
     }
 }
