@@ -38,6 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             scenario: sweep::scenario_id(&scenario),
             seeds,
             rho: vec![scenario.rho()],
+            params: Vec::new(),
             strategies: sweep::strategy_names(&strategies),
             shard: Shard::WHOLE,
             threads,

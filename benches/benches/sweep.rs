@@ -39,6 +39,7 @@ fn bench_sweep(c: &mut Criterion) {
                             scenario: sweep::scenario_id(&scenario),
                             seeds: 200,
                             rho: vec![scenario.rho()],
+                            params: Vec::new(),
                             strategies: sweep::strategy_names(&strategies),
                             shard: Shard::WHOLE,
                             threads,

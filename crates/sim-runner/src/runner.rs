@@ -155,6 +155,14 @@ pub fn prepare(scenario: &Scenario) -> Result<Prepared, SimError> {
     build(scenario.clone(), None)
 }
 
+/// Prepares a (validated) scenario with the gain K (and its synthesis report) of `gain_of`,
+/// without solving an LMI: for sweeps whose points differ only in fields the synthesis does not
+/// read. The caller answers for that; nothing here checks it.
+pub fn prepare_with_gain(scenario: &Scenario, gain_of: &Prepared) -> Result<Prepared, SimError> {
+    scenario.validate()?;
+    build(scenario.clone(), Some((&gain_of.synthesis, &gain_of.K)))
+}
+
 fn rho_hat_of(scenario: &Scenario, rho: &[f64]) -> Vec<f64> {
     if scenario.faults.controller_knows {
         rho.to_vec()

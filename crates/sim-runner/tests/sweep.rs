@@ -34,6 +34,7 @@ fn config(out: &Path, seeds: u64, threads: usize, shard: Shard) -> SweepConfig {
         },
         seeds,
         rho: vec![vec![1.0, 0.8, 0.6], vec![1.0, 1.0, 1.0]],
+        params: Vec::new(),
         strategies: vec!["tdobc".into(), "idobc_oracle".into(), "idobc_causal".into()],
         shard,
         threads,

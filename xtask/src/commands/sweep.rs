@@ -1,14 +1,16 @@
-//! `cargo xtask sweep SCENARIO --seeds N [--rho LIST | --rho-grid MIN:STEP] [--threads T]
-//! [--shard I/N] [--strategies LIST] --out DIR`: Monte Carlo over (seed × fault vector × strategy).
+//! `cargo xtask sweep SCENARIO --seeds N [--set PATH=V1,V2,…]… [--grid PATH=START:STOP:COUNT[:log]]…
+//! [--rho LIST | --rho-grid MIN:STEP] [--threads T] [--shard I/N] [--strategies LIST] --out DIR`:
+//! Monte Carlo over (seed × point × fault vector × strategy).
 //!
-//! Order of work: every argument and the scenario are checked, then the output directory
-//! (free, or the same sweep to resume), then K is synthesized once per fault vector, and only
-//! then is the directory created. Any failure before that leaves nothing behind.
+//! Order of work: every argument and the scenario are checked (every point of the swept
+//! parameters is a valid scenario), then the output directory (free, or the same sweep to
+//! resume), then K is synthesized once per distinct design, and only then is the directory
+//! created. Any failure before that leaves nothing behind.
 
 use crate::error::CliError;
 use crate::progress::Bar;
-use sim_runner::sweep::{self, Shard, SweepConfig};
-use sim_runner::{Prepared, Scenario, StrategyKind, prepare};
+use sim_runner::sweep::{self, Points, Shard, SweepConfig};
+use sim_runner::{Scenario, StrategyKind, prepare};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -32,6 +34,22 @@ pub struct SweepArgs {
     /// Every unit's ρ over MIN, MIN+STEP, …, 1 (all combinations over the units), e.g. 0.6:0.2.
     #[arg(long, value_name = "MIN:STEP", allow_hyphen_values = true)]
     pub rho_grid: Option<String>,
+    /// A swept scenario field and its values, e.g. observer.c=5e3,2e4 (repeatable; JSON values,
+    /// or strings such as rk4).
+    #[arg(
+        long = "set",
+        value_name = "PATH=V1,V2,...",
+        allow_hyphen_values = true
+    )]
+    pub set: Vec<String>,
+    /// A swept scenario field on a grid of COUNT values from START to STOP, evenly spaced, or
+    /// geometrically with :log, e.g. observer.l_b=1e4:1e5:5:log (repeatable).
+    #[arg(
+        long = "grid",
+        value_name = "PATH=START:STOP:COUNT[:log]",
+        allow_hyphen_values = true
+    )]
+    pub grid: Vec<String>,
     /// Worker threads (default: all cores). Results are identical for any value.
     #[arg(long, value_name = "T", allow_hyphen_values = true)]
     pub threads: Option<usize>,
@@ -65,7 +83,8 @@ fn parse_strategies(text: Option<&str>) -> Result<Vec<StrategyKind>, CliError> {
     Ok(out)
 }
 
-/// The sweep configuration from the arguments and the scenario; input errors only.
+/// The sweep configuration from the arguments and the scenario; input errors only. The swept
+/// parameters are not yet checked against the scenario ([`Points::new`] does that).
 pub fn config(
     args: &SweepArgs,
     scenario: &Scenario,
@@ -83,6 +102,13 @@ pub fn config(
         .transpose()?
         .unwrap_or(Shard::WHOLE);
     let strategies = parse_strategies(args.strategies.as_deref())?;
+    let mut axes = Vec::new();
+    for text in &args.set {
+        axes.push(sweep::parse_set(text)?);
+    }
+    for text in &args.grid {
+        axes.push(sweep::parse_grid(text)?);
+    }
     let threads = match args.threads {
         Some(t) => t,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
@@ -91,6 +117,7 @@ pub fn config(
         scenario: sweep::scenario_id(scenario),
         seeds: args.seeds,
         rho,
+        params: axes,
         strategies: sweep::strategy_names(&strategies),
         shard,
         threads,
@@ -99,13 +126,27 @@ pub fn config(
     Ok((config, strategies))
 }
 
-/// One `Prepared` per fault vector (K re-synthesized for each when the controller knows the faults).
-fn prepare_all(scenario: &Scenario, config: &SweepConfig) -> Result<Vec<Prepared>, CliError> {
+/// One `Prepared` per case (point × fault vector), K synthesized once per distinct design.
+fn prepare_all(
+    scenario: &Scenario,
+    points: &Points,
+    config: &SweepConfig,
+) -> Result<sweep::Cases, CliError> {
     let base = prepare(scenario)?;
-    sweep::prepare_fault_vectors(&base, &config.rho, config.threads)?.map_err(|(k, e)| {
+    sweep::prepare_cases(&base, points, &config.rho, config.threads)?.map_err(|(c, e)| {
         let inner = CliError::from(*e);
+        let (p, k) = (c / config.rho.len(), c % config.rho.len());
+        let point = if config.params.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "point {} {}, ",
+                p + 1,
+                serde_json::Value::Object(sweep::point_values(&config.params, p as u64))
+            )
+        };
         let msg = format!(
-            "fault vector {} {:?}: {}",
+            "{point}fault vector {} {:?}: {}",
             k + 1,
             config.rho[k],
             inner.message()
@@ -121,12 +162,25 @@ fn prepare_all(scenario: &Scenario, config: &SweepConfig) -> Result<Vec<Prepared
 pub fn main(args: SweepArgs) -> Result<(), CliError> {
     let scenario = super::load_scenario(&args.scenario)?;
     let (config, strategies) = config(&args, &scenario)?;
+    // The size first: a sweep of too many runs is refused before its points are built.
+    config.total_runs()?;
+    let points = Points::new(&scenario, config.params.clone())?;
     sweep::preflight(&config)?;
     let t0 = Instant::now();
-    let prepared = prepare_all(&scenario, &config)?;
+    let cases = prepare_all(&scenario, &points, &config)?;
+    let prepared = cases.prepared;
+    let what = if config.params.is_empty() {
+        format!("{} fault vector(s)", prepared.len())
+    } else {
+        format!(
+            "{} points × {} fault vector(s), K for {} distinct design(s),",
+            points.count(),
+            config.rho.len(),
+            cases.designs
+        )
+    };
     eprintln!(
-        "prepared {} fault vector(s) in {:.2} s; {} runs in shard {} of {} in total, {} threads",
-        prepared.len(),
+        "prepared {what} in {:.2} s; {} runs in shard {} of {} in total, {} threads",
         t0.elapsed().as_secs_f64(),
         config.shard_runs(),
         config.shard,

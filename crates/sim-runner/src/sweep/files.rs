@@ -2,6 +2,7 @@
 
 use super::args::Shard;
 use super::error::SweepError;
+use super::params::Axis;
 use super::plan::{ScenarioId, SweepConfig};
 use super::record::RunRecord;
 use serde::{Deserialize, Serialize};
@@ -57,6 +58,9 @@ pub struct Manifest {
     pub seeds: u64,
     /// Fault vectors.
     pub rho: Vec<Vec<f64>>,
+    /// Swept scenario parameters (absent when there are none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub params: Vec<Axis>,
     /// Strategy names.
     pub strategies: Vec<String>,
     /// This directory's shard.
@@ -73,6 +77,7 @@ impl Manifest {
             scenario: config.scenario.clone(),
             seeds: config.seeds,
             rho: config.rho.clone(),
+            params: config.params.clone(),
             strategies: config.strategies.clone(),
             shard: config.shard,
             total_runs: config.total_runs()?,
@@ -89,10 +94,13 @@ impl Manifest {
 
     /// The sweep arguments as compact JSON, for error messages.
     pub fn args_line(&self) -> String {
-        serde_json::json!({
+        let mut v = serde_json::json!({
             "seeds": self.seeds, "rho": self.rho, "strategies": self.strategies, "shard": self.shard.to_string(),
-        })
-        .to_string()
+        });
+        if !self.params.is_empty() {
+            v["params"] = serde_json::json!(self.params);
+        }
+        v.to_string()
     }
 }
 
@@ -267,9 +275,14 @@ pub fn read_runs(
             )));
         }
         let key = config.key(rec.index);
-        if key.seed != rec.seed || key.rho_index != rec.rho_index || key.strategy != rec.strategy {
+        let point = (!manifest.params.is_empty()).then_some(key.point_index);
+        if key.seed != rec.seed
+            || key.rho_index != rec.rho_index
+            || key.strategy != rec.strategy
+            || point != rec.point_index
+        {
             return Err(corrupt(format!(
-                "run {} does not match its key (seed, rho_index, strategy)",
+                "run {} does not match its key (seed, point_index, rho_index, strategy)",
                 rec.index
             )));
         }
@@ -287,6 +300,7 @@ pub(crate) fn config_of(m: &Manifest, dir: &Path) -> SweepConfig {
         scenario: m.scenario.clone(),
         seeds: m.seeds,
         rho: m.rho.clone(),
+        params: m.params.clone(),
         strategies: m.strategies.clone(),
         shard: m.shard,
         threads: 1,

@@ -21,6 +21,7 @@ mod args;
 mod error;
 mod files;
 mod merge;
+mod params;
 mod plan;
 mod record;
 mod run;
@@ -33,8 +34,15 @@ pub use files::{
     FORMAT, MANIFEST, Manifest, RUNS, SUMMARY, read_manifest, read_runs, write_atomic,
 };
 pub use merge::merge;
+pub use params::{
+    Axis, MAX_RUNS, Points, expanded_json, grid_values, number_value, parse_grid, parse_set,
+    point_values,
+};
 pub use plan::{MAX_THREADS, RunKey, ScenarioId, SweepConfig, fnv1a64_hex};
 pub use record::{RunRecord, RunRecordBody};
 pub use run::{NoProgress, SweepOutcome, SweepProgress, preflight, run_sweep};
 pub use summary::{SUMMARY_FORMAT, flatten_numeric, nearest_rank, summarize};
-pub use wiring::{FaultVectorError, prepare_fault_vectors, scenario_id, simulate, strategy_names};
+pub use wiring::{
+    CaseError, Cases, FaultVectorError, NOT_READ_BY_SYNTHESIS, design_key, prepare_cases,
+    prepare_fault_vectors, scenario_id, simulate, strategy_names,
+};

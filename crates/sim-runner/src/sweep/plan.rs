@@ -1,11 +1,13 @@
 //! What a sweep is: its configuration, and the run keys it enumerates.
 //!
-//! The runs of a sweep are numbered in a fixed order, seed slowest, then fault vector, then
-//! strategy: `index = (seed · n_rho + rho_index) · n_strategies + strategy_index`, with seeds
-//! `0..seeds`. A run's result depends only on its key, so any schedule gives the same runs.
+//! The runs of a sweep are numbered in a fixed order, seed slowest, then the point of the swept
+//! parameters, then fault vector, then strategy:
+//! `index = ((seed · n_points + point_index) · n_rho + rho_index) · n_strategies + strategy_index`,
+//! with seeds `0..seeds` (without swept parameters n_points = 1 and point_index = 0). A run's result depends only on its key, so any schedule gives the same runs.
 
 use super::args::Shard;
 use super::error::SweepError;
+use super::params::{Axis, MAX_RUNS};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -45,6 +47,8 @@ pub struct SweepConfig {
     pub seeds: u64,
     /// The fault vectors ρ (each of the scenario's length n).
     pub rho: Vec<Vec<f64>>,
+    /// Swept scenario parameters (`--set`, `--grid`); empty: one point, the scenario itself.
+    pub params: Vec<Axis>,
     /// The strategy names, in run-index order (e.g. `["tdobc", "idobc_oracle", "idobc_causal"]`).
     pub strategies: Vec<String>,
     /// Which slice of the runs this process does.
@@ -62,6 +66,11 @@ pub struct RunKey {
     pub index: u64,
     /// The run's seed (its disturbance draw).
     pub seed: u64,
+    /// Index of its point of the swept parameters (0 without any).
+    pub point_index: u64,
+    /// Index of its prepared case, `point_index · n_rho + rho_index` (the list given to
+    /// [`crate::sweep::simulate`]; equal to `rho_index` without swept parameters).
+    pub case_index: usize,
     /// Index into [`SweepConfig::rho`].
     pub rho_index: usize,
     /// The fault vector, `SweepConfig::rho[rho_index]`.
@@ -100,6 +109,14 @@ impl SweepConfig {
                 ));
             }
         }
+        for (k, a) in self.params.iter().enumerate() {
+            if a.values.is_empty() {
+                return Err(SweepError::arg(&a.path, "empty list of values"));
+            }
+            if self.params[..k].iter().any(|b| b.path == a.path) {
+                return Err(SweepError::arg(&a.path, "two options on the same path"));
+            }
+        }
         if self.strategies.is_empty() {
             return Err(SweepError::arg("strategies", "no strategy"));
         }
@@ -127,27 +144,53 @@ impl SweepConfig {
         Ok(())
     }
 
-    /// Number of runs of the whole sweep (all shards).
+    /// Number of points of the swept parameters (1 without any).
+    pub fn points(&self) -> u64 {
+        self.params
+            .iter()
+            .fold(1u64, |acc, a| acc.saturating_mul(a.values.len() as u64))
+    }
+
+    /// Number of runs of the whole sweep (all shards), at most [`MAX_RUNS`].
     pub fn total_runs(&self) -> Result<u64, SweepError> {
-        self.seeds
-            .checked_mul(self.rho.len() as u64)
-            .and_then(|x| x.checked_mul(self.strategies.len() as u64))
-            .filter(|&x| x < (1u64 << 53))
-            .ok_or_else(|| {
-                SweepError::arg("--seeds", "seeds × fault vectors × strategies is too large")
-            })
+        let total = u128::from(self.seeds)
+            * u128::from(self.points())
+            * self.rho.len() as u128
+            * self.strategies.len() as u128;
+        if total > u128::from(MAX_RUNS) {
+            let field = if self.params.is_empty() {
+                "--seeds"
+            } else {
+                "--seeds/--set/--grid"
+            };
+            return Err(SweepError::arg(
+                field,
+                format!(
+                    "{} seeds × {} points × {} fault vectors × {} strategies = {total} runs, more than {MAX_RUNS}",
+                    self.seeds,
+                    self.points(),
+                    self.rho.len(),
+                    self.strategies.len()
+                ),
+            ));
+        }
+        Ok(total as u64)
     }
 
     /// The key of run `index` of the whole sweep.
     pub fn key(&self, index: u64) -> RunKey {
         let ns = self.strategies.len() as u64;
         let nr = self.rho.len() as u64;
+        let np = self.points();
         let strategy_index = (index % ns) as usize;
         let rho_index = ((index / ns) % nr) as usize;
-        let seed = index / ns / nr;
+        let point_index = (index / ns / nr) % np;
+        let seed = index / ns / nr / np;
         RunKey {
             index,
             seed,
+            point_index,
+            case_index: (point_index * nr) as usize + rho_index,
             rho_index,
             rho: self.rho[rho_index].clone(),
             strategy_index,

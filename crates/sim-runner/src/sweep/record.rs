@@ -21,6 +21,12 @@ pub struct RunRecord {
     pub index: u64,
     /// Its seed.
     pub seed: u64,
+    /// Index of its point of the swept parameters (absent when the sweep has none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub point_index: Option<u64>,
+    /// Its point, `{path: value}` (for reading; the key is `point_index`; absent without swept parameters).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub point: Option<serde_json::Map<String, serde_json::Value>>,
     /// Index of its fault vector in the sweep's list.
     pub rho_index: usize,
     /// Its fault vector (for reading; the key is `rho_index`).
@@ -34,11 +40,17 @@ pub struct RunRecord {
 }
 
 impl RunRecord {
-    /// Joins a key and the run's result.
-    pub fn new(key: &RunKey, body: RunRecordBody) -> RunRecord {
+    /// Joins a key, its point (`None` when the sweep has no swept parameters) and the run's result.
+    pub fn new(
+        key: &RunKey,
+        point: Option<serde_json::Map<String, serde_json::Value>>,
+        body: RunRecordBody,
+    ) -> RunRecord {
         RunRecord {
             index: key.index,
             seed: key.seed,
+            point_index: point.as_ref().map(|_| key.point_index),
+            point,
             rho_index: key.rho_index,
             rho: key.rho.clone(),
             strategy: key.strategy.clone(),

@@ -90,7 +90,9 @@ where
     pool.install(|| {
         todo.par_iter().with_max_len(1).try_for_each(|&index| {
             let key = config.key(index);
-            let line = RunRecord::new(&key, run(&key)).to_line();
+            let point = (!config.params.is_empty())
+                .then(|| super::params::point_values(&config.params, key.point_index));
+            let line = RunRecord::new(&key, point, run(&key)).to_line();
             // One write of the whole line: a kill leaves at most a torn last line.
             let mut f = journal.lock().unwrap_or_else(|p| p.into_inner());
             f.write_all(line.as_bytes())

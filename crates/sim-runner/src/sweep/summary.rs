@@ -15,6 +15,7 @@
 //! so it does not depend on completion order, thread count, resume or sharding.
 
 use super::files::Manifest;
+use super::params::point_values;
 use super::record::RunRecord;
 use serde_json::{Map, Value, json};
 use std::collections::BTreeMap;
@@ -125,6 +126,23 @@ fn by_strategy(manifest: &Manifest, records: &[&RunRecord]) -> Value {
     Value::Object(out)
 }
 
+fn by_rho(manifest: &Manifest, records: &[&RunRecord]) -> Value {
+    let per_rho: Vec<Value> = manifest
+        .rho
+        .iter()
+        .enumerate()
+        .map(|(k, rho)| {
+            let mine: Vec<&RunRecord> = records
+                .iter()
+                .copied()
+                .filter(|r| r.rho_index == k)
+                .collect();
+            json!({ "rho_index": k, "rho": rho, "by_strategy": by_strategy(manifest, &mine) })
+        })
+        .collect();
+    Value::Array(per_rho)
+}
+
 /// The summary of `records` (any order) of the sweep described by `manifest`, as the bytes of
 /// `summary.json`. The shard is named only when the sweep is split (so a merge of all shards gives
 /// the same bytes as the unsharded sweep).
@@ -136,6 +154,9 @@ pub fn summarize(manifest: &Manifest, records: &[RunRecord]) -> Vec<u8> {
     root.insert("scenario".into(), json!(manifest.scenario));
     root.insert("seeds".into(), json!(manifest.seeds));
     root.insert("rho".into(), json!(manifest.rho));
+    if !manifest.params.is_empty() {
+        root.insert("params".into(), json!(manifest.params));
+    }
     root.insert("strategies".into(), json!(manifest.strategies));
     if manifest.shard.count > 1 {
         root.insert("shard".into(), json!(manifest.shard));
@@ -151,20 +172,34 @@ pub fn summarize(manifest: &Manifest, records: &[RunRecord]) -> Vec<u8> {
     );
     root.insert("by_strategy".into(), by_strategy(manifest, &sorted));
     if manifest.rho.len() > 1 {
-        let per_rho: Vec<Value> = manifest
-            .rho
+        root.insert("by_rho".into(), by_rho(manifest, &sorted));
+    }
+    if !manifest.params.is_empty() {
+        let points = super::files::config_of(manifest, std::path::Path::new(".")).points();
+        let mut per_point: Vec<Vec<&RunRecord>> = vec![Vec::new(); points as usize];
+        for r in &sorted {
+            if let Some(p) = r.point_index.filter(|&p| p < points) {
+                per_point[p as usize].push(r);
+            }
+        }
+        let entries: Vec<Value> = per_point
             .iter()
             .enumerate()
-            .map(|(k, rho)| {
-                let mine: Vec<&RunRecord> = sorted
-                    .iter()
-                    .copied()
-                    .filter(|r| r.rho_index == k)
-                    .collect();
-                json!({ "rho_index": k, "rho": rho, "by_strategy": by_strategy(manifest, &mine) })
+            .map(|(p, mine)| {
+                let mut o = Map::new();
+                o.insert("point_index".into(), json!(p));
+                o.insert(
+                    "point".into(),
+                    Value::Object(point_values(&manifest.params, p as u64)),
+                );
+                o.insert("by_strategy".into(), by_strategy(manifest, mine));
+                if manifest.rho.len() > 1 {
+                    o.insert("by_rho".into(), by_rho(manifest, mine));
+                }
+                Value::Object(o)
             })
             .collect();
-        root.insert("by_rho".into(), Value::Array(per_rho));
+        root.insert("by_point".into(), Value::Array(entries));
     }
     let mut s =
         serde_json::to_string_pretty(&Value::Object(root)).expect("a summary always serializes");

@@ -2,9 +2,10 @@
 //! one [`Prepared`] per fault vector, and the run function `key → Prepared::run`.
 
 use super::error::SweepError;
+use super::params::{Points, expanded_json};
 use super::plan::{RunKey, ScenarioId, fnv1a64_hex};
 use super::record::RunRecordBody;
-use crate::runner::{Prepared, RunSpec, SimError, StrategyKind};
+use crate::runner::{Prepared, RunSpec, SimError, StrategyKind, prepare_with_gain};
 use crate::scenario::Scenario;
 use rayon::prelude::*;
 
@@ -64,7 +65,8 @@ pub fn prepare_fault_vectors(
     }))
 }
 
-/// The run function of a sweep over `prepared` (indexed by [`RunKey::rho_index`]) and
+/// The run function of a sweep over `prepared` (indexed by [`RunKey::case_index`], which is
+/// the fault vector's index without swept parameters) and
 /// `strategies` (by [`RunKey::strategy_index`]): the run's disturbance draw comes from its seed.
 pub fn simulate<'a>(
     prepared: &'a [Prepared],
@@ -76,7 +78,141 @@ pub fn simulate<'a>(
             seed: Some(key.seed),
             rho: None,
         };
-        let outcome = prepared[key.rho_index].run(&spec, None);
+        let outcome = prepared[key.case_index].run(&spec, None);
         RunRecordBody::new(&outcome.metrics, outcome.diverged_at_s)
+    }
+}
+
+/// Fields of the scenario that the synthesis of K does not read (`docs/sweep.md#swept-parameters`):
+/// two scenarios equal but for these have the same K. Anything not listed here counts as part of
+/// the design, so a field added to the scenario later is re-synthesized for until it is listed.
+pub const NOT_READ_BY_SYNTHESIS: [&str; 12] = [
+    "name",
+    "disturbance",
+    "observer.c",
+    "observer.delta",
+    "observer.predictor_gain",
+    "sim.dt_s",
+    "sim.integrator",
+    "sim.rtol",
+    "sim.atol",
+    "sim.h_max_s",
+    "sim.feedforward_accel",
+    "sim.recovery_band_m",
+];
+
+/// The part of `scenario` that its K depends on, as canonical JSON: the scenario with defaults
+/// ([`expanded_json`]) without the fields of [`NOT_READ_BY_SYNTHESIS`] nor `sim.trace_stride`.
+pub fn design_key(scenario: &Scenario) -> String {
+    let mut v = expanded_json(scenario);
+    for path in NOT_READ_BY_SYNTHESIS.iter().chain(&["sim.trace_stride"]) {
+        let mut cur = &mut v;
+        let parts: Vec<&str> = path.split('.').collect();
+        for (k, part) in parts.iter().enumerate() {
+            let Some(map) = cur.as_object_mut() else {
+                break;
+            };
+            if k + 1 == parts.len() {
+                map.remove(*part);
+                break;
+            }
+            match map.get_mut(*part) {
+                Some(next) => cur = next,
+                None => break,
+            }
+        }
+    }
+    serde_json::to_string(&v).expect("JSON always serializes")
+}
+
+/// Why the `Prepared` of one case (point × fault vector) failed: the case's index
+/// (`point_index · n_rho + rho_index`) and the error.
+pub type CaseError = (usize, Box<SimError>);
+
+/// What [`prepare_cases`] built.
+pub struct Cases {
+    /// One `Prepared` per case, point-major then fault vector (index [`RunKey::case_index`]).
+    pub prepared: Vec<Prepared>,
+    /// How many distinct designs K was synthesized (or verified, for a given K) for.
+    pub designs: usize,
+}
+
+/// One [`Prepared`] per case (point of `points` × fault vector of `rho`), with K synthesized once
+/// per distinct design ([`design_key`]): a point that changes only fields the synthesis does not
+/// read shares its K. Without swept parameters this is exactly [`prepare_fault_vectors`]. Work
+/// goes to a local pool of `threads`; the result does not depend on it.
+pub fn prepare_cases(
+    base: &Prepared,
+    points: &Points,
+    rho: &[Vec<f64>],
+    threads: usize,
+) -> Result<Result<Cases, CaseError>, SweepError> {
+    if points.axes().is_empty() {
+        return Ok(prepare_fault_vectors(base, rho, threads)?.map(|prepared| {
+            let designs = prepared.len().min(distinct_k_of_fault_vectors(base, rho));
+            Cases { prepared, designs }
+        }));
+    }
+    let scenarios: Vec<Scenario> = (0..points.count())
+        .map(|p| points.scenario(p))
+        .collect::<Result<_, _>>()?;
+    let mut cases: Vec<(Scenario, usize)> = Vec::with_capacity(scenarios.len() * rho.len());
+    let mut designs: Vec<Scenario> = Vec::new();
+    let mut index_of: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    for s in &scenarios {
+        for r in rho {
+            let mut case = s.clone();
+            case.faults.rho = Some(r.clone());
+            // As Prepared::with_rho: K follows ρ only when the controller knows the faults.
+            let design = if s.faults.controller_knows && s.synthesis.K.is_none() {
+                case.clone()
+            } else {
+                s.clone()
+            };
+            let next = designs.len();
+            let d = *index_of.entry(design_key(&design)).or_insert(next);
+            if d == next {
+                designs.push(design);
+            }
+            cases.push((case, d));
+        }
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| SweepError::ThreadPool(e.to_string()))?;
+    let first_case = |d: usize| cases.iter().position(|c| c.1 == d).unwrap_or(0);
+    Ok(pool.install(|| {
+        let solved: Vec<Prepared> = designs
+            .par_iter()
+            .enumerate()
+            .map(|(d, s)| crate::runner::prepare(s).map_err(|e| (first_case(d), Box::new(e))))
+            .collect::<Result<_, _>>()?;
+        let prepared = cases
+            .par_iter()
+            .enumerate()
+            .map(|(k, (s, d))| prepare_with_gain(s, &solved[*d]).map_err(|e| (k, Box::new(e))))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Cases {
+            prepared,
+            designs: designs.len(),
+        })
+    }))
+}
+
+/// How many gains [`prepare_fault_vectors`] synthesizes: one per distinct vector when the
+/// controller knows the faults and no K is given, else one.
+fn distinct_k_of_fault_vectors(base: &Prepared, rho: &[Vec<f64>]) -> usize {
+    let s = base.scenario();
+    if s.faults.controller_knows && s.synthesis.K.is_none() {
+        let mut seen: Vec<&Vec<f64>> = Vec::new();
+        for r in rho {
+            if !seen.contains(&r) {
+                seen.push(r);
+            }
+        }
+        seen.len()
+    } else {
+        1
     }
 }

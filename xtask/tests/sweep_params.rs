@@ -1,0 +1,331 @@
+//! `sweep --set/--grid` through the CLI: every bad input exits 2 naming the option before any
+//! work; points are named in the manifest, the records and the summary; a point's runs are the
+//! runs of the scenario with that value; and sweeps without the new options write exactly the
+//! bytes they wrote before the options existed (outputs saved in tests/data/sweep-before).
+
+mod common;
+use common::*;
+use serde_json::{Value, json};
+use std::fs;
+use std::path::{Path, PathBuf};
+
+fn rejected(extra: &[&str], needle: &str) {
+    let out = temp_path("params-out");
+    let p = paper_path();
+    let mut args = vec!["sweep", p.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    if !extra.contains(&"--seeds") {
+        args.extend(["--seeds", "2"]);
+    }
+    args.extend(extra);
+    let o = xtask().args(&args).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: stderr {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: not one line: {err}");
+    assert!(
+        err.starts_with("error: ") && err.contains(needle),
+        "{args:?}: expected {needle:?} in {err}"
+    );
+    assert!(stdout(&o).is_empty(), "{args:?}");
+    assert!(!out.exists(), "{args:?}: {} was created", out.display());
+}
+
+#[test]
+fn bad_set_and_grid_options_exit_2_naming_the_option() {
+    // Unknown path; a path into an array beyond its length.
+    rejected(
+        &["--set", "observer.gain=1"],
+        "--set observer.gain=1: observer: unknown field `gain`",
+    );
+    rejected(
+        &["--set", "controller.period_s=1"],
+        "--set controller.period_s=1: controller: unknown field",
+    );
+    rejected(
+        &["--grid", "train.masses_kg[3]=1:2:2"],
+        "--grid train.masses_kg[3]=1: index 3 is beyond the length 3",
+    );
+    rejected(&["--set", "observer..c=1"], "--set: PATH");
+    // A value of the wrong type; a value the scenario's validation refuses.
+    rejected(
+        &["--set", "observer.c=fast"],
+        "--set observer.c=\"fast\": observer: invalid type",
+    );
+    rejected(
+        &["--set", "sim.trace_stride=2.5"],
+        "--set sim.trace_stride=2.5",
+    );
+    rejected(
+        &["--set", "observer.c=1e4,-2"],
+        "--set observer.c=-2: observer.c = -2: expected a finite number >= 0",
+    );
+    rejected(
+        &["--grid", "sim.dt_s=0:0.01:3"],
+        "--grid sim.dt_s=0: sim.dt_s = 0",
+    );
+    // An empty list; COUNT < 1; a log grid through 0.
+    rejected(&["--set", "observer.c="], "--set observer.c: empty list");
+    rejected(
+        &["--set", "observer.c=1,,2"],
+        "--set observer.c: empty value",
+    );
+    rejected(
+        &["--grid", "observer.c=1:2:0"],
+        "--grid observer.c: COUNT 0 must be at least 1",
+    );
+    rejected(&["--grid", "observer.c=1:2"], "--grid observer.c");
+    rejected(
+        &["--grid", "observer.l_b=-1e4:1e4:3:log"],
+        "--grid observer.l_b: a log grid from -1e4 to 1e4 passes through 0",
+    );
+    rejected(&["--grid", "observer.l_b=0:1e4:3:log"], "passes through 0");
+    // Two options on the same path (or one inside the other).
+    rejected(
+        &["--set", "observer.c=1", "--grid", "observer.c=1:2:3"],
+        "two options on the same path",
+    );
+    rejected(
+        &[
+            "--set",
+            "train.masses_kg=[1,2,3]",
+            "--set",
+            "train.masses_kg[0]=1",
+        ],
+        "two options on the same path",
+    );
+    // More than 10^7 runs in total, with the number.
+    rejected(
+        &[
+            "--seeds",
+            "1000",
+            "--grid",
+            "observer.c=1:2:3000",
+            "--grid",
+            "observer.delta=1:2:2",
+        ],
+        "1000 seeds × 6000 points × 1 fault vectors × 3 strategies = 18000000 runs, more than 10000000",
+    );
+    // The fault vectors have their own options.
+    rejected(&["--set", "faults.rho[0]=0.5"], "--rho");
+    // A combination of values that is valid alone but not together is refused too.
+    rejected(
+        &[
+            "--set",
+            "sim.dt_s=0.001,120",
+            "--set",
+            "profile.duration_s=150,110",
+        ],
+        "--set sim.dt_s=120, --set profile.duration_s=110: sim.dt_s = 120",
+    );
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = xtask().args(args).output().unwrap();
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    stderr(&o)
+}
+
+fn records(dir: &Path) -> Vec<Value> {
+    let mut v: Vec<Value> = fs::read_to_string(dir.join("runs.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    v.sort_by_key(|r| r["index"].as_u64().unwrap());
+    v
+}
+
+#[test]
+fn points_are_named_everywhere_and_each_is_the_scenario_with_that_value() {
+    let s = fast_paper("points");
+    let p = s.to_str().unwrap();
+    let dir = temp_path("points");
+    let d = dir.to_str().unwrap();
+    let args = [
+        "sweep",
+        p,
+        "--seeds",
+        "2",
+        "--set",
+        "observer.c=0,2e4",
+        "--grid",
+        "observer.l_b=2e4:3e4:2",
+        "--strategies",
+        "tdobc,idobc_oracle",
+        "--threads",
+        "2",
+        "--out",
+        d,
+    ];
+    let err = ok(&args);
+    // c does not enter the synthesis, l_b does: 2 designs for 4 points.
+    assert!(
+        err.contains("4 points × 1 fault vector(s), K for 2 distinct design(s)"),
+        "{err}"
+    );
+    let manifest: Value =
+        serde_json::from_slice(&fs::read(dir.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(
+        manifest["params"],
+        json!([{"path": "observer.c", "values": [0, 20000]}, {"path": "observer.l_b", "values": [20000, 30000]}])
+    );
+    assert_eq!(manifest["total_runs"], 16);
+    let recs = records(&dir);
+    assert_eq!(recs.len(), 16);
+    let summary: Value =
+        serde_json::from_slice(&fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["by_point"].as_array().unwrap().len(), 4);
+    assert_eq!(
+        summary["by_point"][1]["point"],
+        json!({"observer.c": 0, "observer.l_b": 30000})
+    );
+    assert_eq!(summary["by_point"][1]["by_strategy"]["tdobc"]["runs"], 2);
+
+    // Point 2 (c = 2e4, l_b = 2e4) is a plain sweep of the scenario with those values.
+    let single = scenario_with("point2", |j| {
+        j["sim"]["dt_s"] = 0.005.into();
+        j["observer"]["c"] = 2e4.into();
+        j["observer"]["l_b"] = 2e4.into();
+    });
+    let sdir = temp_path("point2-dir");
+    ok(&[
+        "sweep",
+        single.to_str().unwrap(),
+        "--seeds",
+        "2",
+        "--strategies",
+        "tdobc,idobc_oracle",
+        "--threads",
+        "1",
+        "--out",
+        sdir.to_str().unwrap(),
+    ]);
+    let plain = records(&sdir);
+    let mine: Vec<&Value> = recs.iter().filter(|r| r["point_index"] == 2).collect();
+    assert_eq!(mine.len(), plain.len());
+    for (a, b) in mine.iter().zip(&plain) {
+        assert_eq!(
+            a["point"],
+            json!({"observer.c": 20000, "observer.l_b": 20000})
+        );
+        assert_eq!((&a["seed"], &a["strategy"]), (&b["seed"], &b["strategy"]));
+        assert_eq!(
+            a["metrics"], b["metrics"],
+            "seed {} {}",
+            a["seed"], a["strategy"]
+        );
+    }
+
+    // Shards of the point sweep merge into the same summary.
+    let mut shards = Vec::new();
+    for i in 0..3 {
+        let sd = temp_path(&format!("points-shard{i}"));
+        let shard = format!("{i}/3");
+        let mut a = args.to_vec();
+        a.truncate(a.len() - 2);
+        a.extend(["--shard", &shard, "--out", sd.to_str().unwrap()]);
+        ok(&a);
+        shards.push(sd);
+    }
+    let merged = temp_path("points-merged");
+    let mut a = vec!["merge"];
+    a.extend(shards.iter().map(|s| s.to_str().unwrap()));
+    a.extend(["--out", merged.to_str().unwrap()]);
+    ok(&a);
+    assert_eq!(
+        fs::read(merged.join("summary.json")).unwrap(),
+        fs::read(dir.join("summary.json")).unwrap()
+    );
+    for x in shards.iter().chain([&dir, &sdir, &merged]) {
+        let _ = fs::remove_dir_all(x);
+    }
+}
+
+fn before(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/sweep-before")
+        .join(name)
+}
+
+/// The three sweeps whose outputs were saved before `--set/--grid` existed (thread count 1, so
+/// runs.jsonl is in index order). If a change to the simulator or its metrics changes them on
+/// purpose, regenerate with the commands below and say so in the commit.
+const BEFORE: [(&str, &[&str]); 3] = [
+    ("plain", &["--seeds", "2"]),
+    (
+        "rho",
+        &[
+            "--seeds",
+            "2",
+            "--rho",
+            "1,0.8,0.6;1,1,1",
+            "--strategies",
+            "tdobc,idobc_causal",
+        ],
+    ),
+    (
+        "shard",
+        &[
+            "--seeds",
+            "2",
+            "--rho",
+            "1,0.8,0.6;1,1,1",
+            "--strategies",
+            "tdobc,idobc_causal",
+            "--shard",
+            "1/2",
+        ],
+    ),
+];
+
+#[test]
+fn sweeps_without_the_new_options_write_the_bytes_they_wrote_before() {
+    let p = paper_path();
+    for (name, extra) in BEFORE {
+        let dir = temp_path(&format!("before-{name}"));
+        let mut args = vec![
+            "sweep",
+            p.to_str().unwrap(),
+            "--threads",
+            "1",
+            "--out",
+            dir.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        ok(&args);
+        for f in ["manifest.json", "runs.jsonl", "summary.json"] {
+            assert!(
+                fs::read(dir.join(f)).unwrap() == fs::read(before(name).join(f)).unwrap(),
+                "{name}/{f} differs from the output saved before"
+            );
+        }
+        // Resuming the saved records (nothing left to run) rewrites the saved summary exactly.
+        let resumed = temp_path(&format!("before-{name}-resume"));
+        fs::create_dir_all(&resumed).unwrap();
+        for f in ["manifest.json", "runs.jsonl"] {
+            fs::copy(before(name).join(f), resumed.join(f)).unwrap();
+        }
+        let mut args = vec![
+            "sweep",
+            p.to_str().unwrap(),
+            "--threads",
+            "2",
+            "--out",
+            resumed.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = xtask().args(&args).output().unwrap();
+        assert!(
+            o.status.success() && stdout(&o).contains("run now"),
+            "{}",
+            stderr(&o)
+        );
+        assert!(stdout(&o).contains(" 0 run now"), "{}", stdout(&o));
+        assert!(
+            fs::read(resumed.join("summary.json")).unwrap()
+                == fs::read(before(name).join("summary.json")).unwrap(),
+            "{name}: resumed summary differs"
+        );
+        let _ = fs::remove_dir_all(&dir);
+        let _ = fs::remove_dir_all(&resumed);
+    }
+}
