@@ -11,9 +11,11 @@
 //! ```
 
 pub mod disturbance;
+pub mod html;
 pub mod metrics;
 pub mod plot;
 pub mod report;
+pub mod report_page;
 pub mod rng;
 pub mod runner;
 pub mod scenario;

@@ -228,56 +228,99 @@ fn per_unit(tr: &Trace, signal: &[f64], label: &str) -> Vec<Series> {
         .collect()
 }
 
+/// One figure of a report: its file name, a caption for a report page, and the SVG text.
+#[derive(Clone, Debug)]
+pub struct Figure {
+    /// File name, e.g. `tdobc_coupler.svg`.
+    pub file: String,
+    /// One sentence saying what is plotted and which of the paper's figures it compares with.
+    pub caption: String,
+    /// The SVG document.
+    pub svg: String,
+}
+
+/// The paper's figure number showing `kind` (0 position, 1 speed, 2 coupler, 3 estimation
+/// error) for a strategy: Figs. 6–9 for IDOBC, 10–13 for TDOBC.
+fn paper_figure(strategy: &str, kind: usize) -> Option<usize> {
+    match strategy {
+        "tdobc" => Some(10 + kind),
+        s if s.starts_with("idobc") => Some(6 + kind),
+        _ => None,
+    }
+}
+
+fn caption(what: &str, strategy: &str, kind: usize) -> String {
+    let paper = paper_figure(strategy, kind).map_or(String::new(), |f| {
+        format!(" Compare with the paper's Fig. {f}.")
+    });
+    format!("{what}, strategy {strategy}.{paper}")
+}
+
 /// The figures of a report: `fig05_target_position.svg`, `fig05_target_speed.svg`, then per
 /// strategy `<strategy>_position_error.svg`, `_speed_error.svg`, `_coupler.svg`,
 /// `_estimation_error.svg`. Returns (file name, SVG text).
 pub fn figures(traces: &Traces) -> Vec<(String, String)> {
+    captioned_figures(traces)
+        .into_iter()
+        .map(|f| (f.file, f.svg))
+        .collect()
+}
+
+/// The figures of [`figures`], with captions.
+pub fn captioned_figures(traces: &Traces) -> Vec<Figure> {
     let mut out = Vec::new();
+    let mut push = |file: String, caption: String, svg: String| {
+        out.push(Figure { file, caption, svg });
+    };
     if let Some(tr) = traces.runs.first() {
         let target = |y: &[f64], label: &str| Series {
             label: label.into(),
             x: tr.t.clone(),
             y: y.to_vec(),
         };
-        out.push((
+        push(
             "fig05_target_position.svg".into(),
+            "Target position x_r(t) of unit 1 (the paper's Fig. 5, left).".into(),
             line_chart(
                 "Target position x_r(t)",
                 "t [s]",
                 "x_r [m]",
                 &[target(&tr.x_r, "x_r")],
             ),
-        ));
-        out.push((
+        );
+        push(
             "fig05_target_speed.svg".into(),
+            "Target speed v_r(t) of unit 1 (the paper's Fig. 5, right).".into(),
             line_chart(
                 "Target speed v_r(t)",
                 "t [s]",
                 "v_r [m/s]",
                 &[target(&tr.v_r, "v_r")],
             ),
-        ));
+        );
     }
     for tr in &traces.runs {
         let st = &tr.strategy;
-        out.push((
+        push(
             format!("{st}_position_error.svg"),
+            caption("Position error x̃_i(t) of every unit", st, 0),
             line_chart(
                 &format!("Position error ({st})"),
                 "t [s]",
                 "x̃ [m]",
                 &per_unit(tr, &tr.x_err, "unit"),
             ),
-        ));
-        out.push((
+        );
+        push(
             format!("{st}_speed_error.svg"),
+            caption("Speed error ṽ_i(t) of every unit", st, 1),
             line_chart(
                 &format!("Speed error ({st})"),
                 "t [s]",
                 "ṽ [m/s]",
                 &per_unit(tr, &tr.v_err, "unit"),
             ),
-        ));
+        );
         let couplers: Vec<Series> = (0..tr.n.saturating_sub(1))
             .map(|i| Series {
                 label: format!("coupler {}-{}", i + 1, i + 2),
@@ -285,25 +328,35 @@ pub fn figures(traces: &Traces) -> Vec<(String, String)> {
                 y: tr.coupler(i),
             })
             .collect();
-        out.push((
+        push(
             format!("{st}_coupler.svg"),
+            caption(
+                "Coupler deformation x_i − x_{i+1} − S of every coupler",
+                st,
+                2,
+            ),
             line_chart(
                 &format!("Coupler deformation ({st})"),
                 "t [s]",
                 "x_i − x_{i+1} − S [m]",
                 &couplers,
             ),
-        ));
+        );
         let e: Vec<f64> = tr.d_hat.iter().zip(&tr.d).map(|(a, b)| a - b).collect();
-        out.push((
+        push(
             format!("{st}_estimation_error.svg"),
+            caption(
+                "Disturbance estimation error e_i = d̂_i − d_i of every unit",
+                st,
+                3,
+            ),
             line_chart(
                 &format!("Estimation error d̂ − d ({st})"),
                 "t [s]",
                 "e [N]",
                 &per_unit(tr, &e, "unit"),
             ),
-        ));
+        );
     }
     out
 }

@@ -177,9 +177,11 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
     }
 }
 
-/// Writes `report.json`, `traces.csv` (when `traces` is given) and the SVG figures (when
-/// `plots`; they need the traces) into `dir`, creating it. Every file is rendered in memory
-/// first, written to a temporary name and renamed, so a failure leaves no half-written output.
+/// Writes `report.json`, `traces.csv` (when `traces` is given) and, when `plots` (they need
+/// the traces), the SVG figures and `index.html`, one page holding the tables, the synthesis
+/// summary, every figure and the scenario (see [`crate::report_page`]) into `dir`, creating
+/// it. Every file is rendered in memory first, written to a temporary name and renamed, so a
+/// failure leaves no half-written output.
 pub fn write_outputs(
     dir: &Path,
     report: &Report,
@@ -206,9 +208,12 @@ pub fn write_outputs(
                 expected: "traces to plot (run with traces)".into(),
             });
         };
-        for (name, svg) in crate::plot::figures(tr) {
-            files.push((name, svg.into_bytes()));
+        let figures = crate::plot::captioned_figures(tr);
+        let page = crate::report_page::index_html(report, &figures);
+        for f in figures {
+            files.push((f.file, f.svg.into_bytes()));
         }
+        files.push(("index.html".into(), page.into_bytes()));
     }
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let mut temps: Vec<(PathBuf, PathBuf)> = Vec::new();

@@ -1,4 +1,5 @@
-//! `cargo xtask run SCENARIO --out DIR [--traces] [--plots]`: the three strategies on one scenario.
+//! `cargo xtask run SCENARIO --out DIR [--traces] [--plots]`: the three strategies on one scenario
+//! (`--plots` also writes the figures and index.html).
 
 use crate::error::CliError;
 use sim_runner::{Prepared, Report, prepare, run_report, write_outputs};
@@ -16,7 +17,8 @@ pub struct RunArgs {
     /// Also write traces.csv (every `sim.trace_stride`-th sample of every strategy).
     #[arg(long)]
     pub traces: bool,
-    /// Also write the SVG figures (implies --traces: the figures are drawn from them).
+    /// Also write the SVG figures and index.html, one page with the tables, the synthesis
+    /// summary and every figure (implies --traces: the figures are drawn from them).
     #[arg(long)]
     pub plots: bool,
 }
@@ -68,6 +70,7 @@ pub fn simulate(
             .collect();
         svgs.sort();
         files.extend(svgs);
+        files.push(out.join("index.html"));
     }
     Ok(Simulated {
         report,
