@@ -166,7 +166,7 @@ fn paper_tables(page: &mut Page, report: &Report) {
 fn metrics_table(page: &mut Page, report: &Report) {
     page.section("metrics", "Metrics");
     page.paragraph(
-        "Over every unit and every grid sample t_k = k·dt (docs/model.md#metrics): position and \
+        "Over every unit and every grid sample t_k = k·dt (docs/closed-loop.md#metrics): position and \
          speed errors (max, min, mean |·|), coupler deformation x_i − x_{i+1} − S, estimation \
          error e = d̂ − d, traction energy, and the recovery time after the disturbance onset.",
     );
