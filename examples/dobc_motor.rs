@@ -6,9 +6,14 @@
 //! observer what it applied. Three variants are compared: no observer, TDOBC and the realizable
 //! IDOBC (its causal form; the paper's oracle form needs the true error and is not usable here).
 //!
+//! Both forms of the crate are shown: the `std` construction (checked: rank of B, −L·B
+//! Hurwitz) with [`DiscreteObserver`], and the `no_std` fixed-size core
+//! ([`FixedDiscreteObserver`], what a controller without an operating system links) built from
+//! the arrays the checked construction exports. The two give the same bits.
+//!
 //! Run with `cargo run --release -p urt-examples --example dobc_motor`.
 
-use dobc::{DiscreteObserver, Observer, Strategy};
+use dobc::{DiscreteObserver, FixedDiscreteObserver, FixedObserver, Observer, Strategy};
 use faer::mat;
 
 /// Motor inertia [kg·m²] and viscous friction [N·m·s/rad].
@@ -34,23 +39,58 @@ fn plant(t: f64, X: [f64; 2], u: f64) -> [f64; 2] {
     [X[1], (-FRICTION * X[1] + u + load(t)) / J]
 }
 
+/// The observer in either form (or none). The core variant holds its matrices inline (that is
+/// the point of it: no allocation), hence the size difference.
+#[allow(clippy::large_enum_variant)]
+enum Estimator {
+    None,
+    /// `std`: sizes at run time, checked construction.
+    Std(DiscreteObserver),
+    /// `no_std` core: sizes at compile time (1 channel, 2 states), arrays only.
+    Core(FixedDiscreteObserver<1, 2>),
+}
+
+impl Estimator {
+    fn reset(&mut self, X: &[f64; 2]) {
+        match self {
+            Self::None => {}
+            Self::Std(o) => o.reset(X),
+            Self::Core(o) => o.reset(X),
+        }
+    }
+    fn estimate(&mut self, X: &[f64; 2]) -> f64 {
+        match self {
+            Self::None => 0.0,
+            Self::Std(o) => o.estimate(X)[0],
+            Self::Core(o) => o.estimate(X)[0],
+        }
+    }
+    fn step(&mut self, X: &[f64; 2], u: f64) {
+        match self {
+            Self::None => {}
+            Self::Std(o) => {
+                o.step(DT, X, &[u], None);
+            }
+            Self::Core(o) => {
+                o.step(DT, X, &[u], None);
+            }
+        }
+    }
+}
+
 /// Runs the loop; returns (largest |θ error| after the load step, RMS θ error over the last 3 s).
-fn run(mut observer: Option<DiscreteObserver>) -> (f64, f64) {
+fn run(mut observer: Estimator) -> (f64, f64) {
     // State feedback placing both closed-loop poles at −20 rad/s.
     let K = [-400.0 * J, -(40.0 * J - FRICTION)];
     let mut X = [-1.0, 0.0]; // start at θ = 0, target θ_r = 1 rad
-    if let Some(obs) = observer.as_mut() {
-        obs.reset(&X);
-    }
+    observer.reset(&X);
     let (mut worst, mut sum_sq, mut count) = (0.0_f64, 0.0, 0usize);
     let steps = (T_END / DT).round() as usize;
     for k in 0..steps {
         let t = k as f64 * DT;
-        let d_hat = observer.as_mut().map_or(0.0, |obs| obs.estimate(&X)[0]);
+        let d_hat = observer.estimate(&X);
         let u = K[0] * X[0] + K[1] * X[1] - d_hat;
-        if let Some(obs) = observer.as_mut() {
-            obs.step(DT, &X, &[u], None);
-        }
+        observer.step(&X, u);
         // The plant between samples: RK4 with the torque held (zero-order hold).
         let h = DT;
         let k1 = plant(t, X, u);
@@ -98,18 +138,36 @@ fn main() -> Result<(), dobc::ObserverError> {
         },
     )?;
 
+    // The no_std core from the checked construction's arrays (a firmware would store these).
+    let core = FixedObserver::new(idobc.strategy(), &idobc.fixed_matrices::<1, 2>().unwrap())?;
+
     println!("DC servo holding θ = 1 rad against an unknown load torque (1 kHz controller)");
     println!(
-        "{:<14} {:>22} {:>24}",
+        "{:<24} {:>22} {:>24}",
         "observer", "max |θ error| [rad]", "RMS θ error, t>3 s [rad]"
     );
+    let mut results = Vec::new();
     for (name, obs) in [
-        ("none", None),
-        ("TDOBC", Some(DiscreteObserver::new(tdobc, &X0))),
-        ("IDOBC causal", Some(DiscreteObserver::new(idobc, &X0))),
+        ("none", Estimator::None),
+        ("TDOBC", Estimator::Std(DiscreteObserver::new(tdobc, &X0))),
+        (
+            "IDOBC causal (std)",
+            Estimator::Std(DiscreteObserver::new(idobc, &X0)),
+        ),
+        (
+            "IDOBC causal (no_std)",
+            Estimator::Core(FixedDiscreteObserver::new(core, &X0)),
+        ),
     ] {
         let (worst, rms) = run(obs);
-        println!("{name:<14} {worst:>22.3e} {rms:>24.3e}");
+        println!("{name:<24} {worst:>22.3e} {rms:>24.3e}");
+        results.push((worst, rms));
     }
+    let (std_run, core_run) = (results[2], results[3]);
+    assert!(
+        std_run.0.to_bits() == core_run.0.to_bits() && std_run.1.to_bits() == core_run.1.to_bits(),
+        "the no_std core must give the std observer's bits"
+    );
+    println!("the no_std core and the std observer agree bit for bit");
     Ok(())
 }

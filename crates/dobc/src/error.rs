@@ -2,6 +2,9 @@
 
 /// Everything that can go wrong when building an observer, solving the Lyapunov equation
 /// or computing the ISS bound. Every variant names the offending input.
+///
+/// Without the `std` feature the variants that carry a `String` (the Lyapunov solver's and
+/// the positive-definiteness check's, both `std`-only) are absent.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ObserverError {
@@ -78,6 +81,7 @@ pub enum ObserverError {
         im: f64,
     },
     /// `Q` is not symmetric positive definite.
+    #[cfg(feature = "std")]
     #[error("matrix Q must be symmetric positive definite: {reason}")]
     NotPositiveDefinite {
         /// What failed (asymmetry or the smallest eigenvalue).
@@ -105,6 +109,7 @@ pub enum ObserverError {
     #[error("the IdobcOracle strategy needs e_true = d̂ − d from the simulator's truth, got None")]
     MissingOracleError,
     /// The Lyapunov equation has no (finite, symmetric positive definite) solution.
+    #[cfg(feature = "std")]
     #[error("the Lyapunov equation (LB)ᵀΦ + Φ(LB) = Q could not be solved: {reason}")]
     Lyapunov {
         /// Why.

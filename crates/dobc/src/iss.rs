@@ -1,4 +1,4 @@
-//! The ISS guarantee of Theorem 1 with the `c√n` correction (spec section 6).
+//! The ISS guarantee of Theorem 1 with the `c√n` correction (`docs/observer.md`, section "Theorem 1").
 
 use crate::{ObserverError, lyapunov, validate};
 use faer::{Mat, MatRef, Side};
@@ -69,7 +69,7 @@ impl IssBound {
     }
 }
 
-/// Theorem 1 (spec section 6): `Φ` from [`lyapunov`], `r` and the ultimate bound on `‖e‖`
+/// Theorem 1 (`docs/observer.md`, section "Theorem 1"): `Φ` from [`lyapunov`], `r` and the ultimate bound on `‖e‖`
 /// for `‖ḋ‖ ≤ eps`, switching gain `c` on `n = LB.nrows()` channels and `0 < vartheta < 1`.
 ///
 /// `Q` must be symmetric positive definite (the spec's default is `I`).

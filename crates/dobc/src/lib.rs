@@ -1,25 +1,42 @@
+#![cfg_attr(not(feature = "std"), no_std)]
 #![doc = include_str!("../README.md")]
 //!
 //! # Modules at a glance
-//! - [`Observer`]: continuous form (eq. 13, spec section 5), for a simulator that integrates
-//!   plant and observer together.
-//! - [`DiscreteObserver`]: sampled form (one RK4 step per sample, zero-order hold).
-//! - [`lyapunov`] and [`iss_bound`]: Theorem 1 with the `c√n` correction (spec section 6).
+//! - [`Observer`] (`std`): continuous form (paper eq. 13), for a simulator that integrates
+//!   plant and observer together; checked construction from faer matrices.
+//! - [`DiscreteObserver`] (`std`): sampled form (one RK4 step per sample, zero-order hold).
+//! - [`FixedObserver`] and [`FixedDiscreteObserver`] (always, also `no_std`): the same
+//!   observer with compile-time sizes, built from precomputed arrays ([`FixedMatrices`]).
+//! - [`lyapunov`] and [`iss_bound`] (`std`): Theorem 1 with the `c√n` correction
+//!   (`docs/observer.md`, section "Theorem 1").
 //!
 //! Derivation, signs and every deviation from the paper: `docs/observer.md` of the workspace.
 
+#[cfg(feature = "std")]
 mod discrete;
 mod error;
+mod fixed;
+mod fixed_discrete;
+#[cfg(feature = "std")]
 mod iss;
+#[cfg(feature = "std")]
 mod lyapunov;
+#[cfg(feature = "std")]
 mod observer;
+#[cfg(feature = "std")]
 mod sparse;
 mod strategy;
 mod validate;
 
+#[cfg(feature = "std")]
 pub use discrete::DiscreteObserver;
 pub use error::ObserverError;
+pub use fixed::{FixedMatrices, FixedObserver};
+pub use fixed_discrete::FixedDiscreteObserver;
+#[cfg(feature = "std")]
 pub use iss::{IssBound, iss_bound};
+#[cfg(feature = "std")]
 pub use lyapunov::{KRONECKER_MAX_N, lyapunov, relative_residual};
-pub use observer::{FixedObserver, Observer};
+#[cfg(feature = "std")]
+pub use observer::Observer;
 pub use strategy::Strategy;

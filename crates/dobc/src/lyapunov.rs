@@ -1,4 +1,4 @@
-//! The Lyapunov equation `(LB)ᵀΦ + Φ(LB) = Q` of Theorem 1 (spec section 6).
+//! The Lyapunov equation `(LB)ᵀΦ + Φ(LB) = Q` of Theorem 1 (`docs/observer.md`, section "Theorem 1").
 
 use crate::{ObserverError, validate};
 use faer::linalg::solvers::{DenseSolveCore, Solve};

@@ -1,7 +1,9 @@
-//! The continuous-time observer of the paper's eq. 13 (spec section 5).
+//! The continuous-time observer of the paper's eq. 13 (see `docs/observer.md`).
 
+use crate::fixed::sat;
 use crate::sparse::Structured;
-use crate::{ObserverError, Strategy, validate};
+use crate::strategy::Gains;
+use crate::{FixedMatrices, FixedObserver, ObserverError, Strategy, validate};
 use faer::{Mat, MatRef};
 
 /// Disturbance observer for `Ẋ = A X + B w + B d` (paper eq. 13, signs restored):
@@ -50,11 +52,6 @@ pub struct Observer {
     Bplus: Structured,
 }
 
-#[inline(always)]
-fn sat(x: f64) -> f64 {
-    x.clamp(-1.0, 1.0)
-}
-
 impl Observer {
     /// Builds the observer for the plant `(A, B)` with gain `L` and a strategy.
     ///
@@ -77,20 +74,12 @@ impl Observer {
         validate::finite("A", A)?;
         validate::finite("B", B)?;
         validate::finite("L", L)?;
-        let (c, inv_delta, ell) = match strategy {
-            Strategy::Tdobc => (0.0, 0.0, 0.0),
-            Strategy::IdobcOracle { c, delta } => {
-                validate::param("c", c, false)?;
-                validate::param("delta", delta, true)?;
-                (c, 1.0 / delta, 0.0)
-            }
-            Strategy::IdobcCausal { c, delta, ell } => {
-                validate::param("c", c, false)?;
-                validate::param("delta", delta, true)?;
-                validate::param("ell", ell, true)?;
-                (c, 1.0 / delta, ell)
-            }
-        };
+        let Gains {
+            c,
+            inv_delta,
+            ell,
+            ell_inv_delta,
+        } = Gains::new(strategy)?;
         validate::full_column_rank(B)?;
         let LB = L * B;
         validate::hurwitz(LB.as_ref())?;
@@ -112,7 +101,7 @@ impl Observer {
             c,
             inv_delta,
             ell,
-            ell_inv_delta: ell * inv_delta,
+            ell_inv_delta,
             L: Structured::from_dense(L),
             neg_LB_diag: (0..m).map(|i| -LB[(i, i)]).collect(),
             neg_LB_off: Structured::from_dense(
@@ -164,7 +153,7 @@ impl Observer {
             + self.neg_LB_diag.len()
     }
 
-    /// Initial observer state from spec section 5: `P(0) = −L X(0)` (so `d̂(0) = 0`) and
+    /// Initial observer state: `P(0) = −L X(0)` (so `d̂(0) = 0`) and
     /// `X̂(0) = X(0)`, i.e. `ζ(0) = B⁺X(0)`.
     ///
     /// # Panics
@@ -330,208 +319,37 @@ impl Observer {
     /// ```
     pub fn fixed<const M: usize, const NX: usize>(&self) -> Option<FixedObserver<M, NX>> {
         let all = [&self.L, &self.neg_LB_off, &self.neg_G, &self.H, &self.Bplus];
-        if self.m != M || self.nx != NX || !all.iter().all(|s| s.sums_by_column()) {
+        if !all.iter().all(|s| s.sums_by_column()) {
             return None;
         }
-        fn dense<const R: usize, const C: usize>(s: &Structured) -> [[f64; C]; R] {
+        FixedObserver::new(self.strategy, &self.fixed_matrices()?).ok()
+    }
+
+    /// The matrices this observer multiplies, as arrays for a [`FixedObserver`] (for example
+    /// to store them in a `no_std` controller's firmware): the exact values formed at
+    /// construction, so a [`FixedObserver`] built from them computes what
+    /// [`fixed`](Self::fixed) gives. `H` and `B⁺` are zeros unless the strategy is causal.
+    /// None when the sizes differ from `M = m()`, `NX = nx()`.
+    pub fn fixed_matrices<const M: usize, const NX: usize>(&self) -> Option<FixedMatrices<M, NX>> {
+        if self.m != M || self.nx != NX {
+            return None;
+        }
+        fn dense<const R: usize, const C: usize>(s: &Structured, sign: f64) -> [[f64; C]; R] {
             let mut out = [[0.0; C]; R];
-            s.for_each(|i, j, v| out[i][j] = v);
+            s.for_each(|i, j, v| out[i][j] = sign * v);
             out
         }
-        let mut neg_LB_diag = [0.0; M];
-        neg_LB_diag.copy_from_slice(&self.neg_LB_diag);
-        Some(FixedObserver {
-            strategy: self.strategy,
-            c: self.c,
-            inv_delta: self.inv_delta,
-            ell: self.ell,
-            ell_inv_delta: self.ell_inv_delta,
-            L: FixedRows::new(dense(&self.L)),
-            neg_LB_diag,
-            neg_LB_off: (self.neg_LB_off.stored() > 0).then(|| dense(&self.neg_LB_off)),
-            neg_G: FixedRows::new(dense(&self.neg_G)),
-            H: FixedRows::new(dense(&self.H)),
-            Bplus: FixedRows::new(dense(&self.Bplus)),
+        let mut LB = dense::<M, M>(&self.neg_LB_off, -1.0);
+        for i in 0..M {
+            LB[i][i] = -self.neg_LB_diag[i];
+        }
+        Some(FixedMatrices {
+            L: dense(&self.L, 1.0),
+            LB,
+            G: dense(&self.neg_G, -1.0),
+            H: dense(&self.H, 1.0),
+            Bplus: dense(&self.Bplus, 1.0),
         })
-    }
-}
-
-/// An [`Observer`] with compile-time sizes (`M` channels, `NX` plant states) and dense rows,
-/// from [`Observer::fixed`]. One method per strategy, so that a loop specialised on the
-/// strategy carries no dispatch; each equals [`Observer::derivative`] for that strategy.
-#[derive(Debug, Clone)]
-pub struct FixedObserver<const M: usize, const NX: usize> {
-    strategy: Strategy,
-    c: f64,
-    inv_delta: f64,
-    ell: f64,
-    ell_inv_delta: f64,
-    L: FixedRows<M, NX>,
-    neg_LB_diag: [f64; M],
-    /// None when `L·B` is diagonal (the train): the loop is skipped, not run over zeros.
-    neg_LB_off: Option<[[f64; M]; M]>,
-    neg_G: FixedRows<M, NX>,
-    H: FixedRows<M, NX>,
-    Bplus: FixedRows<M, NX>,
-}
-
-/// One `M × NX` matrix of a [`FixedObserver`]. For chain plants (`NX = 2M`, X = [positions,
-/// speeds], as the train) the observer's matrices are a tridiagonal position block beside a
-/// diagonal speed block, or the speed diagonal alone; those are stored as such, so that the
-/// product skips the zeros. Every form sums a row in increasing column order.
-#[derive(Debug, Clone)]
-enum FixedRows<const M: usize, const NX: usize> {
-    Dense([[f64; NX]; M]),
-    /// `[sub, diag, super]` of the position block per row, and the speed diagonal.
-    Chain([[f64; 3]; M], [f64; M]),
-    SpeedDiag([f64; M]),
-}
-
-impl<const M: usize, const NX: usize> FixedRows<M, NX> {
-    fn new(a: [[f64; NX]; M]) -> Self {
-        if NX != 2 * M {
-            return Self::Dense(a);
-        }
-        let (mut band, mut diag, mut in_band, mut banded) = ([[0.0; 3]; M], [0.0; M], true, false);
-        for (i, row) in a.iter().enumerate() {
-            for (j, &v) in row.iter().enumerate() {
-                if j == M + i {
-                    diag[i] = v;
-                } else if j < M && j + 1 >= i && j <= i + 1 {
-                    band[i][j + 1 - i] = v;
-                    banded |= v != 0.0;
-                } else if v != 0.0 {
-                    in_band = false;
-                }
-            }
-        }
-        match (in_band, banded) {
-            (false, _) => Self::Dense(a),
-            (true, true) => Self::Chain(band, diag),
-            (true, false) => Self::SpeedDiag(diag),
-        }
-    }
-
-    /// `out[i] += Σ_j A[i][j]·x[j]`, j increasing (the order of the sparse kernels).
-    #[inline(always)]
-    fn add_mul(&self, out: &mut [f64; M], x: &[f64; NX]) {
-        match self {
-            Self::Dense(a) => add_rows(out, a, x),
-            Self::Chain(band, diag) => {
-                for i in 0..M {
-                    let mut o = out[i];
-                    if i > 0 {
-                        o += band[i][0] * x[i - 1];
-                    }
-                    o += band[i][1] * x[i];
-                    if i + 1 < M {
-                        o += band[i][2] * x[i + 1];
-                    }
-                    out[i] = o + diag[i] * x[M + i];
-                }
-            }
-            Self::SpeedDiag(diag) => {
-                for i in 0..M {
-                    out[i] += diag[i] * x[M + i];
-                }
-            }
-        }
-    }
-}
-
-/// `out[i] += Σ_j M[i][j]·x[j]`, j increasing (the order of the sparse kernels).
-#[inline(always)]
-fn add_rows<const R: usize, const C: usize>(out: &mut [f64; R], M: &[[f64; C]; R], x: &[f64; C]) {
-    for i in 0..R {
-        let mut o = out[i];
-        for j in 0..C {
-            o += M[i][j] * x[j];
-        }
-        out[i] = o;
-    }
-}
-
-impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
-    /// The strategy of the observer it was made from.
-    pub fn strategy(&self) -> Strategy {
-        self.strategy
-    }
-
-    /// `d̂ = P + L X` ([`Observer::d_hat`]).
-    #[inline(always)]
-    pub fn d_hat(&self, P: &[f64; M], X: &[f64; NX]) -> [f64; M] {
-        let mut d = *P;
-        self.L.add_mul(&mut d, X);
-        d
-    }
-
-    /// The part of `Ṗ` common to every strategy, after the diagonal term.
-    #[inline(always)]
-    fn linear_tail(&self, P: &[f64; M], X: &[f64; NX], w_m: &[f64; M], dP: &mut [f64; M]) {
-        if let Some(off) = &self.neg_LB_off {
-            let mut pw = [0.0; M];
-            for i in 0..M {
-                pw[i] = P[i] + w_m[i];
-            }
-            add_rows(dP, off, &pw);
-        }
-        self.neg_G.add_mul(dP, X);
-    }
-
-    /// `Ṗ` without the switching term (TDOBC, eq. 13 with `c = 0`).
-    #[inline(always)]
-    pub fn derivative_tdobc(&self, P: &[f64; M], X: &[f64; NX], w_m: &[f64; M], dP: &mut [f64; M]) {
-        for i in 0..M {
-            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]);
-        }
-        self.linear_tail(P, X, w_m, dP);
-    }
-
-    /// `Ṗ` of the oracle IDOBC, with `ê = e_true` from the truth.
-    #[inline(always)]
-    pub fn derivative_oracle(
-        &self,
-        P: &[f64; M],
-        X: &[f64; NX],
-        w_m: &[f64; M],
-        e_true: &[f64; M],
-        dP: &mut [f64; M],
-    ) {
-        if self.c == 0.0 {
-            return self.derivative_tdobc(P, X, w_m, dP);
-        }
-        let (c, k) = (self.c, self.inv_delta);
-        for i in 0..M {
-            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]) - c * sat(e_true[i] * k);
-        }
-        self.linear_tail(P, X, w_m, dP);
-    }
-
-    /// `Ṗ` and `ζ̇` of the causal IDOBC (`z = [P, ζ]`).
-    #[inline(always)]
-    pub fn derivative_causal(
-        &self,
-        P: &[f64; M],
-        zeta: &[f64; M],
-        X: &[f64; NX],
-        w_m: &[f64; M],
-        dP: &mut [f64; M],
-        dzeta: &mut [f64; M],
-    ) {
-        // dζ holds r = B⁺X − ζ first (ê = −ℓr), then becomes ζ̇.
-        for i in 0..M {
-            dzeta[i] = -zeta[i];
-        }
-        self.Bplus.add_mul(dzeta, X);
-        let (c, k, ell) = (self.c, self.ell_inv_delta, self.ell);
-        for i in 0..M {
-            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]) - c * sat(-dzeta[i] * k);
-        }
-        for i in 0..M {
-            dzeta[i] = ell * dzeta[i] + (P[i] + w_m[i]);
-        }
-        self.H.add_mul(dzeta, X);
-        self.linear_tail(P, X, w_m, dP);
     }
 }
 

@@ -1,4 +1,6 @@
-//! Which switching term the observer uses (spec section 5).
+//! Which switching term the observer uses (see `docs/observer.md`, section "Strategies").
+
+use crate::{ObserverError, validate};
 
 /// The observer's strategy: the switching term `c·sat(ê/δ)` of eq. 13 and where `ê` comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -15,7 +17,8 @@ pub enum Strategy {
         /// Saturation width `δ > 0` (units of d).
         delta: f64,
     },
-    /// Realizable IDOBC: `ê = −ℓ·B⁺(X − X̂)` from a state predictor `X̂` (spec section 5).
+    /// Realizable IDOBC: `ê = −ℓ·B⁺(X − X̂)` from a state predictor `X̂`
+    /// (see `docs/observer.md`, section "The causal surrogate").
     ///
     /// Only `ζ = B⁺X̂` enters `ê`, so the observer carries `ζ ∈ ℝ^m` instead of `X̂ ∈ ℝ^nx`
     /// (an exact reduction, see [`Observer`](crate::Observer)).
@@ -45,5 +48,45 @@ impl Strategy {
             Strategy::Tdobc => 0.0,
             Strategy::IdobcOracle { c, .. } | Strategy::IdobcCausal { c, .. } => c,
         }
+    }
+}
+
+/// The strategy's scalars as the hot path uses them, checked once: `c ≥ 0`, `δ > 0`,
+/// `ℓ > 0`, all finite. Shared by the `std` and the fixed-size construction, so both accept
+/// and refuse the same parameters and compute `1/δ` and `ℓ/δ` with the same operations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Gains {
+    /// `c` (zero for TDOBC).
+    pub c: f64,
+    /// `1/δ` (zero for TDOBC).
+    pub inv_delta: f64,
+    /// `ℓ` (zero unless causal).
+    pub ell: f64,
+    /// `ℓ/δ`: `ê/δ = −(ℓ/δ)(B⁺X − ζ)`.
+    pub ell_inv_delta: f64,
+}
+
+impl Gains {
+    pub(crate) fn new(strategy: Strategy) -> Result<Self, ObserverError> {
+        let (c, inv_delta, ell) = match strategy {
+            Strategy::Tdobc => (0.0, 0.0, 0.0),
+            Strategy::IdobcOracle { c, delta } => {
+                validate::param("c", c, false)?;
+                validate::param("delta", delta, true)?;
+                (c, 1.0 / delta, 0.0)
+            }
+            Strategy::IdobcCausal { c, delta, ell } => {
+                validate::param("c", c, false)?;
+                validate::param("delta", delta, true)?;
+                validate::param("ell", ell, true)?;
+                (c, 1.0 / delta, ell)
+            }
+        };
+        Ok(Self {
+            c,
+            inv_delta,
+            ell,
+            ell_inv_delta: ell * inv_delta,
+        })
     }
 }

@@ -1,8 +1,10 @@
 //! Input checks shared by the observer constructor and the ISS bound.
 
 use crate::ObserverError;
+#[cfg(feature = "std")]
 use faer::{Mat, MatRef, Side};
 
+#[cfg(feature = "std")]
 pub(crate) fn shape(
     name: &'static str,
     M: MatRef<'_, f64>,
@@ -21,6 +23,7 @@ pub(crate) fn shape(
     Ok(())
 }
 
+#[cfg(feature = "std")]
 pub(crate) fn non_empty(name: &'static str, M: MatRef<'_, f64>) -> Result<(), ObserverError> {
     if M.nrows() == 0 || M.ncols() == 0 {
         return Err(ObserverError::Empty {
@@ -32,6 +35,7 @@ pub(crate) fn non_empty(name: &'static str, M: MatRef<'_, f64>) -> Result<(), Ob
     Ok(())
 }
 
+#[cfg(feature = "std")]
 pub(crate) fn finite(name: &'static str, M: MatRef<'_, f64>) -> Result<(), ObserverError> {
     for j in 0..M.ncols() {
         for i in 0..M.nrows() {
@@ -67,6 +71,7 @@ pub(crate) fn param(name: &'static str, value: f64, strict: bool) -> Result<(), 
     }
 }
 
+#[cfg(feature = "std")]
 /// Every eigenvalue of `LB` must have a strictly positive real part, i.e. `−LB` Hurwitz.
 pub(crate) fn hurwitz(LB: MatRef<'_, f64>) -> Result<(), ObserverError> {
     let eig = LB.eigenvalues().map_err(|_| ObserverError::Decomposition {
@@ -87,6 +92,7 @@ pub(crate) fn hurwitz(LB: MatRef<'_, f64>) -> Result<(), ObserverError> {
     Ok(())
 }
 
+#[cfg(feature = "std")]
 /// Full column rank with the usual numerical-rank tolerance `max(rows, cols)·ε·σ_max`.
 pub(crate) fn full_column_rank(B: MatRef<'_, f64>) -> Result<(), ObserverError> {
     let s = B
@@ -109,6 +115,7 @@ pub(crate) fn full_column_rank(B: MatRef<'_, f64>) -> Result<(), ObserverError> 
     Ok(())
 }
 
+#[cfg(feature = "std")]
 /// Left inverse `B⁺ = (BᵀB)⁻¹Bᵀ` of a full-column-rank `B`.
 pub(crate) fn left_inverse(B: MatRef<'_, f64>) -> Result<Mat<f64>, ObserverError> {
     let BtB = B.transpose() * B;

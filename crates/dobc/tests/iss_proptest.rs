@@ -1,4 +1,4 @@
-//! Theorem 1 with the `c√n` correction (spec section 6), checked by simulation.
+//! Theorem 1 with the `c√n` correction (`docs/observer.md`, section "Theorem 1"), checked by simulation.
 //!
 //! Property 1 integrates the error dynamics `ė = −LB e − ḋ − c·sat(ê/δ)` directly, with
 //! `ê = e` (the oracle), `ê = −e` (adversarial) and `ê` an arbitrary signal. Property 2 runs
@@ -378,7 +378,7 @@ proptest! {
     }
 }
 
-/// Why spec section 6 writes `c√n`: with the paper's `c` the claimed ball is too small.
+/// Why `docs/observer.md` writes `c√n`: with the paper's `c` the claimed ball is too small.
 /// `LB = I`, `Q = I` (`Φ = I/2`), `ε = 0`, `ϑ = 0.9`, `n = 3`, and a switching term that
 /// pushes outward, `sat = −sign(e)`: at `e = ρ(1, 1, 1)/√3` with `ρ = 1.5c`, outside the
 /// paper's `r = c/ϑ`, `V̇ = −ρ² + c√3 ρ > 0`, while the corrected `r` contains that point.

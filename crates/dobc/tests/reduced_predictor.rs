@@ -1,5 +1,5 @@
 //! The causal strategy carries `ζ = B⁺X̂ ∈ ℝ^m` instead of the full predictor `X̂ ∈ ℝ^nx`.
-//! Reference: the full-predictor formula of spec 5, written out densely here,
+//! Reference: the full-predictor formula (`docs/observer.md`, section "The causal surrogate"), written out densely here,
 //!
 //! ```text
 //! X̂̇ = A X + B(w_m + d̂) + ℓ(X − X̂),   ê = −ℓ·B⁺(X − X̂),   X̂(0) = X(0),

@@ -1,0 +1,366 @@
+//! The fixed-size observer: compile-time sizes, dense rows, no allocation and nothing beyond
+//! arithmetic, so it is available without the `std` feature (`#![no_std]`, no allocator).
+//!
+//! It is built from precomputed matrices given as arrays ([`FixedMatrices`]), either exported
+//! from a checked [`Observer`](crate::Observer) (`std`) or computed offline.
+
+use crate::strategy::Gains;
+use crate::{ObserverError, Strategy};
+
+#[inline(always)]
+pub(crate) fn sat(x: f64) -> f64 {
+    x.clamp(-1.0, 1.0)
+}
+
+/// The matrices a [`FixedObserver`] is made of, for a plant `Ẋ = A X + B w + B d` with `M`
+/// channels and `NX` states (paper eq. 13, `docs/observer.md`).
+///
+/// Rows are the outer index: `L[i][j]` is `L_ij`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FixedMatrices<const M: usize, const NX: usize> {
+    /// The observer gain `L` (`M×NX`).
+    pub L: [[f64; NX]; M],
+    /// `L·B` (`M×M`); `−L·B` must be Hurwitz.
+    pub LB: [[f64; M]; M],
+    /// `G = LB·L + L·A` (`M×NX`): `Ṗ = −LB(P + w_m) − G X − c·sat(ê/δ)` is eq. 13 regrouped.
+    pub G: [[f64; NX]; M],
+    /// `H = B⁺A + L` (`M×NX`), used by the causal strategies' reduced predictor
+    /// `ζ̇ = H X + (P + w_m) + ℓ(B⁺X − ζ)`; zeros for the others.
+    pub H: [[f64; NX]; M],
+    /// `B⁺ = (BᵀB)⁻¹Bᵀ` (`M×NX`), used by the causal strategies; zeros for the others.
+    pub Bplus: [[f64; NX]; M],
+}
+
+impl<const M: usize, const NX: usize> FixedMatrices<M, NX> {
+    /// Forms `L·B`, `G = LB·L + L·A` and `H = B⁺A + L` from the plant by plain row loops
+    /// (sums in increasing index order). `B⁺` (any left inverse of `B` with `B⁺B = I`) is
+    /// given by the caller: inverting `BᵀB` is left to the `std` construction or to an
+    /// offline tool.
+    ///
+    /// The products may differ in the last bits from the ones a `std`
+    /// [`Observer`](crate::Observer) forms with faer; use
+    /// [`Observer::fixed_matrices`](crate::Observer::fixed_matrices) to get those exactly.
+    pub fn from_plant(
+        A: &[[f64; NX]; NX],
+        B: &[[f64; M]; NX],
+        L: &[[f64; NX]; M],
+        Bplus: &[[f64; NX]; M],
+    ) -> Self {
+        let mut LB = [[0.0; M]; M];
+        for i in 0..M {
+            for j in 0..M {
+                for k in 0..NX {
+                    LB[i][j] += L[i][k] * B[k][j];
+                }
+            }
+        }
+        let (mut G, mut H) = ([[0.0; NX]; M], [[0.0; NX]; M]);
+        for i in 0..M {
+            for j in 0..NX {
+                let mut g = 0.0;
+                for k in 0..M {
+                    g += LB[i][k] * L[k][j];
+                }
+                let mut ba = 0.0;
+                for k in 0..NX {
+                    g += L[i][k] * A[k][j];
+                    ba += Bplus[i][k] * A[k][j];
+                }
+                G[i][j] = g;
+                H[i][j] = ba + L[i][j];
+            }
+        }
+        Self {
+            L: *L,
+            LB,
+            G,
+            H,
+            Bplus: *Bplus,
+        }
+    }
+}
+
+/// An observer with compile-time sizes (`M` channels, `NX` plant states) and dense rows.
+/// One method per strategy, so that a loop specialised on the strategy carries no dispatch;
+/// each equals [`Observer::derivative`](crate::Observer::derivative) for that strategy bit for
+/// bit when made by [`Observer::fixed`](crate::Observer::fixed).
+///
+/// Available without the `std` feature. For a sampled controller, wrap it in a
+/// [`FixedDiscreteObserver`](crate::FixedDiscreteObserver).
+#[derive(Debug, Clone)]
+pub struct FixedObserver<const M: usize, const NX: usize> {
+    strategy: Strategy,
+    pub(crate) g: Gains,
+    L: FixedRows<M, NX>,
+    neg_LB_diag: [f64; M],
+    /// None when `L·B` is diagonal (the train): the loop is skipped, not run over zeros.
+    neg_LB_off: Option<[[f64; M]; M]>,
+    neg_G: FixedRows<M, NX>,
+    H: FixedRows<M, NX>,
+    Bplus: FixedRows<M, NX>,
+}
+
+impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
+    /// Builds the observer from precomputed matrices, with the checks that need nothing but
+    /// arithmetic: the strategy's parameters (as [`Observer::new`](crate::Observer::new)),
+    /// finite entries, and `−L·B` Hurwitz when `L·B` is triangular (its eigenvalues are then
+    /// its diagonal; the train's `L·B` is diagonal). For a general `L·B` the Hurwitz and rank
+    /// checks need the `std` construction: build the matrices there
+    /// ([`Observer::fixed_matrices`](crate::Observer::fixed_matrices)) and store them.
+    ///
+    /// ```
+    /// use dobc::{FixedMatrices, FixedObserver, Strategy};
+    /// // ẋ = v, v̇ = −2x − 0.5v + w + d;  L = [0, 30] so L·B = 30.
+    /// let A = [[0.0, 1.0], [-2.0, -0.5]];
+    /// let B = [[0.0], [1.0]];
+    /// let L = [[0.0, 30.0]];
+    /// let Bplus = [[0.0, 1.0]];
+    /// let mats = FixedMatrices::from_plant(&A, &B, &L, &Bplus);
+    /// let obs = FixedObserver::new(Strategy::Tdobc, &mats).unwrap();
+    /// assert_eq!(obs.d_hat(&[0.5], &[0.0, 0.1]), [0.5 + 30.0 * 0.1]);
+    /// // Parameters are checked as for the std construction.
+    /// let bad = Strategy::IdobcCausal { c: 1.0, delta: 0.0, ell: 20.0 };
+    /// assert!(FixedObserver::new(bad, &mats).is_err());
+    /// ```
+    pub fn new(strategy: Strategy, mats: &FixedMatrices<M, NX>) -> Result<Self, ObserverError> {
+        let g = Gains::new(strategy)?;
+        finite("L", &mats.L)?;
+        finite("LB", &mats.LB)?;
+        finite("G", &mats.G)?;
+        finite("H", &mats.H)?;
+        finite("Bplus", &mats.Bplus)?;
+        hurwitz_if_triangular(&mats.LB)?;
+        let mut neg_LB_diag = [0.0; M];
+        let mut off = [[0.0; M]; M];
+        let mut has_off = false;
+        for i in 0..M {
+            for j in 0..M {
+                if i == j {
+                    neg_LB_diag[i] = -mats.LB[i][i];
+                } else if mats.LB[i][j] != 0.0 {
+                    off[i][j] = -mats.LB[i][j];
+                    has_off = true;
+                }
+            }
+        }
+        let mut neg_G = mats.G;
+        for row in neg_G.iter_mut() {
+            for v in row.iter_mut() {
+                *v = -*v;
+            }
+        }
+        Ok(Self {
+            strategy,
+            g,
+            L: FixedRows::new(mats.L),
+            neg_LB_diag,
+            neg_LB_off: has_off.then_some(off),
+            neg_G: FixedRows::new(neg_G),
+            H: FixedRows::new(mats.H),
+            Bplus: FixedRows::new(mats.Bplus),
+        })
+    }
+
+    /// The strategy of the observer.
+    pub fn strategy(&self) -> Strategy {
+        self.strategy
+    }
+
+    /// `P(0) = −L X(0)` (so `d̂(0) = 0`) and `ζ(0) = B⁺X(0)` (`X̂(0) = X(0)`), as
+    /// [`Observer::init`](crate::Observer::init).
+    pub fn init(&self, X0: &[f64; NX]) -> ([f64; M], [f64; M]) {
+        let mut P = [0.0; M];
+        self.L.add_mul(&mut P, X0);
+        for p in P.iter_mut() {
+            *p = -*p;
+        }
+        let mut zeta = [0.0; M];
+        self.Bplus.add_mul(&mut zeta, X0);
+        (P, zeta)
+    }
+
+    /// `d̂ = P + L X` ([`Observer::d_hat`](crate::Observer::d_hat)).
+    #[inline(always)]
+    pub fn d_hat(&self, P: &[f64; M], X: &[f64; NX]) -> [f64; M] {
+        let mut d = *P;
+        self.L.add_mul(&mut d, X);
+        d
+    }
+
+    /// The part of `Ṗ` common to every strategy, after the diagonal term.
+    #[inline(always)]
+    fn linear_tail(&self, P: &[f64; M], X: &[f64; NX], w_m: &[f64; M], dP: &mut [f64; M]) {
+        if let Some(off) = &self.neg_LB_off {
+            let mut pw = [0.0; M];
+            for i in 0..M {
+                pw[i] = P[i] + w_m[i];
+            }
+            add_rows(dP, off, &pw);
+        }
+        self.neg_G.add_mul(dP, X);
+    }
+
+    /// `Ṗ` without the switching term (TDOBC, eq. 13 with `c = 0`).
+    #[inline(always)]
+    pub fn derivative_tdobc(&self, P: &[f64; M], X: &[f64; NX], w_m: &[f64; M], dP: &mut [f64; M]) {
+        for i in 0..M {
+            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]);
+        }
+        self.linear_tail(P, X, w_m, dP);
+    }
+
+    /// `Ṗ` of the oracle IDOBC, with `ê = e_true` from the truth.
+    #[inline(always)]
+    pub fn derivative_oracle(
+        &self,
+        P: &[f64; M],
+        X: &[f64; NX],
+        w_m: &[f64; M],
+        e_true: &[f64; M],
+        dP: &mut [f64; M],
+    ) {
+        if self.g.c == 0.0 {
+            return self.derivative_tdobc(P, X, w_m, dP);
+        }
+        let (c, k) = (self.g.c, self.g.inv_delta);
+        for i in 0..M {
+            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]) - c * sat(e_true[i] * k);
+        }
+        self.linear_tail(P, X, w_m, dP);
+    }
+
+    /// `Ṗ` and `ζ̇` of the causal IDOBC (`z = [P, ζ]`).
+    #[inline(always)]
+    pub fn derivative_causal(
+        &self,
+        P: &[f64; M],
+        zeta: &[f64; M],
+        X: &[f64; NX],
+        w_m: &[f64; M],
+        dP: &mut [f64; M],
+        dzeta: &mut [f64; M],
+    ) {
+        // dζ holds r = B⁺X − ζ first (ê = −ℓr), then becomes ζ̇.
+        for i in 0..M {
+            dzeta[i] = -zeta[i];
+        }
+        self.Bplus.add_mul(dzeta, X);
+        let (c, k, ell) = (self.g.c, self.g.ell_inv_delta, self.g.ell);
+        for i in 0..M {
+            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]) - c * sat(-dzeta[i] * k);
+        }
+        for i in 0..M {
+            dzeta[i] = ell * dzeta[i] + (P[i] + w_m[i]);
+        }
+        self.H.add_mul(dzeta, X);
+        self.linear_tail(P, X, w_m, dP);
+    }
+}
+
+fn finite<const R: usize, const C: usize>(
+    name: &'static str,
+    a: &[[f64; C]; R],
+) -> Result<(), ObserverError> {
+    for (row, r) in a.iter().enumerate() {
+        for (col, &value) in r.iter().enumerate() {
+            if !value.is_finite() {
+                return Err(ObserverError::NonFiniteEntry {
+                    name,
+                    row,
+                    col,
+                    value,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A triangular `L·B` has its diagonal as eigenvalues: each must be `> 0`.
+fn hurwitz_if_triangular<const M: usize>(LB: &[[f64; M]; M]) -> Result<(), ObserverError> {
+    let lower = (0..M).all(|i| (i + 1..M).all(|j| LB[i][j] == 0.0));
+    let upper = (0..M).all(|i| (0..i).all(|j| LB[i][j] == 0.0));
+    if !(lower || upper) {
+        return Ok(());
+    }
+    match (0..M).map(|i| LB[i][i]).find(|&d| d.is_nan() || d <= 0.0) {
+        Some(re) => Err(ObserverError::NotHurwitz { re, im: 0.0 }),
+        None => Ok(()),
+    }
+}
+
+/// One `M × NX` matrix of a [`FixedObserver`]. For chain plants (`NX = 2M`, X = [positions,
+/// speeds], as the train) the observer's matrices are a tridiagonal position block beside a
+/// diagonal speed block, or the speed diagonal alone; those are stored as such, so that the
+/// product skips the zeros. Every form sums a row in increasing column order.
+#[derive(Debug, Clone)]
+enum FixedRows<const M: usize, const NX: usize> {
+    Dense([[f64; NX]; M]),
+    /// `[sub, diag, super]` of the position block per row, and the speed diagonal.
+    Chain([[f64; 3]; M], [f64; M]),
+    SpeedDiag([f64; M]),
+}
+
+impl<const M: usize, const NX: usize> FixedRows<M, NX> {
+    fn new(a: [[f64; NX]; M]) -> Self {
+        if NX != 2 * M {
+            return Self::Dense(a);
+        }
+        let (mut band, mut diag, mut in_band, mut banded) = ([[0.0; 3]; M], [0.0; M], true, false);
+        for (i, row) in a.iter().enumerate() {
+            for (j, &v) in row.iter().enumerate() {
+                if j == M + i {
+                    diag[i] = v;
+                } else if j < M && j + 1 >= i && j <= i + 1 {
+                    band[i][j + 1 - i] = v;
+                    banded |= v != 0.0;
+                } else if v != 0.0 {
+                    in_band = false;
+                }
+            }
+        }
+        match (in_band, banded) {
+            (false, _) => Self::Dense(a),
+            (true, true) => Self::Chain(band, diag),
+            (true, false) => Self::SpeedDiag(diag),
+        }
+    }
+
+    /// `out[i] += Σ_j A[i][j]·x[j]`, j increasing (the order of the sparse kernels).
+    #[inline(always)]
+    fn add_mul(&self, out: &mut [f64; M], x: &[f64; NX]) {
+        match self {
+            Self::Dense(a) => add_rows(out, a, x),
+            Self::Chain(band, diag) => {
+                for i in 0..M {
+                    let mut o = out[i];
+                    if i > 0 {
+                        o += band[i][0] * x[i - 1];
+                    }
+                    o += band[i][1] * x[i];
+                    if i + 1 < M {
+                        o += band[i][2] * x[i + 1];
+                    }
+                    out[i] = o + diag[i] * x[M + i];
+                }
+            }
+            Self::SpeedDiag(diag) => {
+                for i in 0..M {
+                    out[i] += diag[i] * x[M + i];
+                }
+            }
+        }
+    }
+}
+
+/// `out[i] += Σ_j M[i][j]·x[j]`, j increasing (the order of the sparse kernels).
+#[inline(always)]
+fn add_rows<const R: usize, const C: usize>(out: &mut [f64; R], M: &[[f64; C]; R], x: &[f64; C]) {
+    for i in 0..R {
+        let mut o = out[i];
+        for j in 0..C {
+            o += M[i][j] * x[j];
+        }
+        out[i] = o;
+    }
+}

@@ -1,0 +1,141 @@
+//! The sampled form of the fixed-size observer (available without `std`).
+
+use crate::{FixedObserver, Strategy};
+
+/// Sampled [`FixedObserver`]: one classical RK4 step of the observer ODE per sample with the
+/// measurement `X`, the modeled input `w_m` and (oracle only) `e_true` held over the step, as
+/// [`DiscreteObserver`](crate::DiscreteObserver) does; the same operations in the same order,
+/// so the two agree bit for bit when the fixed observer comes from
+/// [`Observer::fixed`](crate::Observer::fixed) or
+/// [`Observer::fixed_matrices`](crate::Observer::fixed_matrices). See
+/// `docs/observer.md`, section "The discrete form".
+///
+/// Everything is in fixed-size arrays: no allocation, `no_std`.
+///
+/// Typical loop at sample `k`: measure `X_k`, read `d̂_k = `[`estimate`](Self::estimate)`(X_k)`,
+/// compute the control and `w_m,k`, then [`step`](Self::step)`(dt, X_k, w_m,k, e)`.
+#[derive(Debug, Clone)]
+pub struct FixedDiscreteObserver<const M: usize, const NX: usize> {
+    observer: FixedObserver<M, NX>,
+    P: [f64; M],
+    /// `ζ = B⁺X̂` (causal strategy only; zeros otherwise are never read).
+    zeta: [f64; M],
+    d_hat: [f64; M],
+}
+
+/// The derivative of the state `(P, ζ)` for the observer's strategy.
+#[inline(always)]
+fn derivative<const M: usize, const NX: usize>(
+    obs: &FixedObserver<M, NX>,
+    P: &[f64; M],
+    zeta: &[f64; M],
+    X: &[f64; NX],
+    w_m: &[f64; M],
+    e_true: Option<&[f64; M]>,
+    dP: &mut [f64; M],
+    dzeta: &mut [f64; M],
+) {
+    match (obs.strategy(), e_true) {
+        (Strategy::IdobcOracle { .. }, Some(e)) => obs.derivative_oracle(P, X, w_m, e, dP),
+        (Strategy::IdobcCausal { .. }, _) => obs.derivative_causal(P, zeta, X, w_m, dP, dzeta),
+        _ => obs.derivative_tdobc(P, X, w_m, dP),
+    }
+}
+
+impl<const M: usize, const NX: usize> FixedDiscreteObserver<M, NX> {
+    /// Takes ownership of `observer` and initializes its state from `X0` (`d̂ = 0`).
+    pub fn new(observer: FixedObserver<M, NX>, X0: &[f64; NX]) -> Self {
+        let mut s = Self {
+            observer,
+            P: [0.0; M],
+            zeta: [0.0; M],
+            d_hat: [0.0; M],
+        };
+        s.reset(X0);
+        s
+    }
+
+    /// Re-initializes the state from `X0` as at construction (`P = −L X0`, `ζ = B⁺X0`, `d̂ = 0`).
+    pub fn reset(&mut self, X0: &[f64; NX]) {
+        (self.P, self.zeta) = self.observer.init(X0);
+        self.d_hat = self.observer.d_hat(&self.P, X0);
+    }
+
+    /// Advances the observer by `dt` with `X`, `w_m` and `e_true` held over the step and
+    /// returns `d̂ = P(t + dt) + L X`.
+    ///
+    /// `e_true` is used by [`Strategy::IdobcOracle`] only; the oracle without it leaves the
+    /// switching term out, as [`DiscreteObserver::step`](crate::DiscreteObserver::step).
+    pub fn step(
+        &mut self,
+        dt: f64,
+        X: &[f64; NX],
+        w_m: &[f64; M],
+        e_true: Option<&[f64; M]>,
+    ) -> [f64; M] {
+        let obs = &self.observer;
+        let causal = matches!(obs.strategy(), Strategy::IdobcCausal { .. });
+        let (P, zeta) = (&mut self.P, &mut self.zeta);
+        let h2 = 0.5 * dt;
+        let (mut k1p, mut k1z) = ([0.0; M], [0.0; M]);
+        let (mut k2p, mut k2z) = ([0.0; M], [0.0; M]);
+        let (mut k3p, mut k3z) = ([0.0; M], [0.0; M]);
+        let (mut k4p, mut k4z) = ([0.0; M], [0.0; M]);
+        let (mut tp, mut tz) = ([0.0; M], [0.0; M]);
+        derivative(obs, P, zeta, X, w_m, e_true, &mut k1p, &mut k1z);
+        axpy(&mut tp, P, h2, &k1p);
+        axpy(&mut tz, zeta, h2, &k1z);
+        derivative(obs, &tp, &tz, X, w_m, e_true, &mut k2p, &mut k2z);
+        axpy(&mut tp, P, h2, &k2p);
+        axpy(&mut tz, zeta, h2, &k2z);
+        derivative(obs, &tp, &tz, X, w_m, e_true, &mut k3p, &mut k3z);
+        axpy(&mut tp, P, dt, &k3p);
+        axpy(&mut tz, zeta, dt, &k3z);
+        derivative(obs, &tp, &tz, X, w_m, e_true, &mut k4p, &mut k4z);
+        let h6 = dt / 6.0;
+        for i in 0..M {
+            P[i] += h6 * (k1p[i] + 2.0 * (k2p[i] + k3p[i]) + k4p[i]);
+        }
+        if causal {
+            for i in 0..M {
+                zeta[i] += h6 * (k1z[i] + 2.0 * (k2z[i] + k3z[i]) + k4z[i]);
+            }
+        }
+        self.d_hat = obs.d_hat(P, X);
+        self.d_hat
+    }
+
+    /// Refreshes `d̂ = P + L X` with a new measurement `X` without advancing time.
+    pub fn estimate(&mut self, X: &[f64; NX]) -> [f64; M] {
+        self.d_hat = self.observer.d_hat(&self.P, X);
+        self.d_hat
+    }
+
+    /// The last estimate (from [`step`](Self::step), [`estimate`](Self::estimate) or
+    /// [`reset`](Self::reset)).
+    pub fn d_hat(&self) -> [f64; M] {
+        self.d_hat
+    }
+
+    /// `P` of the observer state.
+    pub fn p(&self) -> &[f64; M] {
+        &self.P
+    }
+
+    /// `ζ = B⁺X̂` of the observer state (causal strategy; otherwise `B⁺X(0)`, never read).
+    pub fn zeta(&self) -> &[f64; M] {
+        &self.zeta
+    }
+
+    /// The underlying fixed observer.
+    pub fn observer(&self) -> &FixedObserver<M, NX> {
+        &self.observer
+    }
+}
+
+#[inline(always)]
+fn axpy<const M: usize>(out: &mut [f64; M], z: &[f64; M], h: f64, k: &[f64; M]) {
+    for i in 0..M {
+        out[i] = z[i] + h * k[i];
+    }
+}
