@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""Reference timings for Theorem 2 (spec 7) with CVXPY + Clarabel (and SCS), for docs/synthesis.md.
+"""Reference timings for Theorem 2 (docs/synthesis.md#theorem-2) with CVXPY + Clarabel (and SCS), for docs/synthesis.md.
 
-Builds the paper plant by hand (spec 3: masses 9.58/9.56/9.58e4 kg repeated, rho 1/0.8/0.6
+Builds the paper plant by hand (docs/model.md#error-model: masses 9.58/9.56/9.58e4 kg repeated, rho 1/0.8/0.6
 repeated, kappa 8e4, b 0.0622, c 0.00187, v* = cruise speed, L = 3e4 [0, I]) and solves:
 
   full-minlambda : the issue's reference: min lambda s.t. full 6n x 6n Omega <= -eps I,

@@ -1,4 +1,4 @@
-//! One closed-loop run of the paper case (spec 8): 150 s at dt = 1 ms with RK4, per strategy,
+//! One closed-loop run of the paper case (docs/reproduction.md#paper-case): 150 s at dt = 1 ms with RK4, per strategy,
 //! no traces (issue 5: at most 30 ms on one core, aim 10 ms). The gain is synthesized once,
 //! outside the measurement; a fixed-step dopri5 comparison run is included for reference.
 

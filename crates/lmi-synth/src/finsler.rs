@@ -1,7 +1,7 @@
 //! Stage 2 of [`Objective::TwoStage`](crate::Objective::TwoStage): the gain from a
 //! fixed H1 in closed form (Finsler's lemma), robust over all vertices.
 //!
-//! With H1 fixed and H2 = λ·LB, the full Ω_α (spec 7 with the decay term 2αH1) at vertex v
+//! With H1 fixed and H2 = λ·LB, the full Ω_α (docs/synthesis.md#theorem-2 with the decay term 2αH1) at vertex v
 //! is affine in H3. Finsler's choice H3 = −(σ/2)·B̂ᵀ, B̂ the mean of the vertices' Bρ, adds
 //! −(σ/2)·Sym(Bρ,v B̂ᵀ) to the (1,1) block. For the train every Bρ,v = B·diag(ρ̂_v) with
 //! ρ̂_v > 0, so Sym(Bρ,v B̂ᵀ) = 2B·diag(ρ̂_v ∘ ρ̄)·Bᵀ ⪰ 0 and Ω_α is non-increasing in σ: the

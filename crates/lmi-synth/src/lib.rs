@@ -1,6 +1,6 @@
 //! Controller-gain synthesis for the IDOBC train controller: Theorem 2 of Zhou, Zhang &
 //! Yang (2023) as a linear matrix inequality, solved with Clarabel in pure Rust
-//! (spec section 7; see `docs/synthesis.md`).
+//! (see docs/synthesis.md#theorem-2).
 //!
 //! - [`lmi`]: a small general LMI layer (matrix variables, affine block expressions,
 //!   `⪰`/`⪯` constraints with margins) on Clarabel's `PSDTriangleConeT`.

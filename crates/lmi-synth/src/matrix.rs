@@ -1,4 +1,4 @@
-//! A serde-friendly dense matrix: JSON arrays of rows (spec section 10).
+//! A serde-friendly dense matrix: JSON arrays of rows (docs/report.md#report-json).
 
 use faer::{Mat, MatRef};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};

@@ -1,4 +1,4 @@
-//! Vertices of the robust box ρ̂ ∈ Π[ρ_min,i, 1] × v* ∈ [v_lo, v_hi] (spec section 7).
+//! Vertices of the robust box ρ̂ ∈ Π[ρ_min,i, 1] × v* ∈ [v_lo, v_hi] (docs/synthesis.md#theorem-2).
 
 use crate::error::SynthError;
 use crate::theorem2::PlantVertex;

@@ -1,4 +1,4 @@
-//! `synthesize`: Theorem 2 with scaling, solve, map back, verify (spec section 7).
+//! `synthesize`: Theorem 2 with scaling, solve, map back, verify (docs/synthesis.md#theorem-2).
 
 use crate::elimination::{add_eliminated, rebuild_H3};
 use crate::error::{SolverReport, SynthError};
@@ -97,7 +97,7 @@ pub enum FormChoice {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SynthesisOptions {
-    /// Strictness ε: Ω ⪯ −εI, H1, H2 ⪰ εI in the scaled problem (spec 9 `synthesis.margin`).
+    /// Strictness ε: Ω ⪯ −εI, H1, H2 ⪰ εI in the scaled problem (`synthesis.margin`, docs/scenario.md#synthesis).
     pub margin: f64,
     /// Objective.
     pub objective: Objective,
@@ -124,7 +124,7 @@ impl Default for SynthesisOptions {
     }
 }
 
-/// A verified controller gain and its certificate (spec section 10 names).
+/// A verified controller gain and its certificate (report.json names, docs/report.md#report-json).
 #[derive(Serialize, Deserialize, Clone, Debug)]
 pub struct Synthesis {
     /// K = H3·H1⁻¹ (n×2n).
@@ -202,7 +202,7 @@ fn symmetric_positive_definite(LB: MatRef<'_, f64>) -> bool {
     sym && LB.to_owned().llt(Side::Lower).is_ok()
 }
 
-/// Synthesises K by Theorem 2 (spec 7) for the vertices given, and verifies it.
+/// Synthesises K by Theorem 2 (docs/synthesis.md#theorem-2) for the vertices given, and verifies it.
 ///
 /// `B` is the disturbance input matrix of the error model (2n×n), `LB` = L·B (n×n),
 /// `vertices` one or more (A, Bρ). C1 = I, C2 = 0 (spec defaults).

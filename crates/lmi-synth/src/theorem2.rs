@@ -1,9 +1,9 @@
-//! Theorem 2 (spec section 7, paper eq. 23) on the LMI layer.
+//! Theorem 2 (docs/synthesis.md#theorem-2, paper eq. 23) on the LMI layer.
 
 use crate::lmi::{BlockMatrix, Expr, LmiError, LmiProblem, Sense, Var};
 use faer::Mat;
 
-/// One operating point of the design model: `Ẋ = A X + Bρ u + …` (spec section 3).
+/// One operating point of the design model: `Ẋ = A X + Bρ u + …` (docs/model.md#error-model).
 #[derive(Clone, Debug)]
 pub struct PlantVertex {
     /// State matrix A (2n×2n).
@@ -19,7 +19,7 @@ pub enum Form {
     /// The paper's 6n×6n Ω in (H1, H2, H3).
     Full,
     /// The exact 4n×4n equivalent in (H1, H3) for C2 = 0 and L·B symmetric positive
-    /// definite, with H2 = λ·L·B (`shared/notes/lmi-structure.md`, `docs/synthesis.md`).
+    /// definite, with H2 = λ·L·B (`docs/synthesis.md`).
     Reduced,
     /// The reduced form with H3 removed by the elimination lemma: one LMI in H1 alone of
     /// size (2n − rank Bρ) + 2n, H3 rebuilt in closed form. Single vertex, feasibility only.

@@ -130,7 +130,7 @@ pub(crate) fn sym_eigs(m: &Mat<f64>, what: &str) -> Result<Vec<f64>, VerifyError
     Ok(ev)
 }
 
-/// The full Ω of spec section 7 (6n×6n for C1 = I) at one vertex, without decay-rate term.
+/// The full Ω of docs/synthesis.md#theorem-2 (6n×6n for C1 = I) at one vertex, without decay-rate term.
 pub fn omega(
     data: &Theorem2Data,
     v: &PlantVertex,

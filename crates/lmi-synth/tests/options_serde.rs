@@ -1,4 +1,4 @@
-//! SynthesisOptions and Synthesis as JSON (scenario `synthesis` section, spec 9 and 10).
+//! SynthesisOptions and Synthesis as JSON (scenario `synthesis` section, docs/scenario.md#synthesis, docs/report.md#report-json).
 
 use lmi_synth::*;
 

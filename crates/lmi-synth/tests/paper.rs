@@ -1,4 +1,4 @@
-//! The paper case (spec 8): n = 3, ρ = (1, 0.8, 0.6), v* = cruise speed.
+//! The paper case (docs/reproduction.md#paper-case): n = 3, ρ = (1, 0.8, 0.6), v* = cruise speed.
 
 mod common;
 use lmi_synth::*;
@@ -29,7 +29,7 @@ fn paper_case_min_gain_synthesizes_and_verifies() {
     let g = verify(&[v], s.K.to_faer().as_ref()).unwrap();
     assert!(g.stable);
     assert_eq!(g.closed_loop_max_real_eig, s.closed_loop_max_real_eig);
-    // Spec 10 names.
+    // report.json names (docs/report.md#report-json).
     let j = serde_json::to_value(&s).unwrap();
     for k in [
         "K",

@@ -2,7 +2,7 @@
 
 /// Everything that can be wrong with user input to this crate.
 ///
-/// Messages name the field by its JSON path in the scenario file (spec section 9), e.g.
+/// Messages name the field by its JSON path in the scenario file (docs/scenario.md), e.g.
 /// `train.masses_kg[1] = -5: expected a finite number > 0`.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 pub enum ModelError {
@@ -16,7 +16,7 @@ pub enum ModelError {
         /// What an acceptable value looks like.
         expected: String,
     },
-    /// A target profile cannot cover its distance in its duration under its limits (spec 8).
+    /// A target profile cannot cover its distance in its duration under its limits (docs/model.md#profiles).
     #[error(
         "profile ({kind}): distance_m = {distance_m} cannot be reached in duration_s = {duration_s} \
          under its limits ({limits}): at most {max_distance_m:.6} m is reachable; \

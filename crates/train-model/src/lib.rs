@@ -4,9 +4,9 @@
 //! - [`params`]: the scenario's `train`, `track`, `profile` sections (serde), validated with
 //!   errors that name the JSON field ([`ModelError`]).
 //! - [`resistance`]: Davis and additional (curve, ramp, tunnel) resistance, paper eqs. (4)–(5).
-//! - [`TrainModel`]: the nonlinear n-unit dynamics (paper eq. 6, spec 1), the feed-forward force
-//!   u_e (paper eq. 9, spec 2) and the linear error model [`ErrorModel`] (paper eqs. 10–12, spec 3).
-//! - [`Profile`]: target curves (spec 8), a symmetric trapezoid and a jerk-limited S-curve.
+//! - [`TrainModel`]: the nonlinear n-unit dynamics (paper eq. 6, docs/model.md#plant), the feed-forward force
+//!   u_e (paper eq. 9, docs/model.md#feedforward) and the linear error model [`ErrorModel`] (paper eqs. 10–12, docs/model.md#error-model).
+//! - [`Profile`]: target curves (docs/model.md#profiles), a symmetric trapezoid and a jerk-limited S-curve.
 //!
 //! See `docs/model.md` for the equations with signs restored and every deviation from the paper.
 

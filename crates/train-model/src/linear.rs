@@ -1,8 +1,8 @@
-//! The linear error model of spec 3 (paper eqs. 10–12).
+//! The linear error model of docs/model.md#error-model (paper eqs. 10–12).
 
 use faer::Mat;
 
-/// Ẋ = A X + B w + B d at a design speed v* (spec 3).
+/// Ẋ = A X + B w + B d at a design speed v* (docs/model.md#error-model).
 ///
 /// `A = [[0, I], [A21, A22]]`, `B = [[0], [M⁻¹]]`, with A21 = −κ·M⁻¹·T (T the path-graph
 /// Laplacian) and A22 = −diag(b_1 + 2·M·c_1·v*/m_1, b_2, …, b_n).
@@ -44,7 +44,7 @@ impl ErrorModel {
         self.B.ncols()
     }
 
-    /// Bρ = B·diag(ρ̂) (spec 3), with ρ̂ what the controller believes about ρ.
+    /// Bρ = B·diag(ρ̂) (docs/model.md#error-model), with ρ̂ what the controller believes about ρ.
     ///
     /// # Panics
     /// If `rho_hat.len() != n`; check user input first with [`crate::validate_rho`].

@@ -1,4 +1,4 @@
-//! The nonlinear multiple point-mass plant (spec 1, paper eq. 6) and its feed-forward (spec 2).
+//! The nonlinear multiple point-mass plant (docs/model.md#plant, paper eq. 6) and its feed-forward (docs/model.md#feedforward).
 
 use crate::error::ModelError;
 use crate::linear::ErrorModel;
@@ -146,7 +146,7 @@ impl TrainModel {
     }
 
     /// Additional resistance f_a,i \[N\] felt by unit `i` (0-based) at position `x_i` \[m\]
-    /// (spec 1; position-dependent only when the track has segments).
+    /// (docs/model.md#plant; position-dependent only when the track has segments).
     #[inline]
     pub fn additional_resistance(&self, i: usize, x_i: f64) -> f64 {
         self.masses[i] * self.track.per_kg(x_i)
@@ -162,7 +162,7 @@ impl TrainModel {
         s
     }
 
-    /// Plant dynamics, spec 1 (paper eq. 6 with ρ and O restored):
+    /// Plant dynamics, docs/model.md#plant (paper eq. 6 with ρ and O restored):
     ///
     /// m_i v̇_i = ρ_i u_i − F_i + F_{i−1} − m_i a_i − m_i b_i v_i − [i=1]·M c_1 v_1² − f_a,i(x_i) − O_i,
     /// ẋ_i = v_i, with F_i = κ (x_i − x_{i+1} − S), F_0 = F_n = 0.
@@ -243,7 +243,7 @@ impl TrainModel {
         })
     }
 
-    /// Feed-forward (equilibrium) force of spec 2 (paper eq. 9):
+    /// Feed-forward (equilibrium) force of docs/model.md#feedforward (paper eq. 9):
     /// u_e,i = m_i a_i + m_i b_i v_r + [i=1]·M c_1 v_r² + m_i a_r,
     /// where the last term (ours) is included only when `include_accel` (scenarios: on).
     ///
@@ -260,12 +260,12 @@ impl TrainModel {
         debug_assert_eq!(u_e.len(), self.n);
     }
 
-    /// Linear error model at design speed v* (spec 3, paper eqs. 10–12).
+    /// Linear error model at design speed v* (docs/model.md#error-model, paper eqs. 10–12).
     pub fn error_model(&self, v_star: f64) -> ErrorModel {
         ErrorModel::new(&self.masses, self.kappa, &self.davis_b, self.drag, v_star)
     }
 
-    /// Absolute state from the error state X of spec 2 (x_i = x̃_i + x_r − (i−1)S,
+    /// Absolute state from the error state X of docs/model.md#errors (x_i = x̃_i + x_r − (i−1)S,
     /// v_i = ṽ_i + v_r). No allocation.
     #[inline]
     pub fn state_from_error(&self, x_r: f64, v_r: f64, error: &[f64], state: &mut [f64]) {
@@ -276,7 +276,7 @@ impl TrainModel {
         }
     }
 
-    /// Error state X of spec 2 from the absolute state: x̃_i = x_i − x_r + (i−1)S,
+    /// Error state X of docs/model.md#errors from the absolute state: x̃_i = x_i − x_r + (i−1)S,
     /// ṽ_i = v_i − v_r. No allocation.
     #[inline]
     pub fn error_from_state(&self, x_r: f64, v_r: f64, state: &[f64], error: &mut [f64]) {

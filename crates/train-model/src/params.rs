@@ -1,4 +1,4 @@
-//! Scenario parameters (`train`, `track`, `profile` sections of spec 9) and their validation.
+//! Scenario parameters (`train`, `track`, `profile` sections of docs/scenario.md) and their validation.
 //!
 //! Every struct rejects unknown fields; every number is checked by `validate`, whose errors name
 //! the field by its JSON path.
@@ -103,18 +103,18 @@ fn check_non_negative(field: &dyn Fn() -> String, v: f64) -> Result<(), ModelErr
     non_negative(field, v)
 }
 
-/// The train: spec 1 and the `train` section of spec 9.
+/// The train: docs/model.md#plant and the `train` section of docs/scenario.md#train.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainParams {
     /// Mass m_i of each power unit \[kg\], unit 1 (front) first; n is the length.
     pub masses_kg: Vec<f64>,
-    /// Davis coefficient a_i \[N/kg\], literal paper units (spec 1).
+    /// Davis coefficient a_i \[N/kg\], literal paper units (docs/model.md#plant).
     pub davis_a: PerUnit,
-    /// Davis coefficient b_i \[N·s/(m·kg)\], literal paper units (spec 1).
+    /// Davis coefficient b_i \[N·s/(m·kg)\], literal paper units (docs/model.md#plant).
     pub davis_b: PerUnit,
     /// Davis coefficient c_1 \[N·s²/(m²·kg)\] of the aerodynamic drag, which acts on unit 1 with
-    /// the whole train's mass (spec 1).
+    /// the whole train's mass (docs/model.md#plant).
     pub davis_c: f64,
     /// Coupler stiffness κ \[N/m\].
     pub coupler_stiffness: f64,
@@ -195,7 +195,7 @@ pub struct TrackSegment {
     pub tunnel_length_m: Option<f64>,
 }
 
-/// The line: spec 1 additional resistance and the `track` section of spec 9.
+/// The line: docs/model.md#plant additional resistance and the `track` section of docs/scenario.md#track.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrackParams {
@@ -291,7 +291,7 @@ impl TrackParams {
     }
 }
 
-/// Target profile for unit 1 (spec 8): `{"kind": "trapezoid", …}` or `{"kind": "jerk_limited", …}`.
+/// Target profile for unit 1 (docs/model.md#profiles): `{"kind": "trapezoid", …}` or `{"kind": "jerk_limited", …}`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ProfileParams {

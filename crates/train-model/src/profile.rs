@@ -1,4 +1,4 @@
-//! Target profiles for unit 1 (spec 8): (x_r, v_r, a_r) as functions of time.
+//! Target profiles for unit 1 (docs/model.md#profiles): (x_r, v_r, a_r) as functions of time.
 //!
 //! Both profiles are symmetric: an acceleration pulse from 0 to the cruise speed v_c, a cruise,
 //! and the mirror image of the pulse, so that x(t) = D − x_acc(T − t) in the braking phase.
@@ -27,7 +27,7 @@ impl Reference {
     };
 }
 
-/// Symmetric trapezoid (spec 8): accelerate at a to v_c, cruise, brake at a; D at T.
+/// Symmetric trapezoid (docs/model.md#profiles): accelerate at a to v_c, cruise, brake at a; D at T.
 ///
 /// v_c = (aT − √((aT)² − 4aD))/2, the smaller root of v² − aTv + aD = 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -341,7 +341,7 @@ fn symmetric_sample(
     }
 }
 
-/// A target profile for unit 1 (spec 8).
+/// A target profile for unit 1 (docs/model.md#profiles).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Profile {
     /// Symmetric trapezoid.
@@ -379,7 +379,7 @@ impl Profile {
         }
     }
 
-    /// (x_r, v_r, a_r) at t; (0, 0, 0) for t < 0 and (D, 0, 0) for t ≥ T (spec 8).
+    /// (x_r, v_r, a_r) at t; (0, 0, 0) for t < 0 and (D, 0, 0) for t ≥ T (docs/model.md#profiles).
     #[inline]
     pub fn sample(&self, t: f64) -> Reference {
         match self {

@@ -1,4 +1,4 @@
-//! Running resistance of one power unit (paper eqs. 4–5, spec 1), as separate formulas.
+//! Running resistance of one power unit (paper eqs. 4–5, docs/model.md#plant), as separate formulas.
 //!
 //! All forces are in N and oppose the motion when positive. The Davis coefficients are used
 //! literally in SI, as the paper prints them (see `docs/model.md` for what that implies).
@@ -12,14 +12,14 @@ pub fn rolling_resistance(m_i: f64, a_i: f64, b_i: f64, v_i: f64) -> f64 {
 }
 
 /// Aerodynamic drag M·c_1·v_1² \[N\], carried by unit 1 alone with the whole train's mass M
-/// (paper eq. 6; spec 1). Literal v², as in the paper (the linearization uses 2·M·c_1·v).
+/// (paper eq. 6; docs/model.md#plant). Literal v², as in the paper (the linearization uses 2·M·c_1·v).
 #[inline]
 pub fn aerodynamic_drag(total_mass: f64, c_1: f64, v_1: f64) -> f64 {
     total_mass * c_1 * v_1 * v_1
 }
 
 /// Davis resistance of unit `i` (0-based; 0 is the front): rolling resistance on every unit plus
-/// aerodynamic drag on unit 1 only, with the whole-train mass M (spec 1).
+/// aerodynamic drag on unit 1 only, with the whole-train mass M (docs/model.md#plant).
 ///
 /// ```
 /// use train_model::resistance::davis;
@@ -56,7 +56,7 @@ pub fn tunnel_resistance(m_i: f64, g: f64, tunnel_length_m: f64) -> f64 {
     1.3e-4 * tunnel_length_m * m_i * g / 1e3
 }
 
-/// Additional resistance f_a,i = d_c + d_r + d_t \[N\] (paper eq. 5; spec 1).
+/// Additional resistance f_a,i = d_c + d_r + d_t \[N\] (paper eq. 5; docs/model.md#plant).
 #[inline]
 pub fn additional_resistance(
     m_i: f64,

@@ -1,4 +1,4 @@
-//! Invalid scenario sections are rejected with messages that name the field (spec 9).
+//! Invalid scenario sections are rejected with messages that name the field (docs/scenario.md).
 
 use serde::Deserialize;
 use train_model::{ModelError, Profile, ProfileParams, TrackParams, TrainModel, TrainParams};

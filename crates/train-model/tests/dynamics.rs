@@ -1,4 +1,4 @@
-//! The nonlinear plant (spec 1) and the resistance formulas against hand computations.
+//! The nonlinear plant (docs/model.md#plant) and the resistance formulas against hand computations.
 
 mod common;
 use common::*;
@@ -88,7 +88,7 @@ fn derivative_by_hand() {
 #[test]
 fn feedforward_with_acceleration_tracks_the_reference() {
     // With u = u_e(v_r, a_r)/ρ, relaxed couplers, v = v_r and O = −f_a, every unit accelerates at
-    // exactly a_r (spec 2, our acceleration term); without the term it coasts at 0.
+    // exactly a_r (docs/model.md#feedforward, our acceleration term); without the term it coasts at 0.
     let model = TrainModel::new(&paper_train(), &paper_track(), &PAPER_RHO).unwrap();
     let (x_r, v_r, a_r) = (100.0, 12.0, 0.7);
     let mut state = [0.0; 6];

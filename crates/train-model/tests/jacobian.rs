@@ -1,5 +1,5 @@
-//! The linear error model A (spec 3) is the Jacobian of the nonlinear plant (spec 1) at the
-//! equilibrium of spec 2, checked by central finite differences.
+//! The linear error model A (docs/model.md#error-model) is the Jacobian of the nonlinear plant (docs/model.md#plant) at the
+//! equilibrium of docs/model.md#feedforward, checked by central finite differences.
 
 mod common;
 use train_model::{PerUnit, TrackParams, TrackSegment, TrainModel, TrainParams};
@@ -63,7 +63,7 @@ fn check(n: usize, v_star: f64, per_unit: bool, track: &TrackParams, x_r: f64) {
         .collect();
     let a = model.error_model(v_star).A;
 
-    // Equilibrium: f(0) = 0 (spec 2). Forces are O(1e5 N) so rounding leaves ~1e-15 m/s².
+    // Equilibrium: f(0) = 0 (docs/model.md#feedforward). Forces are O(1e5 N) so rounding leaves ~1e-15 m/s².
     let zero = vec![0.0; 2 * n];
     let mut f0 = vec![0.0; 2 * n];
     error_rhs(&model, x_r, v_star, &u, &o, &zero, &mut f0);

@@ -1,4 +1,4 @@
-//! A, B, Bρ of the paper case (spec 3, spec 8) against numbers worked out by hand.
+//! A, B, Bρ of the paper case (docs/model.md#error-model, docs/reproduction.md#paper-case) against numbers worked out by hand.
 
 mod common;
 use common::*;

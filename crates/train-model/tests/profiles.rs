@@ -1,4 +1,4 @@
-//! Target profiles (spec 8): end conditions, closed-form cruise speed, continuity, limits.
+//! Target profiles (docs/model.md#profiles): end conditions, closed-form cruise speed, continuity, limits.
 
 use proptest::prelude::*;
 use train_model::{JerkLimited, ModelError, Profile, ProfileParams, Reference, Trapezoid};

@@ -1,4 +1,4 @@
-//! `cargo xtask model SCENARIO [--json]`: the linear design model of spec 3 (n, masses, v*, A, B,
+//! `cargo xtask model SCENARIO [--json]`: the linear design model of docs/model.md#error-model (n, masses, v*, A, B,
 //! Bρ̂, L·B).
 
 use crate::error::CliError;
@@ -34,7 +34,7 @@ pub fn main(args: ModelArgs) -> Result<(), CliError> {
         vec![1.0; n]
     };
     let B_rho = em.B_rho(&rho_hat);
-    // L = l_b·[0_n, I_n] (spec 8), so L·B = l_b·M⁻¹.
+    // L = l_b·[0_n, I_n] (docs/reproduction.md#paper-case), so L·B = l_b·M⁻¹.
     let L = Mat::from_fn(
         n,
         2 * n,
@@ -55,7 +55,7 @@ pub fn main(args: ModelArgs) -> Result<(), CliError> {
         return Ok(());
     }
     outln!(
-        "design model of scenario {:?} (spec 3): dX/dt = A X + B w + B d",
+        "design model of scenario {:?} (docs/model.md#error-model): dX/dt = A X + B w + B d",
         s.name
     );
     outln!(

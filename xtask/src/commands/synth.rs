@@ -13,7 +13,7 @@ use train_model::TrainModel;
 pub struct SynthArgs {
     /// The scenario file (JSON).
     pub scenario: PathBuf,
-    /// Print report.json's "synthesis" object (spec 10) instead of text.
+    /// Print report.json's "synthesis" object (docs/report.md#report-json) instead of text.
     #[arg(long)]
     pub json: bool,
 }

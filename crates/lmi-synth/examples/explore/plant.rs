@@ -1,4 +1,4 @@
-//! The paper's design model built by hand from spec 3 (the example stays independent of train-model).
+//! The paper's design model built by hand from docs/model.md#error-model (the example stays independent of train-model).
 use faer::Mat;
 use lmi_synth::PlantVertex;
 

@@ -1,4 +1,4 @@
-//! Test plants: the paper case from train-model (spec 3, 8) and repeated-mass variants.
+//! Test plants: the paper case from train-model (docs/model.md#error-model, docs/reproduction.md#paper-case) and repeated-mass variants.
 #![allow(dead_code)]
 
 use faer::Mat;
@@ -6,7 +6,7 @@ use lmi_synth::PlantVertex;
 use proptest::prelude::*;
 use train_model::{TrackParams, TrainModel, TrainParams};
 
-/// Cruise speed of the paper's trapezoid (spec 8).
+/// Cruise speed of the paper's trapezoid (docs/model.md#profiles).
 pub fn v_cruise() -> f64 {
     let (a, t, d) = (0.8f64, 150.0f64, 2265.3f64);
     (a * t - ((a * t).powi(2) - 4.0 * a * d).sqrt()) / 2.0
@@ -46,7 +46,7 @@ pub fn paper_like(n: usize, v_star: f64) -> (Mat<f64>, Mat<f64>, PlantVertex) {
     )
 }
 
-/// Train-like plants (spec 3 with random masses, stiffness, damping, faults, speed).
+/// Train-like plants (docs/model.md#error-model with random masses, stiffness, damping, faults, speed).
 pub fn train_like(
     m: &[f64],
     kappa: f64,

@@ -1,4 +1,4 @@
-//! Shared fixtures: the paper case of spec 8/9.
+//! Shared fixtures: the paper case of docs/reproduction.md#paper-case, docs/scenario.md.
 #![allow(missing_docs)]
 #![allow(dead_code)]
 
