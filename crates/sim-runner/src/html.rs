@@ -1,5 +1,6 @@
 //! A small builder for self-contained HTML report pages: headings with stable anchors,
-//! paragraphs, tables, preformatted blocks and figures (inline SVG or a relative link).
+//! paragraphs, lists, tables, preformatted blocks, relative links and figures (inline SVG or a
+//! relative link).
 //!
 //! The page it renders loads nothing from the network and needs nothing installed: the style
 //! sheet is inline, there are no scripts, and [`Page::figure_link`] accepts only relative
@@ -148,6 +149,20 @@ figcaption{font-size:.9em;color:#444;margin-top:.3em}
 nav ul{columns:2;font-size:.9em}
 ";
 
+/// Accepts only a path relative to the page: no scheme, no drive, no leading `/`, no `..`.
+fn relative(src: &str) -> Result<(), LinkError> {
+    let bad = src.is_empty()
+        || src.starts_with('/')
+        || src.starts_with('\\')
+        || src.contains(':')
+        || src.split(['/', '\\']).any(|p| p == "..");
+    if bad {
+        Err(LinkError { src: src.into() })
+    } else {
+        Ok(())
+    }
+}
+
 /// An HTML page under construction. Sections added with [`Page::section`] get a table of
 /// contents at the top.
 #[derive(Clone, Debug)]
@@ -229,15 +244,7 @@ impl Page {
         src: &str,
         caption: &str,
     ) -> Result<&mut Self, LinkError> {
-        let bad = src.is_empty()
-            || src.starts_with('/')
-            || src.starts_with('\\')
-            || src.contains("://")
-            || src.contains(':')
-            || src.split(['/', '\\']).any(|p| p == "..");
-        if bad {
-            return Err(LinkError { src: src.into() });
-        }
+        relative(src)?;
         let _ = writeln!(
             self.body,
             "<figure id=\"{}\">\n<a href=\"{src}\"><img src=\"{src}\" alt=\"{cap}\"></a>\n<figcaption>{cap}</figcaption>\n</figure>",
@@ -246,6 +253,37 @@ impl Page {
             cap = escape(caption)
         );
         self.figures += 1;
+        Ok(self)
+    }
+
+    /// A bulleted list of plain-text items.
+    pub fn list<I, S>(&mut self, items: I) -> &mut Self
+    where
+        I: IntoIterator<Item = S>,
+        S: AsRef<str>,
+    {
+        self.body.push_str("<ul>\n");
+        for it in items {
+            let _ = writeln!(self.body, "<li>{}</li>", escape(it.as_ref()));
+        }
+        self.body.push_str("</ul>\n");
+        self
+    }
+
+    /// A paragraph with a link to a file beside the page (`href` relative, as for
+    /// [`Page::figure_link`]; a `#fragment` is allowed), after an optional plain-text lead.
+    pub fn link(&mut self, lead: &str, text: &str, href: &str) -> Result<&mut Self, LinkError> {
+        let (path, _) = href.split_once('#').unwrap_or((href, ""));
+        if !path.is_empty() {
+            relative(path)?;
+        }
+        let _ = writeln!(
+            self.body,
+            "<p>{}<a href=\"{}\">{}</a></p>",
+            escape(lead),
+            escape(href),
+            escape(text)
+        );
         Ok(self)
     }
 
@@ -344,5 +382,12 @@ mod tests {
         assert!(p.figure_link("f", "figs/a b.svg", "c").is_ok());
         assert_eq!(p.figure_count(), 1);
         assert!(p.render().contains("<img src=\"figs/a b.svg\""));
+        assert!(p.link("see ", "x", "https://example.org/").is_err());
+        assert!(p.link("see ", "the summary", "summary.json").is_ok());
+        assert!(p.link("", "top", "#metrics").is_ok());
+        p.list(["a<b", "c"]);
+        let h = p.render();
+        assert!(h.contains("<p>see <a href=\"summary.json\">the summary</a></p>"));
+        assert!(h.contains("<ul>\n<li>a&lt;b</li>\n<li>c</li>\n</ul>"));
     }
 }

@@ -1,0 +1,118 @@
+//! index.html without a browser: what the page holds (the report's own numbers, K, the
+//! certificate or its absence for a given K, every figure, the scenario), that it is written only
+//! with the figures, and that a failed write leaves no page behind.
+
+use std::path::{Path, PathBuf};
+
+use sim_runner::{Scenario, html, plot, prepare, report, report_page};
+
+/// The paper train on a short trip (30 s, dt = 10 ms), so that the test is cheap.
+fn short_scenario(given_k: Option<Vec<Vec<f64>>>) -> Scenario {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let text = std::fs::read_to_string(root.join("scenarios/paper.json")).expect("paper.json");
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    v["name"] = "short <&> trip".into();
+    v["profile"]["distance_m"] = 150.0.into();
+    v["profile"]["duration_s"] = 30.0.into();
+    v["disturbance"]["t_on_s"] = 10.0.into();
+    v["disturbance"]["t_off_s"] = 15.0.into();
+    v["sim"]["dt_s"] = 0.01.into();
+    if let Some(k) = given_k {
+        v["synthesis"]["K"] = serde_json::to_value(k).expect("K");
+    }
+    Scenario::from_json_str(&v.to_string()).expect("valid scenario")
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn page_holds_tables_certificate_figures_and_scenario() {
+    let prepared = prepare(&short_scenario(None)).expect("prepare");
+    let (rep, traces) = report::run_report(&prepared, true).expect("run");
+    let traces = traces.expect("traces");
+    let figures = plot::captioned_figures(&traces);
+    let page = report_page::index_html(&rep, &figures);
+
+    // The scenario name is escaped, in the title and in the scenario block.
+    assert!(page.contains("<title>urt-dobc run: short &lt;&amp;&gt; trip</title>"));
+    assert!(!page.contains("short <&> trip"));
+    // Numbers come from the report, formatted as the tables print them.
+    for k in sim_runner::StrategyKind::ALL {
+        let m = &rep.strategies.get(k).metrics;
+        assert!(
+            page.contains(&format!("<td>{:.4e}</td>", m.position_m.mae)),
+            "{k:?}"
+        );
+        assert!(page.contains(&format!("<td>{:.4e}</td>", m.estimation_n.max_abs)));
+    }
+    let k00 = rep.synthesis.K.rows()[0][0];
+    assert!(page.contains(&format!("{k00:>14.6e}")), "K is printed");
+    // The LMI certificate re-check, with its margins, passes for the synthesized K.
+    let c = report_page::certificate_summary(&rep).expect("re-check");
+    let m = c.lmi.expect("an LMI was solved");
+    assert!(c.passed && m.omega_max_eig < -m.omega_tolerance && m.H1_min_eig > 0.0);
+    assert_eq!(c.eigs.len(), 6);
+    assert_eq!(
+        c.max_real_eig.to_bits(),
+        rep.synthesis.closed_loop_max_real_eig.to_bits()
+    );
+    assert!(page.contains("λ_max(Ω)") && page.contains("Verification passed."));
+    // Every figure, in order, with its caption.
+    let mut at = 0;
+    for f in &figures {
+        let id = html::anchor(f.file.trim_end_matches(".svg"));
+        let k = page[at..]
+            .find(&format!("<figure id=\"{id}\">"))
+            .unwrap_or_else(|| panic!("figure {id} missing or out of order"));
+        at += k;
+        assert!(page.contains(&html::escape(&f.caption)), "caption of {id}");
+    }
+    assert_eq!(figures.len(), 2 + 4 * 3);
+    // The scenario as run, defaults included.
+    assert!(page.contains("&quot;trace_stride&quot;: 10"));
+}
+
+#[test]
+fn given_gain_has_no_lmi_certificate() {
+    let synthesized = prepare(&short_scenario(None)).expect("prepare");
+    let K = synthesized.synthesis().K.rows();
+    let prepared = prepare(&short_scenario(Some(K))).expect("prepare with K");
+    let (rep, traces) = report::run_report(&prepared, true).expect("run");
+    let page = report_page::index_html(&rep, &plot::captioned_figures(&traces.expect("traces")));
+    assert_eq!(rep.synthesis.status, "given");
+    assert!(page.contains("synthesis.K of the scenario, used as given"));
+    assert!(!page.contains("λ_max(Ω)"));
+    let c = report_page::certificate_summary(&rep).expect("re-check");
+    assert!(c.lmi.is_none() && c.passed);
+}
+
+#[test]
+fn index_html_only_with_plots_and_never_half_written() {
+    let prepared = prepare(&short_scenario(None)).expect("prepare");
+    let (rep, traces) = report::run_report(&prepared, true).expect("run");
+    let traces = traces.expect("traces");
+
+    let dir = out_dir("report_page_no_plots");
+    report::write_outputs(&dir, &rep, Some(&traces), false).expect("write");
+    assert!(dir.join("report.json").exists() && !dir.join("index.html").exists());
+
+    let dir = out_dir("report_page_plots");
+    report::write_outputs(&dir, &rep, Some(&traces), true).expect("write");
+    let page = std::fs::read_to_string(dir.join("index.html")).expect("index.html");
+    for (name, _) in plot::figures(&traces) {
+        assert!(dir.join(&name).exists(), "{name}");
+    }
+    assert!(page.ends_with("</html>\n"));
+
+    // A target that cannot be a directory: an error, and nothing written anywhere.
+    let blocker = out_dir("report_page_blocked");
+    std::fs::write(&blocker, b"a file").expect("blocker");
+    let inside = blocker.join("out");
+    assert!(report::write_outputs(&inside, &rep, Some(&traces), true).is_err());
+    assert!(!inside.exists());
+    std::fs::remove_file(&blocker).expect("cleanup");
+}
