@@ -5,7 +5,7 @@
 //! Skipped, saying so, when no Chromium is found (`CHROMIUM=/path/to/chromium` overrides the
 //! search of `chromium` and `chromium-browser` on PATH). Every browser start has a time limit.
 
-use std::io::Read;
+use std::io::{Read, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -13,6 +13,14 @@ use std::time::{Duration, Instant};
 use sim_runner::{Scenario, plot, prepare, report};
 
 const TIMEOUT: Duration = Duration::from_secs(90);
+
+/// Writes to stderr directly: libtest captures `println!`, and the skip notice must show in
+/// CI's log even when the test passes.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
 
 fn chromium() -> Option<PathBuf> {
     if let Some(p) = std::env::var_os("CHROMIUM") {
@@ -165,7 +173,7 @@ fn index_html_renders_in_chromium_with_every_figure() {
     }
 
     let Some(bin) = chromium() else {
-        println!(
+        say!(
             "SKIPPED the browser part of browser_report (the static checks of index.html ran): no chromium on PATH (install it with \
              scripts/browser/install-chromium.sh, or set CHROMIUM)"
         );
@@ -197,7 +205,7 @@ fn index_html_renders_in_chromium_with_every_figure() {
     )
     .expect("chromium --dump-dom");
     let c = check_json(&dom);
-    println!("chromium --dump-dom: {:.2} s", t0.elapsed().as_secs_f64());
+    say!("chromium --dump-dom: {:.2} s", t0.elapsed().as_secs_f64());
 
     assert_eq!(
         c["errors"].as_array().map(Vec::len),
@@ -268,7 +276,7 @@ fn index_html_renders_in_chromium_with_every_figure() {
         "PNG of {} bytes: blank page?",
         bytes.len()
     );
-    println!(
+    say!(
         "chromium --screenshot: {} ({w}×{h}, {} bytes) in {:.2} s",
         png.display(),
         bytes.len(),
