@@ -205,7 +205,7 @@ fn symmetric_positive_definite(LB: MatRef<'_, f64>) -> bool {
 /// Synthesises K by Theorem 2 (docs/synthesis.md#theorem-2) for the vertices given, and verifies it.
 ///
 /// `B` is the disturbance input matrix of the error model (2n×n), `LB` = L·B (n×n),
-/// `vertices` one or more (A, Bρ). C1 = I, C2 = 0 (spec defaults).
+/// `vertices` one or more (A, Bρ). C1 = I, C2 = 0 (the defaults of docs/synthesis.md#theorem-2).
 pub fn synthesize(
     B: MatRef<'_, f64>,
     LB: MatRef<'_, f64>,

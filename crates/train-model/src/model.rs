@@ -19,7 +19,7 @@ use crate::track::TrackResistance;
 ///     "curve_angle_rad": 2.0943951, "slope_rad": 0.0087266, "tunnel_length_m": 5000}"#).unwrap();
 /// let model = TrainModel::new(&train, &track, &[1.0, 0.8, 0.6]).unwrap();
 ///
-/// // At the spec-2 equilibrium (u = u_e/ρ, relaxed couplers, v_i = v_r) with the additional
+/// // At the equilibrium of docs/model.md#feedforward (u = u_e/ρ, relaxed couplers, v_i = v_r) with the additional
 /// // resistance cancelled by O_i = -f_a,i, every unit moves at constant speed.
 /// let (v_r, n) = (15.0, model.n());
 /// let mut u_e = vec![0.0; n];
