@@ -430,3 +430,74 @@ fn infeasible_synthesis_exits_1_and_writes_nothing() {
         assert!(!out.exists());
     }
 }
+
+/// The `controller`, `sensors` and `actuators` blocks: every bad value named, exit 2, nothing
+/// written.
+#[test]
+fn deployment_blocks() {
+    let noisy = |f: &str, v: f64| json!({"kind": "noisy", f: v});
+    let tach =
+        |d: f64, p: i64| json!({"kind": "tachometer", "wheel_diameter_m": d, "pulses_per_rev": p});
+    with("ts-not-multiple", "controller.period_s", |s| {
+        s["controller"] = json!({"period_s": 0.0025})
+    });
+    with("ts-zero", "controller.period_s", |s| {
+        s["controller"] = json!({"period_s": 0})
+    });
+    with("ts-negative", "controller.period_s", |s| {
+        s["controller"] = json!({"period_s": -0.01})
+    });
+    with("delay-samples-long", "controller.delay_samples", |s| {
+        s["controller"] = json!({"period_s": 0.01, "delay_samples": 15000})
+    });
+    with("sigma-speed", "sensors.speed.noise_std_mps", |s| {
+        s["sensors"] = json!({"speed": noisy("noise_std_mps", -0.01)})
+    });
+    with("sigma-position", "sensors.position[2].noise_std_m", |s| {
+        let ok = json!({"kind": "ideal"});
+        s["sensors"] = json!({"position": [ok, ok, noisy("noise_std_m", -1.0)]})
+    });
+    with("wheel-zero", "sensors.speed.wheel_diameter_m", |s| {
+        s["sensors"] = json!({"speed": tach(0.0, 100)})
+    });
+    with("wheel-negative", "sensors.position.wheel_diameter_m", |s| {
+        s["sensors"] = json!({"position": tach(-0.84, 100)})
+    });
+    with("pulses-zero", "sensors.speed.pulses_per_rev", |s| {
+        s["sensors"] = json!({"speed": tach(0.84, 0)})
+    });
+    with("sensor-list", "sensors.speed", |s| {
+        s["sensors"] = json!({"speed": [{"kind": "ideal"}, {"kind": "ideal"}]})
+    });
+    for f in [
+        "max_traction_n",
+        "max_power_w",
+        "max_brake_n",
+        "rate_n_per_s",
+        "time_constant_s",
+    ] {
+        let field = format!("actuators.{f}");
+        with(&format!("{f}-zero"), &field, |s| {
+            s["actuators"] = json!({f: 0})
+        });
+        with(&format!("{f}-negative"), &format!("{field}[1]"), |s| {
+            s["actuators"] = json!({f: [1e5, -1, 1e5]})
+        });
+        with(&format!("{f}-list"), &field, |s| {
+            s["actuators"] = json!({f: [1e5, 1e5]})
+        });
+    }
+    with("dead-time-long", "actuators.delay_s", |s| {
+        s["actuators"] = json!({"delay_s": 150})
+    });
+    with("dead-time-negative", "actuators.delay_s", |s| {
+        s["actuators"] = json!({"delay_s": -0.1})
+    });
+    with("sampled-dopri5", "sim.integrator", |s| {
+        s["controller"] = json!({"period_s": 0.01});
+        s["sim"]["integrator"] = json!("dopri5");
+    });
+    with("controller-unknown", "controller", |s| {
+        s["controller"] = json!({"period_s": 0.01, "jitter": 1})
+    });
+}

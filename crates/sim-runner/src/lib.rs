@@ -10,15 +10,18 @@
 //! report::write_outputs("target/paper".as_ref(), &rep, traces.as_ref(), true).unwrap();
 //! ```
 
+pub mod actuators;
 pub mod disturbance;
 pub mod html;
 pub mod metrics;
+pub mod per_unit;
 pub mod plot;
 pub mod report;
 pub mod report_page;
 pub mod rng;
 pub mod runner;
 pub mod scenario;
+pub mod sensors;
 pub mod sweep;
 pub mod trace;
 

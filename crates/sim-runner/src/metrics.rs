@@ -15,7 +15,11 @@
 //! A run that diverges reports the metrics of the samples taken before the first non-finite
 //! value (the divergence time itself is in `RunOutcome::diverged_at_s`).
 
+pub mod deployment;
+
 use serde::{Deserialize, Serialize};
+
+pub use deployment::{ATO_TOLERANCE_M, Deployment, DeploymentAccumulator, JerkStats};
 
 /// MPE, MNE and MAE of an error signal.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -59,6 +63,10 @@ pub struct UnitMetrics {
     pub coupler_m: Option<Range>,
     /// Recovery time of x̃_i alone (see [`RecoveryWindow`]) \[s\].
     pub recovery_time_s: Option<f64>,
+    /// Stopping error, saturation, jerk and effort of this unit (runs with a controller,
+    /// sensors or actuators block only; see [`deployment`]).
+    #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
+    pub deployment: Option<Deployment>,
 }
 
 /// Metrics of one run (spec 10's per-strategy object).
@@ -80,6 +88,10 @@ pub struct Metrics {
     pub samples: u64,
     /// Per-unit metrics, unit 1 first.
     pub per_unit: Vec<UnitMetrics>,
+    /// Stopping error, saturation, jerk and effort (runs with a controller, sensors or
+    /// actuators block only; see [`deployment`]).
+    #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
+    pub deployment: Option<Deployment>,
 }
 
 /// Where and how the recovery time is measured.
@@ -275,6 +287,7 @@ impl MetricsAccumulator {
                     max: u.c_max,
                 }),
                 recovery_time_s: self.recovery_of(i),
+                deployment: None,
             })
             .collect();
         let total = s * n as f64;
@@ -319,6 +332,7 @@ impl MetricsAccumulator {
             recovery_time_s: self.recovery_of(n),
             samples: self.samples,
             per_unit,
+            deployment: None,
         }
     }
 }

@@ -9,6 +9,8 @@
 //! Stream ids used by the simulator (fixed, part of the reproducibility contract):
 //! - [`STREAM_R`] + j: the draw r of disturbance term j (`paper_sine`).
 //! - [`STREAM_NOISE`] + j·2¹⁶ + i: the knots of the noise term j on unit i.
+//! - [`STREAM_SENSOR`] + q·2¹⁶ + i: the measurement noise of quantity q (0 speed, 1 position)
+//!   of unit i (see [`crate::sensors`]).
 //!
 //! ```
 //! use sim_runner::rng::Stream;
@@ -23,6 +25,8 @@
 pub const STREAM_R: u64 = 0x0001_0000_0000;
 /// Stream id base of the noise knots.
 pub const STREAM_NOISE: u64 = 0x0002_0000_0000;
+/// Stream id base of the sensor noise.
+pub const STREAM_SENSOR: u64 = 0x0003_0000_0000;
 
 const GOLDEN: u64 = 0x9E37_79B9_7F4A_7C15;
 

@@ -12,6 +12,7 @@
 mod closed_loop;
 mod dopri5;
 mod gain;
+mod sampled;
 
 use serde::{Deserialize, Serialize};
 use train_model::{ErrorModel, ModelError, Profile, TrainModel, validate_rho};

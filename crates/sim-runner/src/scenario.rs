@@ -12,6 +12,10 @@
 //! - `sim`: `dt_s` = 1e-3, `integrator` = `rk4` (or `dopri5` with `rtol` = 1e-8,
 //!   `atol` = 1e-8, `h_max_s` = 0.1), `feedforward_accel` = true (the m_i·a_r term of spec 2),
 //!   `recovery_band_m` = 1e-4, `trace_stride` = 10.
+//! - `controller`, `sensors`, `actuators`: absent by default (the ideal continuous loop).
+//!   Any of them makes the run a sampled digital controller (see
+//!   [`crate::runner`] and `docs/scenario.md#controller`); `sensors` or `actuators` without
+//!   `controller` sample at `sim.dt_s`.
 //!
 //! Every object rejects unknown fields. Errors name the field by its JSON path.
 
@@ -21,7 +25,9 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use train_model::{ModelError, Profile, ProfileParams, TrackParams, TrainParams, validate_rho};
 
+use crate::actuators::ActuatorsParams;
 use crate::disturbance::{DisturbanceError, DisturbanceParams};
+use crate::sensors::SensorsParams;
 
 /// More steps than this are rejected (`sim.dt_s`): a run must stay tractable.
 pub const MAX_STEPS: f64 = 1e8;
@@ -53,6 +59,26 @@ pub struct Scenario {
     /// Simulation settings.
     #[serde(default)]
     pub sim: SimParams,
+    /// A sampled digital controller (absent: the continuous loop).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller: Option<ControllerParams>,
+    /// What the controller measures (absent: the truth).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensors: Option<SensorsParams>,
+    /// Drive limits and dynamics (absent: every force applied at once).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuators: Option<ActuatorsParams>,
+}
+
+/// `controller`: a sampled digital controller with zero-order hold.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerParams {
+    /// Sample period T_s \[s\]: a whole multiple of `sim.dt_s`.
+    pub period_s: f64,
+    /// Whole samples of computation and transport delay (default 0).
+    #[serde(default)]
+    pub delay_samples: u32,
 }
 
 /// `faults`: physical actuator health and what the controller knows about it.
@@ -248,7 +274,7 @@ fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
     }
 }
 
-const SECTIONS: [&str; 9] = [
+const SECTIONS: [&str; 12] = [
     "name",
     "train",
     "track",
@@ -258,6 +284,9 @@ const SECTIONS: [&str; 9] = [
     "observer",
     "synthesis",
     "sim",
+    "controller",
+    "sensors",
+    "actuators",
 ];
 
 /// Deserializes one section from the parsed tree so that the error can name it.
@@ -332,6 +361,9 @@ impl Scenario {
             observer: section(obj, "observer")?.unwrap_or_default(),
             synthesis: section(obj, "synthesis")?.unwrap_or_default(),
             sim: section(obj, "sim")?.unwrap_or_default(),
+            controller: section(obj, "controller")?,
+            sensors: section(obj, "sensors")?,
+            actuators: section(obj, "actuators")?,
         })
     }
 
@@ -436,7 +468,65 @@ impl Scenario {
         if s.trace_stride == 0 {
             return Err(invalid("sim.trace_stride", 0, "an integer >= 1"));
         }
+        self.validate_deployment(n, t)
+    }
+
+    /// The `controller`, `sensors` and `actuators` blocks, for `n` units and a run of `t` s.
+    fn validate_deployment(&self, n: usize, t: f64) -> Result<(), ScenarioError> {
+        let dt = self.sim.dt_s;
+        if let Some(c) = &self.controller {
+            positive("controller.period_s", c.period_s)?;
+            let q = c.period_s / dt;
+            if q.round() < 1.0 || (q - q.round()).abs() > 1e-9 * q.max(1.0) {
+                return Err(invalid(
+                    "controller.period_s",
+                    c.period_s,
+                    format!("a whole multiple of sim.dt_s = {dt} s"),
+                ));
+            }
+            if c.period_s > t {
+                return Err(invalid(
+                    "controller.period_s",
+                    c.period_s,
+                    format!("a period <= the run ({t} s)"),
+                ));
+            }
+            let delay = c.delay_samples as f64 * c.period_s;
+            if delay >= t {
+                return Err(invalid(
+                    "controller.delay_samples",
+                    c.delay_samples,
+                    format!("a delay shorter than the run ({delay} s >= {t} s)"),
+                ));
+            }
+        }
+        if let Some(s) = &self.sensors {
+            s.validate(n)?;
+        }
+        if let Some(a) = &self.actuators {
+            a.validate(n, t)?;
+        }
+        if self.is_sampled() && self.sim.integrator != Integrator::Rk4 {
+            return Err(invalid(
+                "sim.integrator",
+                "dopri5",
+                "rk4 with a controller, sensors or actuators block (the plant is integrated \
+                 at sim.dt_s between controller samples)",
+            ));
+        }
         Ok(())
+    }
+
+    /// Whether runs use the sampled controller (a `controller`, `sensors` or `actuators` block).
+    pub fn is_sampled(&self) -> bool {
+        self.controller.is_some() || self.sensors.is_some() || self.actuators.is_some()
+    }
+
+    /// Grid steps per controller sample (1 without a `controller` block).
+    pub fn period_steps(&self) -> u64 {
+        self.controller
+            .as_ref()
+            .map_or(1, |c| (c.period_s / self.sim.dt_s).round() as u64)
     }
 }
 

@@ -138,7 +138,10 @@ fn check(name: &str) -> usize {
             Value::Number(x) if x.is_f64() => raw
                 .parse::<f64>()
                 .is_ok_and(|g| g.to_bits() == x.as_f64().unwrap().to_bits()),
-            other => other.to_string() == *raw,
+            other => {
+                let text = other.to_string();
+                text == *raw
+            }
         };
         if !same {
             bad.push(format!("{path}: {now} (was {raw})"));

@@ -330,6 +330,9 @@ fn rk4_any(
 
 /// Runs one strategy of a prepared scenario.
 pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecorder>) -> RunOutcome {
+    if p.scenario.is_sampled() {
+        return super::sampled::run(p, spec, rec);
+    }
     let mut lp = Loop::new(p, spec);
     let mut acc = MetricsAccumulator::new(lp.n, p.recovery);
     if let Some(r) = rec.as_deref_mut() {

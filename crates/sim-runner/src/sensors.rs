@@ -1,0 +1,451 @@
+//! The `sensors` block: what the sampled controller measures of each unit's speed and
+//! position (see `docs/scenario.md#sensors`).
+//!
+//! Kinds, per quantity and per unit:
+//! - `ideal`: the true value.
+//! - `noisy`: `quantize(truth + bias + σ·N(0, 1), quantum)`, one independent normal per
+//!   controller sample; `quantum` = 0 means no quantisation, otherwise the value is rounded to
+//!   the nearest multiple of it.
+//! - `tachometer`: an incremental encoder on a wheel of diameter D with p pulses per
+//!   revolution, so one pulse is πD/p of travel. The count is the number of whole pulses since
+//!   the start; the position is the start position plus count·πD/p, and the speed is the
+//!   pulses counted over the last controller period times πD/p, divided by the period (the
+//!   mean speed of that period, a lag of half a period and a quantum of πD/(p·T_s)).
+//!
+//! Noise comes from the run's seed (or `sensors.seed` when the run has none) on the streams
+//! [`crate::rng::STREAM_SENSOR`] + q·2¹⁶ + i (q = 0 speed, 1 position; i the unit), which the
+//! disturbance never reads: adding sensors leaves every disturbance draw of a seed as it was.
+
+use serde::{Deserialize, Serialize};
+
+use crate::per_unit::PerUnit;
+use crate::rng::{STREAM_SENSOR, Stream};
+use crate::scenario::ScenarioError;
+
+/// A speed sensor of one unit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SpeedSensor {
+    /// The true speed.
+    #[default]
+    Ideal,
+    /// White Gaussian noise per sample, a constant bias and a quantum.
+    Noisy {
+        /// σ of the noise per sample \[m/s\] (≥ 0).
+        #[serde(default)]
+        noise_std_mps: f64,
+        /// Constant bias \[m/s\].
+        #[serde(default)]
+        bias_mps: f64,
+        /// Resolution \[m/s\] (0: none).
+        #[serde(default)]
+        quantum_mps: f64,
+    },
+    /// Pulses counted over each controller period.
+    Tachometer {
+        /// Wheel diameter \[m\] (> 0).
+        wheel_diameter_m: f64,
+        /// Encoder pulses per wheel revolution (≥ 1).
+        pulses_per_rev: u32,
+    },
+}
+
+/// A position (odometry) sensor of one unit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PositionSensor {
+    /// The true position.
+    #[default]
+    Ideal,
+    /// White Gaussian noise per sample, a constant bias and a quantum.
+    Noisy {
+        /// σ of the noise per sample \[m\] (≥ 0).
+        #[serde(default)]
+        noise_std_m: f64,
+        /// Constant bias \[m\].
+        #[serde(default)]
+        bias_m: f64,
+        /// Resolution \[m\] (0: none).
+        #[serde(default)]
+        quantum_m: f64,
+    },
+    /// The cumulated pulse count.
+    Tachometer {
+        /// Wheel diameter \[m\] (> 0).
+        wheel_diameter_m: f64,
+        /// Encoder pulses per wheel revolution (≥ 1).
+        pulses_per_rev: u32,
+    },
+}
+
+/// `sensors`: speed and position sensors (each one for every unit or an array of n).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorsParams {
+    /// Speed sensors (default: ideal).
+    #[serde(default = "ideal_speed")]
+    pub speed: PerUnit<SpeedSensor>,
+    /// Position sensors (default: ideal).
+    #[serde(default = "ideal_position")]
+    pub position: PerUnit<PositionSensor>,
+    /// Noise seed of runs that have no seed of their own (default 0).
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn ideal_speed() -> PerUnit<SpeedSensor> {
+    PerUnit::All(SpeedSensor::Ideal)
+}
+
+fn ideal_position() -> PerUnit<PositionSensor> {
+    PerUnit::All(PositionSensor::Ideal)
+}
+
+impl Default for SensorsParams {
+    fn default() -> Self {
+        Self {
+            speed: ideal_speed(),
+            position: ideal_position(),
+            seed: 0,
+        }
+    }
+}
+
+fn invalid(field: String, value: impl ToString, expected: &str) -> ScenarioError {
+    ScenarioError::Invalid {
+        field,
+        value: value.to_string(),
+        expected: expected.into(),
+    }
+}
+
+/// The common form of both quantities.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    Ideal,
+    Noisy { std: f64, bias: f64, quantum: f64 },
+    Tachometer { diameter: f64, pulses: u32 },
+}
+
+impl From<&SpeedSensor> for Kind {
+    fn from(s: &SpeedSensor) -> Self {
+        match *s {
+            SpeedSensor::Ideal => Kind::Ideal,
+            SpeedSensor::Noisy {
+                noise_std_mps,
+                bias_mps,
+                quantum_mps,
+            } => Kind::Noisy {
+                std: noise_std_mps,
+                bias: bias_mps,
+                quantum: quantum_mps,
+            },
+            SpeedSensor::Tachometer {
+                wheel_diameter_m,
+                pulses_per_rev,
+            } => Kind::Tachometer {
+                diameter: wheel_diameter_m,
+                pulses: pulses_per_rev,
+            },
+        }
+    }
+}
+
+impl From<&PositionSensor> for Kind {
+    fn from(s: &PositionSensor) -> Self {
+        match *s {
+            PositionSensor::Ideal => Kind::Ideal,
+            PositionSensor::Noisy {
+                noise_std_m,
+                bias_m,
+                quantum_m,
+            } => Kind::Noisy {
+                std: noise_std_m,
+                bias: bias_m,
+                quantum: quantum_m,
+            },
+            PositionSensor::Tachometer {
+                wheel_diameter_m,
+                pulses_per_rev,
+            } => Kind::Tachometer {
+                diameter: wheel_diameter_m,
+                pulses: pulses_per_rev,
+            },
+        }
+    }
+}
+
+impl Kind {
+    fn validate(&self, field: &str, unit: &str) -> Result<(), ScenarioError> {
+        match *self {
+            Kind::Ideal => Ok(()),
+            Kind::Noisy { std, bias, quantum } => {
+                if !(std.is_finite() && std >= 0.0) {
+                    return Err(invalid(
+                        format!("{field}.noise_std_{unit}"),
+                        std,
+                        "a finite σ >= 0",
+                    ));
+                }
+                if !bias.is_finite() {
+                    return Err(invalid(
+                        format!("{field}.bias_{unit}"),
+                        bias,
+                        "a finite bias",
+                    ));
+                }
+                if !(quantum.is_finite() && quantum >= 0.0) {
+                    return Err(invalid(
+                        format!("{field}.quantum_{unit}"),
+                        quantum,
+                        "a finite quantum >= 0 (0: none)",
+                    ));
+                }
+                Ok(())
+            }
+            Kind::Tachometer { diameter, pulses } => {
+                if !(diameter.is_finite() && diameter > 0.0) {
+                    return Err(invalid(
+                        format!("{field}.wheel_diameter_m"),
+                        diameter,
+                        "a finite diameter > 0",
+                    ));
+                }
+                if pulses == 0 {
+                    return Err(invalid(
+                        format!("{field}.pulses_per_rev"),
+                        0,
+                        "an integer >= 1",
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+impl SensorsParams {
+    /// Checks every sensor of `n` units; errors name the field (`sensors.speed[1].noise_std_mps`).
+    pub fn validate(&self, n: usize) -> Result<(), ScenarioError> {
+        self.speed.check_len("sensors.speed", n)?;
+        self.position.check_len("sensors.position", n)?;
+        for (f, s) in self.speed.entries("sensors.speed") {
+            Kind::from(s).validate(&f, "mps")?;
+        }
+        for (f, s) in self.position.entries("sensors.position") {
+            Kind::from(s).validate(&f, "m")?;
+        }
+        Ok(())
+    }
+
+    /// Whether every sensor is ideal.
+    pub fn is_ideal(&self) -> bool {
+        self.speed
+            .entries("")
+            .all(|(_, s)| *s == SpeedSensor::Ideal)
+            && self
+                .position
+                .entries("")
+                .all(|(_, s)| *s == PositionSensor::Ideal)
+    }
+}
+
+/// One sensor at run time.
+#[derive(Clone, Debug)]
+struct Channel {
+    kind: Kind,
+    rng: Stream,
+    /// Tachometer: travel per pulse πD/p \[m\].
+    pulse_m: f64,
+    /// Tachometer: whole pulses counted at the previous sample.
+    count: f64,
+}
+
+impl Channel {
+    fn new(kind: Kind, seed: u64, id: u64) -> Self {
+        let pulse_m = match kind {
+            Kind::Tachometer { diameter, pulses } => {
+                std::f64::consts::PI * diameter / pulses as f64
+            }
+            _ => 0.0,
+        };
+        Self {
+            kind,
+            rng: Stream::new(seed, STREAM_SENSOR + id),
+            pulse_m,
+            count: 0.0,
+        }
+    }
+
+    /// Whole pulses for a travel `s` since the start.
+    #[inline]
+    fn pulses(&self, s: f64) -> f64 {
+        (s / self.pulse_m).floor()
+    }
+}
+
+/// The sensors of a run: speed and position of every unit.
+#[derive(Clone, Debug)]
+pub struct Sensors {
+    speed: Vec<Channel>,
+    position: Vec<Channel>,
+    /// Start positions x_i(0) (travel = x_i − x_i(0)).
+    x0: Vec<f64>,
+    ideal: bool,
+}
+
+impl Sensors {
+    /// The sensors of `params` for `n` units starting at absolute positions `x0`, with the
+    /// run's seed (`None`: `params.seed`).
+    pub fn new(params: &SensorsParams, n: usize, x0: &[f64], seed: Option<u64>) -> Self {
+        let seed = seed.unwrap_or(params.seed);
+        Self {
+            speed: (0..n)
+                .map(|i| Channel::new(params.speed.get(i).into(), seed, i as u64))
+                .collect(),
+            position: (0..n)
+                .map(|i| Channel::new(params.position.get(i).into(), seed, (1 << 16) + i as u64))
+                .collect(),
+            x0: x0.to_vec(),
+            ideal: params.is_ideal(),
+        }
+    }
+
+    /// Measures absolute positions `x` and speeds `v` at a controller sample, `period_s` after
+    /// the previous one, into `x_m` and `v_m`. Allocation-free.
+    pub fn measure(
+        &mut self,
+        x: &[f64],
+        v: &[f64],
+        period_s: f64,
+        x_m: &mut [f64],
+        v_m: &mut [f64],
+    ) {
+        let n = self.x0.len();
+        if self.ideal {
+            x_m[..n].copy_from_slice(&x[..n]);
+            v_m[..n].copy_from_slice(&v[..n]);
+            return;
+        }
+        for i in 0..n {
+            let travel = x[i] - self.x0[i];
+            let c = &mut self.speed[i];
+            v_m[i] = match c.kind {
+                Kind::Ideal => v[i],
+                Kind::Noisy { std, bias, quantum } => noisy(v[i], std, bias, quantum, &mut c.rng),
+                Kind::Tachometer { .. } => {
+                    let now = c.pulses(travel);
+                    let speed = (now - c.count) * c.pulse_m / period_s;
+                    c.count = now;
+                    speed
+                }
+            };
+            let c = &mut self.position[i];
+            x_m[i] = match c.kind {
+                Kind::Ideal => x[i],
+                Kind::Noisy { std, bias, quantum } => noisy(x[i], std, bias, quantum, &mut c.rng),
+                Kind::Tachometer { .. } => self.x0[i] + c.pulses(travel) * c.pulse_m,
+            };
+        }
+    }
+}
+
+#[inline]
+fn noisy(truth: f64, std: f64, bias: f64, quantum: f64, rng: &mut Stream) -> f64 {
+    let mut y = truth + bias;
+    if std > 0.0 {
+        y += std * rng.normal();
+    }
+    if quantum > 0.0 {
+        y = (y / quantum).round() * quantum;
+    }
+    y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params(json: &str) -> SensorsParams {
+        serde_json::from_str(json).unwrap()
+    }
+
+    #[test]
+    fn noisy_quantized_and_biased() {
+        let p = params(
+            r#"{"speed": {"kind": "noisy", "noise_std_mps": 0, "bias_mps": 0.1, "quantum_mps": 0.25}}"#,
+        );
+        p.validate(2).unwrap();
+        let mut s = Sensors::new(&p, 2, &[0.0, -10.0], Some(1));
+        let (mut xm, mut vm) = ([0.0; 2], [0.0; 2]);
+        s.measure(&[5.0, -5.0], &[1.0, 2.3], 0.01, &mut xm, &mut vm);
+        assert_eq!(xm, [5.0, -5.0]);
+        assert_eq!(vm, [1.0, 2.5]);
+    }
+
+    #[test]
+    fn noise_has_the_given_sigma_and_repeats_per_seed() {
+        let p = params(r#"{"speed": {"kind": "noisy", "noise_std_mps": 0.01}}"#);
+        let draw = |seed| {
+            let mut s = Sensors::new(&p, 1, &[0.0], Some(seed));
+            let (mut xm, mut vm) = ([0.0], [0.0]);
+            (0..20_000)
+                .map(|_| {
+                    s.measure(&[0.0], &[3.0], 0.01, &mut xm, &mut vm);
+                    vm[0] - 3.0
+                })
+                .collect::<Vec<f64>>()
+        };
+        let a = draw(4);
+        assert_eq!(a, draw(4));
+        assert_ne!(a, draw(5));
+        let var = a.iter().map(|e| e * e).sum::<f64>() / a.len() as f64;
+        assert!((var.sqrt() / 0.01 - 1.0).abs() < 0.03, "σ = {}", var.sqrt());
+    }
+
+    #[test]
+    fn tachometer_counts_whole_pulses() {
+        // πD/p = 0.1 m exactly with D = 1/π·10 m and p = 100.
+        let d = 10.0 / std::f64::consts::PI;
+        let p = params(&format!(
+            r#"{{"speed": {{"kind": "tachometer", "wheel_diameter_m": {d}, "pulses_per_rev": 100}},
+                "position": {{"kind": "tachometer", "wheel_diameter_m": {d}, "pulses_per_rev": 100}}}}"#
+        ));
+        let mut s = Sensors::new(&p, 1, &[-1.0], None);
+        let (mut xm, mut vm) = ([0.0], [0.0]);
+        s.measure(&[-0.74], &[9.0], 0.5, &mut xm, &mut vm);
+        // 0.26 m of travel: 2 pulses; 0.2 m over 0.5 s.
+        assert!((xm[0] - (-0.8)).abs() < 1e-12, "{xm:?}");
+        assert!((vm[0] - 0.4).abs() < 1e-12, "{vm:?}");
+        s.measure(&[-0.49], &[9.0], 0.5, &mut xm, &mut vm);
+        assert!((xm[0] - (-0.5)).abs() < 1e-12, "{xm:?}");
+        assert!((vm[0] - 0.6).abs() < 1e-12, "{vm:?}");
+    }
+
+    #[test]
+    fn bad_values_name_the_field() {
+        let cases = [
+            (
+                r#"{"speed": {"kind": "noisy", "noise_std_mps": -1}}"#,
+                "sensors.speed.noise_std_mps",
+            ),
+            (
+                r#"{"position": [{"kind": "ideal"}, {"kind": "noisy", "noise_std_m": -0.1}]}"#,
+                "sensors.position[1].noise_std_m",
+            ),
+            (
+                r#"{"speed": {"kind": "tachometer", "wheel_diameter_m": 0, "pulses_per_rev": 1}}"#,
+                "sensors.speed.wheel_diameter_m",
+            ),
+            (
+                r#"{"position": {"kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 0}}"#,
+                "sensors.position.pulses_per_rev",
+            ),
+            (r#"{"speed": [{"kind": "ideal"}]}"#, "sensors.speed"),
+        ];
+        for (json, field) in cases {
+            let e = params(json).validate(2).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("{field} = ")), "{json}: {e}");
+        }
+    }
+}
