@@ -45,6 +45,11 @@ pub struct ActuatorsParams {
     /// grid, rounded to the nearest step).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub delay_s: Option<PerUnit<f64>>,
+    /// true (default): the observer's w_m is built from the limited command. false: from the
+    /// command before the limiter, as a controller that ignores its own limits would (the
+    /// saturation is then learned as a disturbance: windup). For comparisons only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller_knows_limits: Option<bool>,
 }
 
 impl ActuatorsParams {

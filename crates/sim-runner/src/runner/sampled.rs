@@ -13,6 +13,8 @@
 //! 5. steps the observer over [t_k, t_{k+1}] with X_m and w_m = ρ̂ ⊙ u_sent − u_e(t_k) held
 //!    (the command actually sent, after the limiter and the delay, which the controller knows).
 //!    The oracle strategy is given the truth e = d̂_k − d(t_k) at the sample instant.
+//!    (`actuators.controller_knows_limits = false` builds w_m from the command before the
+//!    limiter instead, to show the windup that this avoids.)
 //!
 //! Between samples the command is held (zero-order hold) and the plant alone is integrated by
 //! RK4 at `sim.dt_s`, its force coming from the [`Drive`] (dead time and lag, unknown to the
@@ -157,7 +159,9 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
     let mut sat = vec![false; n];
     // Commands of the last d + 1 samples (ring, sample-major).
     let mut sent_ring = vec![0.0; (delay + 1) * n];
-    let mut u_sent = zero();
+    let mut raw_ring = vec![0.0; (delay + 1) * n];
+    let (mut u_sent, mut u_raw) = (zero(), zero());
+    let knows_limits = act.controller_knows_limits.unwrap_or(true);
     let (mut k1, mut k2, mut k3, mut k4) = (
         vec![0.0; 2 * n],
         vec![0.0; 2 * n],
@@ -192,21 +196,25 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
                 }
                 u[i] = (at0.u_e[i] - d_hat[i]) * inv_rho_hat[i] + kx;
             }
+            u_raw.copy_from_slice(&u);
             limiter.apply(&mut u, &v_m, period, &mut sat);
             let slot = k % (delay + 1);
             if k == 0 {
                 for c in 0..=delay {
                     sent_ring[c * n..(c + 1) * n].copy_from_slice(&u);
+                    raw_ring[c * n..(c + 1) * n].copy_from_slice(&u_raw);
                 }
                 drive.start(&u);
             } else {
                 sent_ring[slot * n..(slot + 1) * n].copy_from_slice(&u);
+                raw_ring[slot * n..(slot + 1) * n].copy_from_slice(&u_raw);
             }
             // The command of sample k − d is the oldest in the ring, the slot after k's.
             let old = (k + 1) % (delay + 1);
             u_sent.copy_from_slice(&sent_ring[old * n..(old + 1) * n]);
+            let seen = if knows_limits { &sent_ring } else { &raw_ring };
             for i in 0..n {
-                w_m[i] = rho_hat[i] * u_sent[i] - at0.u_e[i];
+                w_m[i] = rho_hat[i] * seen[old * n + i] - at0.u_e[i];
             }
         }
         drive.step(&u_sent);
