@@ -305,9 +305,15 @@ pub fn index_html(report: &Report, figures: &[Figure]) -> String {
     page.paragraph(
         "Three strategies on one scenario: tdobc (traditional observer), idobc_oracle (the \
          paper's improved observer, fed the simulator's true estimation error) and \
-         idobc_causal (the realizable improved observer). See docs/observer.md. The files \
-         report.json and traces.csv beside this page hold the same numbers in full.",
+         idobc_causal (the realizable improved observer). See docs/observer.md.",
     );
+    // Both files are written with this page (plots need the traces), so the links hold.
+    for (lead, file) in [
+        ("Every number in full: ", "report.json"),
+        ("The recorded signals: ", "traces.csv"),
+    ] {
+        let _ = page.link(lead, file, file);
+    }
     paper_tables(&mut page, report);
     metrics_table(&mut page, report);
     synthesis_summary(&mut page, report);

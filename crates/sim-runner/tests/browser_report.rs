@@ -165,6 +165,16 @@ fn index_html_renders_in_chromium_with_every_figure() {
         .count();
     assert_eq!(outside, 0, "index.html refers to a URL");
 
+    // Every relative link names a file written beside the page.
+    let mut links = 0;
+    for part in html.split("href=\"").skip(1) {
+        let href = &part[..part.find('"').expect("closing quote")];
+        if !href.starts_with('#') {
+            links += 1;
+            assert!(dir.join(href).is_file(), "link to {href}, not written");
+        }
+    }
+    assert!(links >= 2, "links to report.json and traces.csv");
     for id in &expected {
         assert!(
             html.contains(&format!("<figure id=\"{id}\">")),
