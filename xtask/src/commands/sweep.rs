@@ -59,6 +59,10 @@ pub struct SweepArgs {
     /// Strategies, comma-separated (default: tdobc,idobc_oracle,idobc_causal).
     #[arg(long, value_name = "LIST")]
     pub strategies: Option<String>,
+    /// Check everything (arguments, scenario, every point, the output directory, K of every
+    /// design), print the plan, and stop: nothing is written.
+    #[arg(long)]
+    pub dry_run: bool,
     /// Output directory (manifest.json, runs.jsonl, summary.json).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -187,6 +191,15 @@ pub fn main(args: SweepArgs) -> Result<(), CliError> {
         config.total_runs()?,
         config.threads
     );
+    if args.dry_run {
+        outln!(
+            "dry run: {} runs in shard {}, {} in total; nothing written",
+            config.shard_runs(),
+            config.shard,
+            config.total_runs()?
+        );
+        return Ok(());
+    }
     let run = sweep::simulate(&prepared, &strategies);
     let t1 = Instant::now();
     let bar = Bar::new();

@@ -4,10 +4,9 @@ use super::args::Shard;
 use super::error::SweepError;
 use super::params::Axis;
 use super::plan::{ScenarioId, SweepConfig};
-use super::record::RunRecord;
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 use std::fs::{self, File, OpenOptions};
+use std::io::BufWriter;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -19,6 +18,11 @@ pub const RUNS: &str = "runs.jsonl";
 pub const SUMMARY: &str = "summary.json";
 /// The manifest's format tag.
 pub const FORMAT: &str = "urt-dobc-sweep/1";
+
+/// A directory of that name inside a sweep directory holds the outputs of its shards (as
+/// `scripts/slurm/submit.sh` lays them out: `DIR/shards/<I>`); it does not make the directory
+/// "not a sweep directory" before the merge writes there.
+pub const SHARDS: &str = "shards";
 
 const TMP_PREFIX: &str = ".tmp-";
 
@@ -44,6 +48,38 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
         let _ = fs::remove_file(&tmp);
     }
     result.map_err(SweepError::io(path))
+}
+
+/// Writes a file atomically as [`write_atomic`] does, its bytes produced by `fill` through a
+/// buffered writer (for files too large to hold in memory).
+pub fn write_atomic_with(
+    path: &Path,
+    fill: impl FnOnce(&mut BufWriter<File>) -> Result<(), SweepError>,
+) -> Result<(), SweepError> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!("{TMP_PREFIX}{}-{name}", std::process::id()));
+    let result = (|| {
+        let f = File::create(&tmp).map_err(SweepError::io(&tmp))?;
+        let mut w = BufWriter::with_capacity(1 << 20, f);
+        fill(&mut w)?;
+        let f = w.into_inner().map_err(|e| SweepError::Io {
+            path: tmp.clone(),
+            source: e.into_error(),
+        })?;
+        f.sync_all().map_err(SweepError::io(&tmp))?;
+        fs::rename(&tmp, path).map_err(SweepError::io(path))
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
 }
 
 /// `manifest.json`: what the sweep in a directory is. Written first; a resumed or merged sweep must match it.
@@ -146,7 +182,11 @@ pub fn inspect_dir(config: &SweepConfig) -> Result<DirState, SweepError> {
             let foreign = fs::read_dir(dir)
                 .map_err(SweepError::io(dir))?
                 .filter_map(Result::ok)
-                .any(|e| !e.file_name().to_string_lossy().starts_with(TMP_PREFIX));
+                .any(|e| {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    let shards = name == SHARDS && e.file_type().is_ok_and(|t| t.is_dir());
+                    !name.starts_with(TMP_PREFIX) && !shards
+                });
             if foreign {
                 Err(SweepError::NotASweepDir {
                     path: dir.clone(),
@@ -219,79 +259,6 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, SweepError> {
         )));
     }
     Ok(m)
-}
-
-/// Reads `runs.jsonl` of `dir`. With `repair`, a torn last line (no newline: the process was
-/// killed while writing it) is cut off, truncating the file to its last complete line, so the run
-/// is done again; without, a torn line is an error. Every record must belong to `manifest`'s
-/// shard, match its key, and appear once.
-pub fn read_runs(
-    dir: &Path,
-    manifest: &Manifest,
-    repair: bool,
-) -> Result<BTreeMap<u64, RunRecord>, SweepError> {
-    let path = dir.join(RUNS);
-    let mut bytes = match fs::read(&path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
-        Err(e) => return Err(SweepError::Io { path, source: e }),
-    };
-    let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
-    if complete < bytes.len() {
-        if !repair {
-            return Err(SweepError::Corrupt {
-                path,
-                line: bytes[..complete].iter().filter(|&&b| b == b'\n').count() + 1,
-                message:
-                    "torn last line (an interrupted run); resume the sweep of this directory first"
-                        .into(),
-            });
-        }
-        let f = OpenOptions::new()
-            .write(true)
-            .open(&path)
-            .map_err(SweepError::io(&path))?;
-        f.set_len(complete as u64).map_err(SweepError::io(&path))?;
-        f.sync_all().map_err(SweepError::io(&path))?;
-        bytes.truncate(complete);
-    }
-    let config = config_of(manifest, dir);
-    let mut runs = BTreeMap::new();
-    for (k, line) in bytes.split(|&b| b == b'\n').enumerate() {
-        if line.is_empty() {
-            continue;
-        }
-        let corrupt = |message: String| SweepError::Corrupt {
-            path: path.clone(),
-            line: k + 1,
-            message,
-        };
-        let rec: RunRecord =
-            serde_json::from_slice(line).map_err(|e| corrupt(format!("not a run record: {e}")))?;
-        if rec.index >= manifest.total_runs || !manifest.shard.contains(rec.index) {
-            return Err(corrupt(format!(
-                "run {} does not belong to shard {}",
-                rec.index, manifest.shard
-            )));
-        }
-        let key = config.key(rec.index);
-        let point = (!manifest.params.is_empty()).then_some(key.point_index);
-        if key.seed != rec.seed
-            || key.rho_index != rec.rho_index
-            || key.strategy != rec.strategy
-            || point != rec.point_index
-        {
-            return Err(corrupt(format!(
-                "run {} does not match its key (seed, point_index, rho_index, strategy)",
-                rec.index
-            )));
-        }
-        let index = rec.index;
-        if runs.insert(index, rec).is_some() {
-            return Err(corrupt(format!("run {index} appears twice")));
-        }
-    }
-    Ok(runs)
 }
 
 /// A configuration equivalent to a manifest (for key computations).

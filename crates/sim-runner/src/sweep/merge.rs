@@ -4,15 +4,17 @@
 use super::args::Shard;
 use super::error::SweepError;
 use super::files::{self, Manifest};
-use super::record::RunRecord;
 use super::summary::summarize;
+use super::table::{RunTable, Span, scan_runs};
 use std::fs;
+use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 /// Merges shard directories into `out`: checks that they are shards 0..N of the same sweep (same
 /// manifest but for the shard), each one complete (every run of its slice, no torn line), then
 /// writes `out/manifest.json` (unsharded), `out/runs.jsonl` (sorted by index) and
-/// `out/summary.json`. `out` must be free or hold the same (merged) sweep. Nothing is written
+/// `out/summary.json`. The merged `runs.jsonl` is the shards' lines, byte for byte, in index
+/// order; memory is the columns of the metrics plus 16 bytes per run. `out` must be free or hold the same (merged) sweep. Nothing is written
 /// unless every check passes. Returns the path of the summary.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<PathBuf, SweepError> {
     if dirs.is_empty() {
@@ -54,21 +56,30 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<PathBuf, SweepError> {
             "shard {missing}/{count} is missing"
         )));
     }
-    let mut records: Vec<RunRecord> = Vec::new();
-    for (d, m) in dirs.iter().zip(&manifests) {
-        let runs = files::read_runs(d, m, false).map_err(|e| SweepError::Merge(format!("{e}")))?;
+    // One pass over each shard's journal: its records go into the merged table's columns, and
+    // where each line lies is noted, to copy the lines in index order afterwards without
+    // holding them.
+    let mut table = RunTable::new(&whole);
+    let mut spans: Vec<(u32, Span)> =
+        vec![(u32::MAX, Span { offset: 0, len: 0 }); table.positions()];
+    for (s, (d, m)) in dirs.iter().zip(&manifests).enumerate() {
+        let mut count = 0u64;
+        scan_runs(d, m, false, |rec, span| {
+            table.insert(&rec)?;
+            spans[rec.index as usize] = (s as u32, span);
+            count += 1;
+            Ok(())
+        })
+        .map_err(|e| SweepError::Merge(format!("{e}")))?;
         let expected = files::config_of(m, d).shard_runs();
-        if runs.len() as u64 != expected {
+        if count != expected {
             return Err(SweepError::Merge(format!(
-                "{} (shard {}) is incomplete: {} of {expected} runs; resume it first",
+                "{} (shard {}) is incomplete: {count} of {expected} runs; resume it first",
                 d.display(),
                 m.shard,
-                runs.len()
             )));
         }
-        records.extend(runs.into_values());
     }
-    records.sort_by_key(|r| r.index);
 
     let merged_config = files::config_of(&whole, out);
     match files::inspect_dir(&merged_config)? {
@@ -76,9 +87,30 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<PathBuf, SweepError> {
     }
     fs::create_dir_all(out).map_err(SweepError::io(out))?;
     files::write_atomic(&out.join(files::MANIFEST), &whole.to_bytes())?;
-    let journal: String = records.iter().map(RunRecord::to_line).collect();
-    files::write_atomic(&out.join(files::RUNS), journal.as_bytes())?;
+    let journals: Vec<(PathBuf, fs::File)> = dirs
+        .iter()
+        .map(|d| {
+            let p = d.join(files::RUNS);
+            fs::File::open(&p)
+                .map(|f| (p.clone(), f))
+                .map_err(SweepError::io(&p))
+        })
+        .collect::<Result<_, _>>()?;
+    files::write_atomic_with(&out.join(files::RUNS), |w| {
+        let mut line = Vec::new();
+        for &(s, span) in &spans {
+            let (path, file) = &journals[s as usize];
+            line.resize(span.len as usize, 0);
+            let mut f = file;
+            f.seek(SeekFrom::Start(span.offset))
+                .and_then(|_| f.read_exact(&mut line))
+                .map_err(SweepError::io(path))?;
+            w.write_all(&line)
+                .map_err(SweepError::io(out.join(files::RUNS)))?;
+        }
+        Ok(())
+    })?;
     let summary = out.join(files::SUMMARY);
-    files::write_atomic(&summary, &summarize(&whole, &records))?;
+    files::write_atomic(&summary, &summarize(&whole, &table))?;
     Ok(summary)
 }

@@ -26,12 +26,14 @@ mod plan;
 mod record;
 mod run;
 mod summary;
+mod table;
 mod wiring;
 
 pub use args::{MAX_GRID_VECTORS, Shard, parse_rho_list, rho_axis, rho_grid};
 pub use error::SweepError;
 pub use files::{
-    FORMAT, MANIFEST, Manifest, RUNS, SUMMARY, read_manifest, read_runs, write_atomic,
+    FORMAT, MANIFEST, Manifest, RUNS, SHARDS, SUMMARY, read_manifest, write_atomic,
+    write_atomic_with,
 };
 pub use merge::merge;
 pub use params::{
@@ -42,6 +44,7 @@ pub use plan::{MAX_THREADS, RunKey, ScenarioId, SweepConfig, fnv1a64_hex};
 pub use record::{RunRecord, RunRecordBody};
 pub use run::{NoProgress, SweepOutcome, SweepProgress, preflight, run_sweep};
 pub use summary::{SUMMARY_FORMAT, flatten_numeric, nearest_rank, summarize};
+pub use table::{RunTable, read_table};
 pub use wiring::{
     CaseError, Cases, FaultVectorError, NOT_READ_BY_SYNTHESIS, design_key, prepare_cases,
     prepare_fault_vectors, scenario_id, simulate, strategy_names,

@@ -177,6 +177,19 @@ impl SweepConfig {
         Ok(total as u64)
     }
 
+    /// The coordinates of run `index`: (seed, point_index, rho_index, strategy_index).
+    pub fn coordinates(&self, index: u64) -> (u64, u64, usize, usize) {
+        let ns = self.strategies.len() as u64;
+        let nr = self.rho.len() as u64;
+        let np = self.points();
+        (
+            index / ns / nr / np,
+            (index / ns / nr) % np,
+            ((index / ns) % nr) as usize,
+            (index % ns) as usize,
+        )
+    }
+
     /// The key of run `index` of the whole sweep.
     pub fn key(&self, index: u64) -> RunKey {
         let ns = self.strategies.len() as u64;

@@ -6,6 +6,7 @@ use super::files::{self, DirState, Manifest};
 use super::plan::{RunKey, SweepConfig};
 use super::record::{RunRecord, RunRecordBody};
 use super::summary::summarize;
+use super::table::read_table;
 use rayon::prelude::*;
 use std::fs;
 use std::io::Write;
@@ -56,7 +57,7 @@ pub fn preflight(config: &SweepConfig) -> Result<(), SweepError> {
 /// resume and sharding). Runs go to a local rayon pool of `config.threads` threads; each finished
 /// run is appended to `runs.jsonl` as one line and flushed, so a kill loses at most the runs in
 /// flight (a torn last line is cut off and redone on resume). The summary is computed from the
-/// records read back from `runs.jsonl`, sorted by index.
+/// records as they read back from `runs.jsonl` (held as columns, [`super::RunTable`]), by index.
 pub fn run_sweep<F>(
     config: &SweepConfig,
     run: F,
@@ -72,13 +73,16 @@ where
         fs::create_dir_all(dir).map_err(SweepError::io(dir))?;
         files::write_atomic(&dir.join(files::MANIFEST), &manifest.to_bytes())?;
     }
-    let done = files::read_runs(dir, &manifest, true)?;
+    // The records already there, as columns; each new run joins them as it is written.
+    let table = read_table(dir, &manifest, true)?;
+    let resumed = table.len() as u64;
     let todo: Vec<u64> = config
         .shard_indices()
-        .filter(|i| !done.contains_key(i))
+        .filter(|&i| !table.contains(i))
         .collect();
     let shard_runs = config.shard_runs();
-    progress.start(shard_runs, done.len() as u64);
+    progress.start(shard_runs, resumed);
+    let table = Mutex::new(table);
 
     let journal = Mutex::new(files::open_journal(dir)?);
     let journal_path = dir.join(files::RUNS);
@@ -93,12 +97,28 @@ where
             let point = (!config.params.is_empty())
                 .then(|| super::params::point_values(&config.params, key.point_index));
             let line = RunRecord::new(&key, point, run(&key)).to_line();
+            // The summary is made from what the journal holds: the record as parsed back from
+            // its line, exactly what a later read of runs.jsonl gives.
+            let back: RunRecord = serde_json::from_str(&line).map_err(|e| SweepError::Corrupt {
+                path: journal_path.clone(),
+                line: 0,
+                message: format!("run {index} does not read back: {e}"),
+            })?;
             // One write of the whole line: a kill leaves at most a torn last line.
             let mut f = journal.lock().unwrap_or_else(|p| p.into_inner());
             f.write_all(line.as_bytes())
                 .and_then(|_| f.flush())
                 .map_err(SweepError::io(&journal_path))?;
             drop(f);
+            let inserted = table
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .insert(&back);
+            inserted.map_err(|message| SweepError::Corrupt {
+                path: journal_path.clone(),
+                line: 0,
+                message,
+            })?;
             progress.advance();
             Ok::<(), SweepError>(())
         })
@@ -108,26 +128,24 @@ where
     drop(f);
     progress.finish();
 
-    let records: Vec<RunRecord> = files::read_runs(dir, &manifest, false)?
-        .into_values()
-        .collect();
-    if records.len() as u64 != shard_runs {
+    let table = table.into_inner().unwrap_or_else(|p| p.into_inner());
+    if table.len() as u64 != shard_runs {
         return Err(SweepError::Corrupt {
             path: journal_path,
             line: 0,
             message: format!(
                 "holds {} runs after the sweep, expected {shard_runs}",
-                records.len()
+                table.len()
             ),
         });
     }
     let summary = dir.join(files::SUMMARY);
-    files::write_atomic(&summary, &summarize(&manifest, &records))?;
+    files::write_atomic(&summary, &summarize(&manifest, &table))?;
     Ok(SweepOutcome {
         shard_runs,
-        resumed: done.len() as u64,
+        resumed,
         ran: todo.len() as u64,
-        diverged: records.iter().filter(|r| r.diverged_at_s.is_some()).count() as u64,
+        diverged: table.diverged() as u64,
         summary,
     })
 }

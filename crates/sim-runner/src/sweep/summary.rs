@@ -11,14 +11,13 @@
 //! - Diverged runs count in `runs` and `diverged` but not in the metric statistics (their metrics
 //!   cover only the time before divergence).
 //!
-//! The summary is a function of the set of records only: they are sorted by run index first,
-//! so it does not depend on completion order, thread count, resume or sharding.
+//! The summary is a function of the set of records only: they are held by run index
+//! ([`RunTable`]), so it does not depend on completion order, thread count, resume or sharding.
 
-use super::files::Manifest;
+use super::files::{Manifest, config_of};
 use super::params::point_values;
-use super::record::RunRecord;
+use super::table::RunTable;
 use serde_json::{Map, Value, json};
-use std::collections::BTreeMap;
 
 /// The summary format tag.
 pub const SUMMARY_FORMAT: &str = "urt-dobc-sweep-summary/1";
@@ -77,78 +76,130 @@ pub fn nearest_rank(sorted: &[f64], p: u32) -> f64 {
     sorted[(rank - 1) as usize]
 }
 
-/// Statistics of one metric (values given in ascending run-index order).
-fn stats(values: &[f64]) -> Value {
+/// Statistics of one metric (values given in ascending run-index order); `scratch` is reused
+/// for the sort.
+fn stats(values: &[f64], scratch: &mut Vec<f64>) -> Value {
     let n = values.len();
     let sum = values.iter().fold(0.0, |acc, &x| acc + x);
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
+    scratch.clear();
+    scratch.extend_from_slice(values);
+    scratch.sort_unstable_by(f64::total_cmp);
+    let sorted = &scratch[..];
     json!({
         "n": n,
         "mean": sum / n as f64,
         "min": sorted[0],
-        "p50": nearest_rank(&sorted, 50),
-        "p95": nearest_rank(&sorted, 95),
+        "p50": nearest_rank(sorted, 50),
+        "p95": nearest_rank(sorted, 95),
         "max": sorted[n - 1],
     })
 }
 
-/// Statistics of a group of records (ascending index).
-fn group(records: &[&RunRecord]) -> Value {
-    let mut metrics: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-    let mut diverged = 0u64;
-    let mut leaves = Vec::new();
-    for r in records {
-        if r.diverged_at_s.is_some() {
-            diverged += 1;
-            continue;
-        }
-        leaves.clear();
-        flatten_numeric("", &r.metrics, &mut leaves);
-        for (k, v) in leaves.drain(..) {
-            metrics.entry(k).or_default().push(v);
-        }
-    }
-    let metrics: Map<String, Value> = metrics.into_iter().map(|(k, v)| (k, stats(&v))).collect();
-    json!({ "runs": records.len(), "diverged": diverged, "metrics": metrics })
+/// The table and its metric columns in name order (the order of the summary's keys).
+struct Ctx<'a> {
+    table: &'a RunTable,
+    order: Vec<usize>,
 }
 
-fn by_strategy(manifest: &Manifest, records: &[&RunRecord]) -> Value {
-    let mut out = Map::new();
-    for s in &manifest.strategies {
-        let mine: Vec<&RunRecord> = records
+impl Ctx<'_> {
+    /// Statistics of the runs at `positions` (ascending).
+    fn group(&self, positions: &[u32]) -> Value {
+        let t = self.table;
+        let kept: Vec<u32> = positions
             .iter()
             .copied()
-            .filter(|r| &r.strategy == s)
+            .filter(|&p| !t.diverged_at(p as usize))
             .collect();
-        out.insert(s.clone(), group(&mine));
+        let diverged = positions.len() - kept.len();
+        let mut metrics = Map::new();
+        let (mut values, mut scratch) = (Vec::new(), Vec::new());
+        for &k in &self.order {
+            let col = t.column(k);
+            values.clear();
+            values.extend(
+                kept.iter()
+                    .map(|&p| col[p as usize])
+                    .filter(|x| !x.is_nan()),
+            );
+            if !values.is_empty() {
+                metrics.insert(t.names()[k].clone(), stats(&values, &mut scratch));
+            }
+        }
+        json!({ "runs": positions.len(), "diverged": diverged, "metrics": metrics })
     }
-    Value::Object(out)
+
+    fn by_strategy(&self, manifest: &Manifest, per_strategy: &[Vec<u32>]) -> Value {
+        let mut out = Map::new();
+        for (s, positions) in manifest.strategies.iter().zip(per_strategy) {
+            out.insert(s.clone(), self.group(positions));
+        }
+        Value::Object(out)
+    }
+
+    fn by_rho(&self, manifest: &Manifest, per_rho: &[Vec<Vec<u32>>]) -> Value {
+        let entries: Vec<Value> = manifest
+            .rho
+            .iter()
+            .zip(per_rho)
+            .enumerate()
+            .map(|(k, (rho, groups))| {
+                json!({ "rho_index": k, "rho": rho, "by_strategy": self.by_strategy(manifest, groups) })
+            })
+            .collect();
+        Value::Array(entries)
+    }
 }
 
-fn by_rho(manifest: &Manifest, records: &[&RunRecord]) -> Value {
-    let per_rho: Vec<Value> = manifest
-        .rho
-        .iter()
-        .enumerate()
-        .map(|(k, rho)| {
-            let mine: Vec<&RunRecord> = records
-                .iter()
-                .copied()
-                .filter(|r| r.rho_index == k)
-                .collect();
-            json!({ "rho_index": k, "rho": rho, "by_strategy": by_strategy(manifest, &mine) })
-        })
-        .collect();
-    Value::Array(per_rho)
+/// The positions of the table's runs, grouped: `[strategy]`, `[rho][strategy]`,
+/// `[point][strategy]` and `[point][rho][strategy]` (the last two only with swept parameters),
+/// each ascending.
+type Groups = (
+    Vec<Vec<u32>>,
+    Vec<Vec<Vec<u32>>>,
+    Vec<Vec<Vec<u32>>>,
+    Vec<Vec<Vec<Vec<u32>>>>,
+);
+
+fn groups(manifest: &Manifest, table: &RunTable) -> Groups {
+    let config = config_of(manifest, std::path::Path::new("."));
+    let (ns, nr) = (manifest.strategies.len(), manifest.rho.len());
+    let np = if manifest.params.is_empty() {
+        0
+    } else {
+        config.points() as usize
+    };
+    let mut by_s = vec![Vec::new(); ns];
+    let mut by_rs = vec![vec![Vec::new(); ns]; if nr > 1 { nr } else { 0 }];
+    let mut by_ps = vec![vec![Vec::new(); ns]; np];
+    let mut by_prs = vec![vec![vec![Vec::new(); ns]; if nr > 1 { nr } else { 0 }]; np];
+    for pos in 0..table.positions() {
+        if !table.present_at(pos) {
+            continue;
+        }
+        let (_, p, r, s) = config.coordinates(table.index(pos));
+        let (p, pos) = (p as usize, pos as u32);
+        by_s[s].push(pos);
+        if nr > 1 {
+            by_rs[r][s].push(pos);
+        }
+        if np > 0 {
+            by_ps[p][s].push(pos);
+            if nr > 1 {
+                by_prs[p][r][s].push(pos);
+            }
+        }
+    }
+    (by_s, by_rs, by_ps, by_prs)
 }
 
-/// The summary of `records` (any order) of the sweep described by `manifest`, as the bytes of
+/// The summary of the runs in `table` of the sweep described by `manifest`, as the bytes of
 /// `summary.json`. The shard is named only when the sweep is split (so a merge of all shards gives
 /// the same bytes as the unsharded sweep).
-pub fn summarize(manifest: &Manifest, records: &[RunRecord]) -> Vec<u8> {
-    let mut sorted: Vec<&RunRecord> = records.iter().collect();
-    sorted.sort_by_key(|r| r.index);
+pub fn summarize(manifest: &Manifest, table: &RunTable) -> Vec<u8> {
+    let mut order: Vec<usize> = (0..table.names().len()).collect();
+    order.sort_by(|&a, &b| table.names()[a].cmp(&table.names()[b]));
+    let ctx = Ctx { table, order };
+    let (by_s, by_rs, by_ps, by_prs) = groups(manifest, table);
     let mut root = Map::new();
     root.insert("format".into(), json!(SUMMARY_FORMAT));
     root.insert("scenario".into(), json!(manifest.scenario));
@@ -161,40 +212,30 @@ pub fn summarize(manifest: &Manifest, records: &[RunRecord]) -> Vec<u8> {
     if manifest.shard.count > 1 {
         root.insert("shard".into(), json!(manifest.shard));
     }
-    root.insert("runs".into(), json!(sorted.len()));
-    root.insert(
-        "diverged".into(),
-        json!(sorted.iter().filter(|r| r.diverged_at_s.is_some()).count()),
-    );
+    root.insert("runs".into(), json!(table.len()));
+    root.insert("diverged".into(), json!(table.diverged()));
     root.insert(
         "percentiles".into(),
         json!("nearest-rank: value of 1-based rank ceil(P*n/100) of the sorted values"),
     );
-    root.insert("by_strategy".into(), by_strategy(manifest, &sorted));
+    root.insert("by_strategy".into(), ctx.by_strategy(manifest, &by_s));
     if manifest.rho.len() > 1 {
-        root.insert("by_rho".into(), by_rho(manifest, &sorted));
+        root.insert("by_rho".into(), ctx.by_rho(manifest, &by_rs));
     }
     if !manifest.params.is_empty() {
-        let points = super::files::config_of(manifest, std::path::Path::new(".")).points();
-        let mut per_point: Vec<Vec<&RunRecord>> = vec![Vec::new(); points as usize];
-        for r in &sorted {
-            if let Some(p) = r.point_index.filter(|&p| p < points) {
-                per_point[p as usize].push(r);
-            }
-        }
-        let entries: Vec<Value> = per_point
+        let entries: Vec<Value> = by_ps
             .iter()
             .enumerate()
-            .map(|(p, mine)| {
+            .map(|(p, groups)| {
                 let mut o = Map::new();
                 o.insert("point_index".into(), json!(p));
                 o.insert(
                     "point".into(),
                     Value::Object(point_values(&manifest.params, p as u64)),
                 );
-                o.insert("by_strategy".into(), by_strategy(manifest, mine));
+                o.insert("by_strategy".into(), ctx.by_strategy(manifest, groups));
                 if manifest.rho.len() > 1 {
-                    o.insert("by_rho".into(), by_rho(manifest, mine));
+                    o.insert("by_rho".into(), ctx.by_rho(manifest, &by_prs[p]));
                 }
                 Value::Object(o)
             })
