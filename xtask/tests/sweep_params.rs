@@ -37,8 +37,8 @@ fn bad_set_and_grid_options_exit_2_naming_the_option() {
         "--set observer.gain=1: observer: unknown field `gain`",
     );
     rejected(
-        &["--set", "controller.period_s=1"],
-        "--set controller.period_s=1: controller: unknown field",
+        &["--set", "controller.nope=1"],
+        "--set controller.nope=1: controller: unknown field `nope`",
     );
     rejected(
         &["--grid", "train.masses_kg[3]=1:2:2"],
