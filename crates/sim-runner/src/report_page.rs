@@ -221,6 +221,43 @@ fn metrics_table(page: &mut Page, report: &Report) {
     page.table(&t);
 }
 
+/// Stopping error, saturation, jerk and effort, for runs with a controller, sensors or
+/// actuators block (docs/scenario.md#deployment-metrics); nothing otherwise.
+fn deployment_table(page: &mut Page, report: &Report) {
+    let rows: Vec<_> = StrategyKind::ALL
+        .iter()
+        .filter_map(|&k| {
+            let d = report.strategies.get(k).metrics.deployment.as_ref()?;
+            Some((k, d))
+        })
+        .collect();
+    if rows.is_empty() {
+        return;
+    }
+    let mut t = Table::new([
+        "strategy",
+        "stop error at T [m]",
+        "stop error at end [m]",
+        "saturated [s]",
+        "jerk rms [m/s³]",
+        "jerk max [m/s³]",
+        "effort rms [N]",
+    ]);
+    t.caption("Deployment: the sampled controller, sensors and drives (docs/scenario.md#deployment-metrics)");
+    for (k, d) in rows {
+        t.row([
+            k.as_str().to_string(),
+            e4(d.stop_error_m),
+            d.stop_error_end_m.map_or("–".to_string(), e4),
+            format!("{:.3}", d.saturated_s),
+            e4(d.jerk_mps3.rms),
+            e4(d.jerk_mps3.max),
+            e4(d.effort_rms_n),
+        ]);
+    }
+    page.table(&t);
+}
+
 fn synthesis_summary(page: &mut Page, report: &Report) {
     let syn = &report.synthesis;
     let n = report.scenario.n();
@@ -316,6 +353,7 @@ pub fn index_html(report: &Report, figures: &[Figure]) -> String {
     }
     paper_tables(&mut page, report);
     metrics_table(&mut page, report);
+    deployment_table(&mut page, report);
     synthesis_summary(&mut page, report);
     page.section("figures", "Figures");
     for f in figures {

@@ -8,6 +8,13 @@ use sim_runner::{Scenario, html, plot, prepare, report, report_page};
 
 /// The paper train on a short trip (30 s, dt = 10 ms), so that the test is cheap.
 fn short_scenario(given_k: Option<Vec<Vec<f64>>>) -> Scenario {
+    short_scenario_with(given_k, None)
+}
+
+fn short_scenario_with(
+    given_k: Option<Vec<Vec<f64>>>,
+    controller: Option<serde_json::Value>,
+) -> Scenario {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let text = std::fs::read_to_string(root.join("scenarios/paper.json")).expect("paper.json");
     let mut v: serde_json::Value = serde_json::from_str(&text).expect("JSON");
@@ -19,6 +26,9 @@ fn short_scenario(given_k: Option<Vec<Vec<f64>>>) -> Scenario {
     v["sim"]["dt_s"] = 0.01.into();
     if let Some(k) = given_k {
         v["synthesis"]["K"] = serde_json::to_value(k).expect("K");
+    }
+    if let Some(c) = controller {
+        v["controller"] = c;
     }
     Scenario::from_json_str(&v.to_string()).expect("valid scenario")
 }
@@ -115,4 +125,26 @@ fn index_html_only_with_plots_and_never_half_written() {
     assert!(report::write_outputs(&inside, &rep, Some(&traces), true).is_err());
     assert!(!inside.exists());
     std::fs::remove_file(&blocker).expect("cleanup");
+}
+
+#[test]
+fn deployment_table_only_for_sampled_runs() {
+    let continuous = prepare(&short_scenario(None)).expect("prepare");
+    let (rep, traces) = report::run_report(&continuous, true).expect("run");
+    let page = report_page::index_html(&rep, &plot::captioned_figures(&traces.expect("traces")));
+    assert!(!page.contains("stop error at T"));
+
+    let sampled = short_scenario_with(None, Some(serde_json::json!({ "period_s": 0.02 })));
+    let prepared = prepare(&sampled).expect("prepare sampled");
+    let (rep, traces) = report::run_report(&prepared, true).expect("run sampled");
+    let page = report_page::index_html(&rep, &plot::captioned_figures(&traces.expect("traces")));
+    assert!(page.contains("stop error at T"));
+    let d = rep
+        .strategies
+        .tdobc
+        .metrics
+        .deployment
+        .as_ref()
+        .expect("deployment metrics");
+    assert!(page.contains(&format!("<td>{:.4e}</td>", d.stop_error_m)));
 }
