@@ -240,20 +240,47 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
         dP: &mut [f64; M],
         dzeta: &mut [f64; M],
     ) {
+        let k = [self.g.ell_inv_delta; M];
+        self.derivative_robust(P, zeta, X, w_m, &k, dP, dzeta);
+    }
+
+    /// `Ṗ` and `ζ̇` of the causal IDOBC with a boundary layer per channel: `ell_inv_delta[i]`
+    /// is `ℓ/δ_i` (the robust strategy's, from its noise measurement; see
+    /// [`FixedDiscreteObserver`](crate::FixedDiscreteObserver)). With every `δ_i = δ` this is
+    /// [`derivative_causal`](Self::derivative_causal).
+    #[inline(always)]
+    pub fn derivative_robust(
+        &self,
+        P: &[f64; M],
+        zeta: &[f64; M],
+        X: &[f64; NX],
+        w_m: &[f64; M],
+        ell_inv_delta: &[f64; M],
+        dP: &mut [f64; M],
+        dzeta: &mut [f64; M],
+    ) {
         // dζ holds r = B⁺X − ζ first (ê = −ℓr), then becomes ζ̇.
+        *dzeta = self.residual(zeta, X);
+        let (c, ell) = (self.g.c, self.g.ell);
         for i in 0..M {
-            dzeta[i] = -zeta[i];
-        }
-        self.Bplus.add_mul(dzeta, X);
-        let (c, k, ell) = (self.g.c, self.g.ell_inv_delta, self.g.ell);
-        for i in 0..M {
-            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]) - c * sat(-dzeta[i] * k);
+            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]) - c * sat(-dzeta[i] * ell_inv_delta[i]);
         }
         for i in 0..M {
             dzeta[i] = ell * dzeta[i] + (P[i] + w_m[i]);
         }
         self.H.add_mul(dzeta, X);
         self.linear_tail(P, X, w_m, dP);
+    }
+
+    /// The predictor residual `r = B⁺X − ζ` (`ê = −ℓr`).
+    #[inline(always)]
+    pub fn residual(&self, zeta: &[f64; M], X: &[f64; NX]) -> [f64; M] {
+        let mut r = [0.0; M];
+        for i in 0..M {
+            r[i] = -zeta[i];
+        }
+        self.Bplus.add_mul(&mut r, X);
+        r
     }
 }
 

@@ -1,5 +1,6 @@
 //! The sampled form of the fixed-size observer (available without `std`).
 
+use crate::strategy::measure_noise;
 use crate::{FixedObserver, Strategy};
 
 /// Sampled [`FixedObserver`]: one classical RK4 step of the observer ODE per sample with the
@@ -21,6 +22,12 @@ pub struct FixedDiscreteObserver<const M: usize, const NX: usize> {
     /// `ζ = B⁺X̂` (causal strategy only; zeros otherwise are never read).
     zeta: [f64; M],
     d_hat: [f64; M],
+    /// Robust strategy: the noise measurement (last residual, running mean of `|Δr|`,
+    /// samples seen) and the resulting `ℓ/δ_i`.
+    r_prev: [f64; M],
+    mad: [f64; M],
+    count: u64,
+    ell_inv_delta: [f64; M],
 }
 
 /// The derivative of the state `(P, ζ)` for the observer's strategy.
@@ -32,12 +39,16 @@ fn derivative<const M: usize, const NX: usize>(
     X: &[f64; NX],
     w_m: &[f64; M],
     e_true: Option<&[f64; M]>,
+    ell_inv_delta: &[f64; M],
     dP: &mut [f64; M],
     dzeta: &mut [f64; M],
 ) {
     match (obs.strategy(), e_true) {
         (Strategy::IdobcOracle { .. }, Some(e)) => obs.derivative_oracle(P, X, w_m, e, dP),
         (Strategy::IdobcCausal { .. }, _) => obs.derivative_causal(P, zeta, X, w_m, dP, dzeta),
+        (Strategy::IdobcRobust { .. }, _) => {
+            obs.derivative_robust(P, zeta, X, w_m, ell_inv_delta, dP, dzeta)
+        }
         _ => obs.derivative_tdobc(P, X, w_m, dP),
     }
 }
@@ -50,6 +61,10 @@ impl<const M: usize, const NX: usize> FixedDiscreteObserver<M, NX> {
             P: [0.0; M],
             zeta: [0.0; M],
             d_hat: [0.0; M],
+            r_prev: [0.0; M],
+            mad: [0.0; M],
+            count: 0,
+            ell_inv_delta: [0.0; M],
         };
         s.reset(X0);
         s
@@ -59,10 +74,14 @@ impl<const M: usize, const NX: usize> FixedDiscreteObserver<M, NX> {
     pub fn reset(&mut self, X0: &[f64; NX]) {
         (self.P, self.zeta) = self.observer.init(X0);
         self.d_hat = self.observer.d_hat(&self.P, X0);
+        (self.r_prev, self.mad, self.count) = ([0.0; M], [0.0; M], 0);
+        self.ell_inv_delta = [self.observer.g.ell_inv_delta; M];
     }
 
     /// Advances the observer by `dt` with `X`, `w_m` and `e_true` held over the step and
-    /// returns `d̂ = P(t + dt) + L X`.
+    /// returns `d̂ = P(t + dt) + L X`. The robust strategy first measures the noise of the
+    /// sample (`docs/observer.md`, section "A causal IDOBC that stands noise") and sets its
+    /// boundary layers for the step.
     ///
     /// `e_true` is used by [`Strategy::IdobcOracle`] only; the oracle without it leaves the
     /// switching term out, as [`DiscreteObserver::step`](crate::DiscreteObserver::step).
@@ -74,7 +93,14 @@ impl<const M: usize, const NX: usize> FixedDiscreteObserver<M, NX> {
         e_true: Option<&[f64; M]>,
     ) -> [f64; M] {
         let obs = &self.observer;
-        let causal = matches!(obs.strategy(), Strategy::IdobcCausal { .. });
+        let causal = obs.strategy().has_predictor();
+        if let Strategy::IdobcRobust { .. } = obs.strategy() {
+            let r = obs.residual(&self.zeta, X);
+            let (count, mad, r_prev) = (self.count, &mut self.mad, &mut self.r_prev);
+            measure_noise(&obs.g, dt, count, &r, r_prev, mad, &mut self.ell_inv_delta);
+            self.count += 1;
+        }
+        let k = &self.ell_inv_delta;
         let (P, zeta) = (&mut self.P, &mut self.zeta);
         let h2 = 0.5 * dt;
         let (mut k1p, mut k1z) = ([0.0; M], [0.0; M]);
@@ -82,16 +108,16 @@ impl<const M: usize, const NX: usize> FixedDiscreteObserver<M, NX> {
         let (mut k3p, mut k3z) = ([0.0; M], [0.0; M]);
         let (mut k4p, mut k4z) = ([0.0; M], [0.0; M]);
         let (mut tp, mut tz) = ([0.0; M], [0.0; M]);
-        derivative(obs, P, zeta, X, w_m, e_true, &mut k1p, &mut k1z);
+        derivative(obs, P, zeta, X, w_m, e_true, k, &mut k1p, &mut k1z);
         axpy(&mut tp, P, h2, &k1p);
         axpy(&mut tz, zeta, h2, &k1z);
-        derivative(obs, &tp, &tz, X, w_m, e_true, &mut k2p, &mut k2z);
+        derivative(obs, &tp, &tz, X, w_m, e_true, k, &mut k2p, &mut k2z);
         axpy(&mut tp, P, h2, &k2p);
         axpy(&mut tz, zeta, h2, &k2z);
-        derivative(obs, &tp, &tz, X, w_m, e_true, &mut k3p, &mut k3z);
+        derivative(obs, &tp, &tz, X, w_m, e_true, k, &mut k3p, &mut k3z);
         axpy(&mut tp, P, dt, &k3p);
         axpy(&mut tz, zeta, dt, &k3z);
-        derivative(obs, &tp, &tz, X, w_m, e_true, &mut k4p, &mut k4z);
+        derivative(obs, &tp, &tz, X, w_m, e_true, k, &mut k4p, &mut k4z);
         let h6 = dt / 6.0;
         for i in 0..M {
             P[i] += h6 * (k1p[i] + 2.0 * (k2p[i] + k3p[i]) + k4p[i]);
@@ -120,6 +146,18 @@ impl<const M: usize, const NX: usize> FixedDiscreteObserver<M, NX> {
     /// `P` of the observer state.
     pub fn p(&self) -> &[f64; M] {
         &self.P
+    }
+
+    /// The robust strategy's current boundary layers `δ_i = max(δ, g·ℓ·σ̂_i)` (from its noise
+    /// measurement; `δ` before the second sample). None for the other strategies.
+    pub fn boundary_layer(&self) -> Option<[f64; M]> {
+        matches!(self.observer.strategy(), Strategy::IdobcRobust { .. }).then(|| {
+            let mut d = [0.0; M];
+            for i in 0..M {
+                d[i] = self.observer.g.ell / self.ell_inv_delta[i];
+            }
+            d
+        })
     }
 
     /// `ζ = B⁺X̂` of the observer state (causal strategy; otherwise `B⁺X(0)`, never read).

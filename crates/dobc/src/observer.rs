@@ -20,7 +20,8 @@ use faer::{Mat, MatRef};
 /// ζ̇ = B⁺A·X + (w_m + d̂) + ℓ(B⁺X − ζ),   ζ(0) = B⁺X(0)
 /// ```
 ///
-/// The observer state is `z = [P, ζ]` (`ζ` only for [`Strategy::IdobcCausal`]).
+/// The observer state is `z = [P, ζ]` (`ζ` only for [`Strategy::IdobcCausal`] and
+/// [`Strategy::IdobcRobust`]).
 ///
 /// Immutable after construction; holds the structured products in row-sparse form, so
 /// [`derivative`](Self::derivative) and [`d_hat`](Self::d_hat) cost one multiply-add per
@@ -79,13 +80,14 @@ impl Observer {
             inv_delta,
             ell,
             ell_inv_delta,
+            ..
         } = Gains::new(strategy)?;
         validate::full_column_rank(B)?;
         let LB = L * B;
         validate::hurwitz(LB.as_ref())?;
         let neg_G = -(&LB * L + L * A);
         let empty = || Structured::from_dense(Mat::<f64>::zeros(0, 0).as_ref());
-        let (H, Bplus) = if let Strategy::IdobcCausal { .. } = strategy {
+        let (H, Bplus) = if strategy.has_predictor() {
             let Bplus = validate::left_inverse(B)?;
             (
                 Structured::from_dense((&Bplus * A + L).as_ref()),
@@ -127,9 +129,10 @@ impl Observer {
     /// Length of the observer state `z`: `m` for `P`, plus `m` for the causal predictor's
     /// `ζ = B⁺X̂`.
     pub fn state_len(&self) -> usize {
-        match self.strategy {
-            Strategy::IdobcCausal { .. } => 2 * self.m,
-            _ => self.m,
+        if self.strategy.has_predictor() {
+            2 * self.m
+        } else {
+            self.m
         }
     }
 
@@ -205,6 +208,56 @@ impl Observer {
         e_true: Option<&[f64]>,
         dz: &mut [f64],
     ) {
+        let k = self.ell_inv_delta;
+        self.derivative_with(z, X, w_m, e_true, |_| k, dz);
+    }
+
+    /// `dz/dt` of the causal IDOBC with a boundary layer per channel: `ell_inv_delta[i]` is
+    /// `ℓ/δ_i` (the robust strategy's, from its noise measurement in
+    /// [`DiscreteObserver::step`](crate::DiscreteObserver::step)). With every `δ_i = δ` this is
+    /// [`derivative`](Self::derivative); strategies without the predictor ignore it.
+    ///
+    /// # Panics
+    /// As [`derivative`](Self::derivative), and if `ell_inv_delta.len() != m`.
+    #[inline]
+    pub fn derivative_robust(
+        &self,
+        z: &[f64],
+        X: &[f64],
+        w_m: &[f64],
+        ell_inv_delta: &[f64],
+        dz: &mut [f64],
+    ) {
+        assert_eq!(
+            ell_inv_delta.len(),
+            self.m,
+            "ell_inv_delta must have length m"
+        );
+        self.derivative_with(z, X, w_m, None, |i| ell_inv_delta[i], dz);
+    }
+
+    /// The predictor residual `r = B⁺X − ζ` (`ê = −ℓr`) into `r`; zeros without predictor.
+    pub(crate) fn residual(&self, z: &[f64], X: &[f64], r: &mut [f64]) {
+        if !self.strategy.has_predictor() {
+            r.fill(0.0);
+            return;
+        }
+        for (d, &q) in r.iter_mut().zip(&z[self.m..]) {
+            *d = -q;
+        }
+        self.Bplus.add_mul(r, X);
+    }
+
+    #[inline(always)]
+    fn derivative_with(
+        &self,
+        z: &[f64],
+        X: &[f64],
+        w_m: &[f64],
+        e_true: Option<&[f64]>,
+        ell_inv_delta: impl Fn(usize) -> f64,
+        dz: &mut [f64],
+    ) {
         let (m, nx) = (self.m, self.nx);
         assert!(
             z.len() == self.state_len()
@@ -227,17 +280,21 @@ impl Observer {
                     *d = g * (p + w) - c * sat(e * k);
                 }
             }
-            (Strategy::IdobcCausal { .. }, _) => {
+            (Strategy::IdobcCausal { .. } | Strategy::IdobcRobust { .. }, _) => {
                 // dζ holds r = B⁺X − ζ first (ê = −ℓr), then becomes ζ̇.
                 for (d, &q) in dzeta.iter_mut().zip(zeta) {
                     *d = -q;
                 }
                 self.Bplus.add_mul(dzeta, X);
-                let k = self.ell_inv_delta;
-                for ((((d, &r), &g), &p), &w) in
-                    dP.iter_mut().zip(&*dzeta).zip(diag).zip(P).zip(w_m)
+                for (i, ((((d, &r), &g), &p), &w)) in dP
+                    .iter_mut()
+                    .zip(&*dzeta)
+                    .zip(diag)
+                    .zip(P)
+                    .zip(w_m)
+                    .enumerate()
                 {
-                    *d = g * (p + w) - c * sat(-r * k);
+                    *d = g * (p + w) - c * sat(-r * ell_inv_delta(i));
                 }
                 let ell = self.ell;
                 for ((d, &p), &w) in dzeta.iter_mut().zip(P).zip(w_m) {
@@ -441,7 +498,7 @@ mod tests {
                         Strategy::IdobcOracle { .. } => {
                             f.derivative_oracle(&P, &X, &w, &e, &mut dP)
                         }
-                        Strategy::IdobcCausal { .. } => {
+                        Strategy::IdobcCausal { .. } | Strategy::IdobcRobust { .. } => {
                             f.derivative_causal(&P, &zeta, &X, &w, &mut dP, &mut dzeta)
                         }
                     }

@@ -30,23 +30,57 @@ pub enum Strategy {
         /// Predictor gain `ℓ > 0` [1/s]: bandwidth of the filter whose lag is `ê − e`.
         ell: f64,
     },
+    /// The causal IDOBC for noisy measurements: as [`Strategy::IdobcCausal`], with the
+    /// boundary layer of `sat` widened to the measured noise level, per channel,
+    /// `δ_i = max(δ, g·ℓ·σ̂_i)`, where `σ̂_i` is the noise level of the predictor residual
+    /// `r_i = [B⁺X − ζ]_i` measured online from its sample-to-sample changes
+    /// (see `docs/observer.md`, section "A causal IDOBC that stands noise").
+    ///
+    /// The measurement is made by the sampled forms ([`DiscreteObserver`](crate::DiscreteObserver),
+    /// [`FixedDiscreteObserver`](crate::FixedDiscreteObserver)); the continuous form has no
+    /// samples and uses `δ` (it then equals the causal strategy with the same `c, δ, ℓ`).
+    IdobcRobust {
+        /// Switching gain `c ≥ 0` (units of d per second).
+        c: f64,
+        /// Smallest saturation width `δ > 0` (units of d), used when there is no noise.
+        delta: f64,
+        /// Predictor gain `ℓ > 0` [1/s].
+        ell: f64,
+        /// `g ≥ 0`: the boundary layer in standard deviations of the noise in `ê`
+        /// (`0` gives the causal strategy).
+        noise_gain: f64,
+        /// `τ > 0` [s]: time constant of the running noise measurement.
+        noise_tau_s: f64,
+    },
 }
 
 impl Strategy {
-    /// Short stable name as used in reports: `"tdobc"`, `"idobc_oracle"`, `"idobc_causal"`.
+    /// Short stable name as used in reports: `"tdobc"`, `"idobc_oracle"`, `"idobc_causal"`,
+    /// `"idobc_robust"`.
     pub fn name(&self) -> &'static str {
         match self {
             Strategy::Tdobc => "tdobc",
             Strategy::IdobcOracle { .. } => "idobc_oracle",
             Strategy::IdobcCausal { .. } => "idobc_causal",
+            Strategy::IdobcRobust { .. } => "idobc_robust",
         }
+    }
+
+    /// Whether the observer carries the reduced predictor `ζ = B⁺X̂` (causal and robust).
+    pub fn has_predictor(&self) -> bool {
+        matches!(
+            self,
+            Strategy::IdobcCausal { .. } | Strategy::IdobcRobust { .. }
+        )
     }
 
     /// The switching gain `c` (0 for [`Strategy::Tdobc`]).
     pub fn c(&self) -> f64 {
         match *self {
             Strategy::Tdobc => 0.0,
-            Strategy::IdobcOracle { c, .. } | Strategy::IdobcCausal { c, .. } => c,
+            Strategy::IdobcOracle { c, .. }
+            | Strategy::IdobcCausal { c, .. }
+            | Strategy::IdobcRobust { c, .. } => c,
         }
     }
 }
@@ -64,10 +98,17 @@ pub(crate) struct Gains {
     pub ell: f64,
     /// `ℓ/δ`: `ê/δ = −(ℓ/δ)(B⁺X − ζ)`.
     pub ell_inv_delta: f64,
+    /// `δ` (zero for TDOBC).
+    pub delta: f64,
+    /// Robust strategy: `g·ℓ` (zero otherwise).
+    pub noise_gain_ell: f64,
+    /// Robust strategy: `τ` (zero otherwise).
+    pub noise_tau: f64,
 }
 
 impl Gains {
     pub(crate) fn new(strategy: Strategy) -> Result<Self, ObserverError> {
+        let (mut noise_gain_ell, mut noise_tau, mut delta_) = (0.0, 0.0, 0.0);
         let (c, inv_delta, ell) = match strategy {
             Strategy::Tdobc => (0.0, 0.0, 0.0),
             Strategy::IdobcOracle { c, delta } => {
@@ -81,12 +122,72 @@ impl Gains {
                 validate::param("ell", ell, true)?;
                 (c, 1.0 / delta, ell)
             }
+            Strategy::IdobcRobust {
+                c,
+                delta,
+                ell,
+                noise_gain,
+                noise_tau_s,
+            } => {
+                validate::param("c", c, false)?;
+                validate::param("delta", delta, true)?;
+                validate::param("ell", ell, true)?;
+                validate::param("noise_gain", noise_gain, false)?;
+                validate::param("noise_tau_s", noise_tau_s, true)?;
+                noise_gain_ell = noise_gain * ell;
+                noise_tau = noise_tau_s;
+                (c, 1.0 / delta, ell)
+            }
         };
+        if let Strategy::IdobcOracle { delta, .. }
+        | Strategy::IdobcCausal { delta, .. }
+        | Strategy::IdobcRobust { delta, .. } = strategy
+        {
+            delta_ = delta;
+        }
         Ok(Self {
             c,
             inv_delta,
             ell,
             ell_inv_delta: ell * inv_delta,
+            delta: delta_,
+            noise_gain_ell,
+            noise_tau,
         })
+    }
+}
+
+/// `σ_r = E|r_k − r_(k−1)|·√π/(2√2)` for white Gaussian noise in `r`: the difference of two
+/// independent samples has standard deviation `√2·σ`, and `E|N(0, s²)| = s·√(2/π)`.
+const MEAN_ABS_DIFF_TO_STD: f64 = 0.626_657_068_657_750_1;
+
+/// The noise measurement of the robust strategy, per sample, for slices of any length (the
+/// same operations for the `std` and the fixed-size observer, so they agree bit for bit).
+///
+/// `r` is the predictor residual `B⁺X − ζ` at this sample; `r_prev` and `mad` (the running
+/// mean of `|Δr|`) are the measurement's state, `count` the samples seen so far. Writes the
+/// per-channel `ℓ/δ_i`, `δ_i = max(δ, g·ℓ·σ̂_i)`, to `ell_inv_delta`. The running mean is a
+/// plain mean over the first samples and an exponential one of time constant `τ` after
+/// `τ/dt` samples, so that the level is known after a few samples, not after `τ`.
+#[inline]
+pub(crate) fn measure_noise(
+    g: &Gains,
+    dt: f64,
+    count: u64,
+    r: &[f64],
+    r_prev: &mut [f64],
+    mad: &mut [f64],
+    ell_inv_delta: &mut [f64],
+) {
+    if count > 0 {
+        let alpha = (dt / g.noise_tau).max(1.0 / count as f64).min(1.0);
+        for ((m, &x), &p) in mad.iter_mut().zip(r).zip(r_prev.iter()) {
+            *m += alpha * ((x - p).abs() - *m);
+        }
+    }
+    r_prev.copy_from_slice(r);
+    for (k, &m) in ell_inv_delta.iter_mut().zip(mad.iter()) {
+        let delta = g.delta.max(g.noise_gain_ell * (MEAN_ABS_DIFF_TO_STD * m));
+        *k = g.ell * (1.0 / delta);
     }
 }

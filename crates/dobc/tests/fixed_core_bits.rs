@@ -11,7 +11,7 @@ use faer::Mat;
 const M: usize = 3;
 const NX: usize = 6;
 
-fn strategies() -> [Strategy; 3] {
+fn strategies() -> [Strategy; 4] {
     [
         Strategy::Tdobc,
         Strategy::IdobcOracle {
@@ -22,6 +22,13 @@ fn strategies() -> [Strategy; 3] {
             c: 2e4,
             delta: 50.0,
             ell: 20.0,
+        },
+        Strategy::IdobcRobust {
+            c: 2e4,
+            delta: 50.0,
+            ell: 20.0,
+            noise_gain: 3.0,
+            noise_tau_s: 0.5,
         },
     ]
 }
@@ -73,6 +80,10 @@ fn run(L: &Mat<f64>) {
             );
             if z.len() == 2 * M {
                 assert_eq!(bits(&z[M..]), bits(core_obs.zeta()), "{s:?}: ζ after {k}");
+            }
+            if let Some(d) = std_obs.boundary_layer() {
+                let c = core_obs.boundary_layer().unwrap();
+                assert_eq!(bits(&d), bits(&c), "{s:?}: boundary layer after {k}");
             }
         }
         // The run did exercise the estimator: d̂ moved away from 0.
