@@ -44,12 +44,12 @@ pub enum Strategy {
         c: f64,
         /// Smallest saturation width `δ > 0` (units of d), used when there is no noise.
         delta: f64,
-        /// Predictor gain `ℓ > 0` [1/s].
+        /// Predictor gain `ℓ > 0` (1/s).
         ell: f64,
         /// `g ≥ 0`: the boundary layer in standard deviations of the noise in `ê`
         /// (`0` gives the causal strategy).
         noise_gain: f64,
-        /// `τ > 0` [s]: time constant of the running noise measurement.
+        /// `τ > 0` (seconds): time constant of the running noise measurement.
         noise_tau_s: f64,
     },
 }

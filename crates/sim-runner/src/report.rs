@@ -32,6 +32,8 @@ pub struct Strategies {
     pub idobc_oracle: StrategyReport,
     /// Realizable IDOBC.
     pub idobc_causal: StrategyReport,
+    /// Realizable IDOBC for noisy measurements.
+    pub idobc_robust: StrategyReport,
 }
 
 impl Strategies {
@@ -41,6 +43,7 @@ impl Strategies {
             StrategyKind::Tdobc => &self.tdobc,
             StrategyKind::IdobcOracle => &self.idobc_oracle,
             StrategyKind::IdobcCausal => &self.idobc_causal,
+            StrategyKind::IdobcRobust => &self.idobc_robust,
         }
     }
 }
@@ -71,7 +74,7 @@ pub fn run_report(prepared: &Prepared, traces: bool) -> Result<(Report, Option<T
     let mut it = results.into_iter();
     let mut runs = Vec::new();
     let mut next = || {
-        let (out, tr) = it.next().expect("three strategies");
+        let (out, tr) = it.next().expect("one result per strategy");
         runs.extend(tr);
         StrategyReport {
             metrics: out.metrics,
@@ -82,6 +85,7 @@ pub fn run_report(prepared: &Prepared, traces: bool) -> Result<(Report, Option<T
         tdobc: next(),
         idobc_oracle: next(),
         idobc_causal: next(),
+        idobc_robust: next(),
     };
     let report = Report {
         scenario: prepared.scenario().clone(),

@@ -33,18 +33,32 @@ pub enum StrategyKind {
     IdobcOracle,
     /// Realizable IDOBC with the velocity-predictor surrogate ê.
     IdobcCausal,
+    /// Realizable IDOBC for noisy measurements: the causal surrogate with its boundary layer
+    /// widened to the measured noise level (`dobc::Strategy::IdobcRobust`, see
+    /// `docs/observer.md#robust`).
+    IdobcRobust,
 }
 
 impl StrategyKind {
     /// All strategies, in report order.
-    pub const ALL: [Self; 3] = [Self::Tdobc, Self::IdobcOracle, Self::IdobcCausal];
+    pub const ALL: [Self; 4] = [
+        Self::Tdobc,
+        Self::IdobcOracle,
+        Self::IdobcCausal,
+        Self::IdobcRobust,
+    ];
 
-    /// The report key: `tdobc`, `idobc_oracle`, `idobc_causal`.
+    /// The three strategies of the paper's comparison (the default of `xtask sweep`, so that
+    /// sweeps written before `idobc_robust` existed are unchanged).
+    pub const PAPER: [Self; 3] = [Self::Tdobc, Self::IdobcOracle, Self::IdobcCausal];
+
+    /// The report key: `tdobc`, `idobc_oracle`, `idobc_causal`, `idobc_robust`.
     pub fn as_str(&self) -> &'static str {
         match self {
             Self::Tdobc => "tdobc",
             Self::IdobcOracle => "idobc_oracle",
             Self::IdobcCausal => "idobc_causal",
+            Self::IdobcRobust => "idobc_robust",
         }
     }
 
@@ -142,7 +156,7 @@ pub struct Prepared {
     rho_hat: Vec<f64>,
     /// K row-major (n × 2n).
     K: Vec<f64>,
-    observers: [dobc::Observer; 3],
+    observers: [dobc::Observer; 4],
     synthesis: SynthesisReport,
     steps: u64,
     recovery: Option<RecoveryWindow>,
@@ -203,6 +217,7 @@ fn build(
             delta: o.delta,
             ell: o.predictor_gain,
         },
+        o.robust_strategy(),
     ];
     let mk = |s| {
         dobc::Observer::new(
@@ -212,7 +227,12 @@ fn build(
             s,
         )
     };
-    let observers = [mk(strategies[0])?, mk(strategies[1])?, mk(strategies[2])?];
+    let observers = [
+        mk(strategies[0])?,
+        mk(strategies[1])?,
+        mk(strategies[2])?,
+        mk(strategies[3])?,
+    ];
     let steps = scenario.steps();
     let t_end = steps as f64 * scenario.sim.dt_s;
     let mut breakpoints = scenario.disturbance.breakpoints();

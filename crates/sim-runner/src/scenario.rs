@@ -118,6 +118,39 @@ pub struct ObserverParams {
     pub delta: f64,
     /// Predictor gain ℓ \[1/s\] (causal IDOBC).
     pub predictor_gain: f64,
+    /// Noise-robust IDOBC (`idobc_robust`): the boundary layer in standard deviations of the
+    /// measured noise in ê (default [`ROBUST_NOISE_GAIN`]; 0 makes it the causal IDOBC).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust_noise_gain: Option<f64>,
+    /// Noise-robust IDOBC: time constant \[s\] of the running noise measurement (default
+    /// [`ROBUST_NOISE_TAU_S`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust_noise_tau_s: Option<f64>,
+    /// Noise-robust IDOBC: its own predictor gain ℓ \[1/s\] (default
+    /// [`ROBUST_PREDICTOR_GAIN`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust_predictor_gain: Option<f64>,
+}
+
+/// Default `observer.robust_noise_gain` (how it was chosen: `docs/observer.md#robust`).
+pub const ROBUST_NOISE_GAIN: f64 = 2.0;
+/// Default `observer.robust_predictor_gain` \[1/s\]: lower than the causal surrogate's 20, since
+/// the noise in ê grows with ℓ (`docs/observer.md#robust`).
+pub const ROBUST_PREDICTOR_GAIN: f64 = 2.0;
+/// Default `observer.robust_noise_tau_s` \[s\].
+pub const ROBUST_NOISE_TAU_S: f64 = 1.0;
+
+impl ObserverParams {
+    /// The `idobc_robust` strategy of these parameters, defaults filled in.
+    pub fn robust_strategy(&self) -> dobc::Strategy {
+        dobc::Strategy::IdobcRobust {
+            c: self.c,
+            delta: self.delta,
+            ell: self.robust_predictor_gain.unwrap_or(ROBUST_PREDICTOR_GAIN),
+            noise_gain: self.robust_noise_gain.unwrap_or(ROBUST_NOISE_GAIN),
+            noise_tau_s: self.robust_noise_tau_s.unwrap_or(ROBUST_NOISE_TAU_S),
+        }
+    }
 }
 
 impl Default for ObserverParams {
@@ -127,6 +160,9 @@ impl Default for ObserverParams {
             c: 2e4,
             delta: 50.0,
             predictor_gain: 20.0,
+            robust_noise_gain: None,
+            robust_noise_tau_s: None,
+            robust_predictor_gain: None,
         }
     }
 }
@@ -422,6 +458,21 @@ impl Scenario {
         }
         positive("observer.delta", o.delta)?;
         positive("observer.predictor_gain", o.predictor_gain)?;
+        if let Some(g) = o.robust_noise_gain
+            && !(g.is_finite() && g >= 0.0)
+        {
+            return Err(invalid(
+                "observer.robust_noise_gain",
+                g,
+                "a finite number >= 0",
+            ));
+        }
+        if let Some(t) = o.robust_noise_tau_s {
+            positive("observer.robust_noise_tau_s", t)?;
+        }
+        if let Some(l) = o.robust_predictor_gain {
+            positive("observer.robust_predictor_gain", l)?;
+        }
         self.disturbance.validate("disturbance", n)?;
         let sy = &self.synthesis;
         if let Some(m) = sy.margin

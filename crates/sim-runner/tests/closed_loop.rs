@@ -212,7 +212,7 @@ fn outputs_are_written_atomically() {
     report::write_outputs(&dir, &rep, traces.as_ref(), true).unwrap();
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
-    for k in ["tdobc", "idobc_oracle", "idobc_causal"] {
+    for k in ["tdobc", "idobc_oracle", "idobc_causal", "idobc_robust"] {
         let s = &json["strategies"][k];
         for f in ["position_m", "speed_mps"] {
             for g in ["mpe", "mne", "mae"] {
@@ -237,13 +237,17 @@ fn outputs_are_written_atomically() {
     let back: sim_runner::Report = serde_json::from_value(json).unwrap();
     assert_eq!(back, rep);
     let csv = std::fs::read_to_string(dir.join("traces.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 3 * (p.steps() as usize / 10 + 1));
+    let runs = sim_runner::StrategyKind::ALL.len();
+    assert_eq!(
+        csv.lines().count(),
+        1 + runs * (p.steps() as usize / 10 + 1)
+    );
     let svgs: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .filter(|n| n.ends_with(".svg"))
         .collect();
-    assert_eq!(svgs.len(), 2 + 4 * 3, "{svgs:?}");
+    assert_eq!(svgs.len(), 2 + 4 * runs, "{svgs:?}");
     assert!(
         !std::fs::read_dir(&dir).unwrap().any(|e| e
             .unwrap()

@@ -81,7 +81,7 @@ fn page_holds_tables_certificate_figures_and_scenario() {
         at += k;
         assert!(page.contains(&html::escape(&f.caption)), "caption of {id}");
     }
-    assert_eq!(figures.len(), 2 + 4 * 3);
+    assert_eq!(figures.len(), 2 + 4 * sim_runner::StrategyKind::ALL.len());
     // The scenario as run, defaults included.
     assert!(page.contains("&quot;trace_stride&quot;: 10"));
 }

@@ -56,7 +56,8 @@ pub struct SweepArgs {
     /// Run only shard I of N (0 <= I < N): the runs whose index mod N is I.
     #[arg(long, value_name = "I/N", allow_hyphen_values = true)]
     pub shard: Option<String>,
-    /// Strategies, comma-separated (default: tdobc,idobc_oracle,idobc_causal).
+    /// Strategies, comma-separated, from tdobc, idobc_oracle, idobc_causal, idobc_robust
+    /// (default: tdobc,idobc_oracle,idobc_causal, so that existing sweeps are unchanged).
     #[arg(long, value_name = "LIST")]
     pub strategies: Option<String>,
     /// Check everything (arguments, scenario, every point, the output directory, K of every
@@ -70,12 +71,12 @@ pub struct SweepArgs {
 
 fn parse_strategies(text: Option<&str>) -> Result<Vec<StrategyKind>, CliError> {
     let Some(text) = text else {
-        return Ok(StrategyKind::ALL.to_vec());
+        return Ok(StrategyKind::PAPER.to_vec());
     };
     let mut out = Vec::new();
     for name in text.split(',').map(str::trim) {
         let k = StrategyKind::ALL.into_iter().find(|k| k.as_str() == name).ok_or_else(|| {
-            CliError::Input(format!("--strategies: unknown strategy {name:?}, expected tdobc, idobc_oracle or idobc_causal"))
+            CliError::Input(format!("--strategies: unknown strategy {name:?}, expected tdobc, idobc_oracle, idobc_causal or idobc_robust"))
         })?;
         if out.contains(&k) {
             return Err(CliError::Input(format!(

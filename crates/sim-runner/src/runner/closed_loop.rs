@@ -314,7 +314,9 @@ fn rk4_any(
                 $(
                     ($n, Strategy::Tdobc) => fixed::rk4::<$n, { 2 * $n }, { 3 * $n }, TDOBC>(lp, steps, dt, y, acc, rec),
                     ($n, Strategy::IdobcOracle { .. }) => fixed::rk4::<$n, { 2 * $n }, { 3 * $n }, ORACLE>(lp, steps, dt, y, acc, rec),
-                    ($n, Strategy::IdobcCausal { .. }) => fixed::rk4::<$n, { 2 * $n }, { 4 * $n }, CAUSAL>(lp, steps, dt, y, acc, rec),
+                    // The continuous loop has no samples to measure noise on: the robust
+                    // strategy is the causal one with its own c, δ, ℓ (docs/observer.md#robust).
+                    ($n, Strategy::IdobcCausal { .. } | Strategy::IdobcRobust { .. }) => fixed::rk4::<$n, { 2 * $n }, { 4 * $n }, CAUSAL>(lp, steps, dt, y, acc, rec),
                 )*
                 _ => None,
             }
