@@ -40,6 +40,8 @@ enum Command {
     Synth(commands::synth::SynthArgs),
     /// Monte Carlo over (seed × fault vector × strategy): DIR/runs.jsonl and DIR/summary.json; resumable, shardable.
     Sweep(commands::sweep::SweepArgs),
+    /// Figures (metric against each swept parameter, box plots), runs.csv and index.html of a sweep directory.
+    SweepReport(commands::sweep_report::SweepReportArgs),
     /// Join the outputs of all shards of a sweep into one summary.json.
     Merge(commands::merge::MergeArgs),
     /// The linear design model (n, masses, v*, A, B, B_rho, L·B).
@@ -78,6 +80,7 @@ fn main() -> ExitCode {
         Command::Synth(a) => commands::synth::main(a),
         Command::Sweep(a) => commands::sweep::main(a),
         Command::Merge(a) => commands::merge::main(a),
+        Command::SweepReport(a) => commands::sweep_report::main(a),
         Command::Model(a) => commands::model::main(a),
         Command::Bench(a) => commands::bench::main(a),
     };

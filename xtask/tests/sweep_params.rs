@@ -329,3 +329,149 @@ fn sweeps_without_the_new_options_write_the_bytes_they_wrote_before() {
         let _ = fs::remove_dir_all(&resumed);
     }
 }
+
+#[test]
+fn sweep_report_draws_the_metric_and_writes_every_run_to_csv() {
+    let s = fast_paper("report");
+    let dir = temp_path("report");
+    let d = dir.to_str().unwrap();
+    ok(&[
+        "sweep",
+        s.to_str().unwrap(),
+        "--seeds",
+        "4",
+        "--grid",
+        "observer.c=5e3:4e4:4",
+        "--rho",
+        "1,0.8,0.6;1,1,1",
+        "--out",
+        d,
+    ]);
+    let o = xtask().args(["sweep-report", d]).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let read = |f: &str| fs::read_to_string(dir.join(f)).unwrap();
+    // One figure per swept parameter (c, and rho with two fault vectors), the box plots.
+    for f in [
+        "metric-vs-observer_c.svg",
+        "metric-vs-rho.svg",
+        "boxplots.svg",
+    ] {
+        let svg = read(f);
+        assert!(
+            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{f}"
+        );
+        assert!(svg.contains("position_m.mae"), "{f}");
+        if f.starts_with("metric-vs") {
+            // Per strategy a median line and a p5–p95 band.
+            assert_eq!(svg.matches("<polyline").count(), 3, "{f}");
+            assert_eq!(svg.matches("<polygon").count(), 3, "{f}");
+        } else {
+            // 4 points × 2 fault vectors × 3 strategies boxes.
+            assert_eq!(svg.matches("<rect x=").count() - 1, 24, "{f}");
+        }
+    }
+    // The median of the band is the nearest-rank median of the runs at that value.
+    let recs = records(&dir);
+    let mut at: Vec<f64> = recs
+        .iter()
+        .filter(|r| r["strategy"] == "tdobc" && r["point"]["observer.c"] == 5000)
+        .map(|r| r["metrics"]["position_m"]["mae"].as_f64().unwrap())
+        .collect();
+    assert_eq!(at.len(), 8);
+    at.sort_by(f64::total_cmp);
+    let html = read("index.html");
+    assert!(
+        html.contains(&format!("{:.4e}", at[3])),
+        "median {:.4e} not in index.html",
+        at[3]
+    );
+    assert_eq!(html.matches("<svg").count(), 3);
+    for link in ["runs.csv", "summary.json", "manifest.json", "runs.jsonl"] {
+        assert!(html.contains(&format!("href=\"{link}\"")), "{link}");
+    }
+    // runs.csv: a header and one row per run in index order, every metric exact.
+    let csv = read("runs.csv");
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 1 + recs.len());
+    let head = &rows[0];
+    assert_eq!(
+        &head[..8],
+        &[
+            "index",
+            "seed",
+            "point_index",
+            "observer.c",
+            "rho_index",
+            "rho",
+            "strategy",
+            "diverged_at_s"
+        ]
+    );
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    for (row, rec) in rows[1..].iter().zip(&recs) {
+        assert_eq!(row.len(), head.len());
+        assert_eq!(row[0], rec["index"].to_string());
+        assert_eq!(row[3], rec["point"]["observer.c"].to_string());
+        assert_eq!(row[6], rec["strategy"].as_str().unwrap());
+        for m in ["position_m.mae", "energy_kwh", "per_unit.1.coupler_m.max"] {
+            let path: Vec<&str> = m.split('.').collect();
+            let mut v = &rec["metrics"];
+            for p in path {
+                v = if let Ok(i) = p.parse::<usize>() {
+                    &v[i]
+                } else {
+                    &v[p]
+                };
+            }
+            let cell: f64 = row[col(m)].parse().unwrap();
+            assert_eq!(cell.to_bits(), v.as_f64().unwrap().to_bits(), "{m}");
+        }
+    }
+    // Another metric; bad input exits 2 naming the option, writing nothing.
+    let o = xtask()
+        .args([
+            "sweep-report",
+            d,
+            "--metric",
+            "energy_kwh",
+            "--out",
+            dir.join("energy").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        fs::read_to_string(dir.join("energy/boxplots.svg"))
+            .unwrap()
+            .contains("energy_kwh")
+    );
+    let o = xtask()
+        .args([
+            "sweep-report",
+            d,
+            "--metric",
+            "position_m.maeX",
+            "--out",
+            dir.join("x").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).starts_with("error: --metric: \"position_m.maeX\" is no metric"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("x").exists());
+    let not_sweep = temp_path("not-a-sweep");
+    fs::create_dir_all(&not_sweep).unwrap();
+    let o = xtask()
+        .args(["sweep-report", not_sweep.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(fs::read_dir(&not_sweep).unwrap().count(), 0);
+    let _ = fs::remove_dir_all(&dir);
+    let _ = fs::remove_dir_all(&not_sweep);
+}

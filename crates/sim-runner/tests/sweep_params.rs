@@ -41,6 +41,10 @@ fn linear_grid_values_are_the_typed_decimals_not_accumulated_steps() {
         let want = 10f64.powi(k as i32 - 3);
         assert!((v / want - 1.0).abs() < 1e-13, "{k}: {v}");
     }
+    assert_eq!(
+        sweep::grid_values("0.25:8:6:log").unwrap(),
+        vec![0.25, 0.5, 1.0, 2.0, 4.0, 8.0]
+    );
     for bad in [
         "1:2",
         "1:2:0",

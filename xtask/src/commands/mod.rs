@@ -6,6 +6,7 @@ pub mod model;
 pub mod paper;
 pub mod run;
 pub mod sweep;
+pub mod sweep_report;
 pub mod synth;
 
 use crate::error::CliError;

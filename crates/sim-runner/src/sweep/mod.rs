@@ -19,11 +19,13 @@
 
 mod args;
 mod error;
+mod figures;
 mod files;
 mod merge;
 mod params;
 mod plan;
 mod record;
+mod report;
 mod run;
 mod summary;
 mod table;
@@ -31,6 +33,7 @@ mod wiring;
 
 pub use args::{MAX_GRID_VECTORS, Shard, parse_rho_list, rho_axis, rho_grid};
 pub use error::SweepError;
+pub use figures::{Abscissae, Band, BoxGroup, Quantiles, band_chart, box_chart};
 pub use files::{
     FORMAT, MANIFEST, Manifest, RUNS, SHARDS, SUMMARY, read_manifest, write_atomic,
     write_atomic_with,
@@ -42,6 +45,7 @@ pub use params::{
 };
 pub use plan::{MAX_THREADS, RunKey, ScenarioId, SweepConfig, fnv1a64_hex};
 pub use record::{RunRecord, RunRecordBody};
+pub use report::{DEFAULT_METRIC, MAX_BOXES, ReportFiles, sweep_report};
 pub use run::{NoProgress, SweepOutcome, SweepProgress, preflight, run_sweep};
 pub use summary::{SUMMARY_FORMAT, flatten_numeric, nearest_rank, summarize};
 pub use table::{RunTable, read_table};

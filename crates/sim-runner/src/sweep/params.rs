@@ -314,8 +314,8 @@ fn exact_ratio(num: i128, den: i128) -> Option<f64> {
 /// Linear: value_k = (START·(COUNT−1−k) + STOP·k)/(COUNT−1), computed in integers on the
 /// decimal digits and divided once (correctly rounded), so the ends are exactly START and STOP
 /// as typed and no step is accumulated. `log`: value_k = START·(STOP/START)^(k/(COUNT−1)),
-/// each from k directly, the ends exactly START and STOP; START and STOP must be nonzero and of
-/// one sign. COUNT = 1 gives START.
+/// each from k directly and rounded to 15 significant digits, the ends exactly START and STOP;
+/// START and STOP must be nonzero and of one sign. COUNT = 1 gives START.
 ///
 /// ```
 /// let v = sim_runner::sweep::grid_values("0.1:0.4:4").unwrap();
@@ -398,7 +398,13 @@ fn grid_values_for(option: &str, spec: &str) -> Result<Vec<f64>, SweepError> {
             .map(|k| match k {
                 0 => va,
                 k if k == count - 1 => vb,
-                k => sign * (la + (lb - la) * (k as f64 / m)).exp(),
+                // Rounded to 15 significant digits, so that exact powers come out exact
+                // (0.25:8:6:log gives 2, not 1.9999999999999998); the others are irrational
+                // anyway and lose nothing that matters.
+                k => {
+                    let v = sign * (la + (lb - la) * (k as f64 / m)).exp();
+                    format!("{v:.14e}").parse().unwrap_or(v)
+                }
             })
             .collect());
     }

@@ -24,7 +24,8 @@ pub struct RunTable {
     shard: Shard,
     positions: usize,
     present: Vec<bool>,
-    diverged: Vec<bool>,
+    /// Divergence time per position (NaN: did not diverge, or absent).
+    diverged_at_s: Vec<f64>,
     count: usize,
     names: Vec<String>,
     ids: HashMap<String, usize>,
@@ -39,7 +40,7 @@ impl RunTable {
             shard: manifest.shard,
             positions,
             present: vec![false; positions],
-            diverged: vec![false; positions],
+            diverged_at_s: vec![f64::NAN; positions],
             count: 0,
             names: Vec::new(),
             ids: HashMap::new(),
@@ -79,7 +80,13 @@ impl RunTable {
 
     /// Whether the run at `position` is there and diverged.
     pub fn diverged_at(&self, position: usize) -> bool {
-        self.diverged[position]
+        !self.diverged_at_s[position].is_nan()
+    }
+
+    /// When the run at `position` diverged (None: it did not, or is absent).
+    pub fn diverged_time(&self, position: usize) -> Option<f64> {
+        let t = self.diverged_at_s[position];
+        (!t.is_nan()).then_some(t)
     }
 
     /// Whether the run at `position` is there.
@@ -89,7 +96,7 @@ impl RunTable {
 
     /// Number of diverged runs.
     pub fn diverged(&self) -> usize {
-        self.diverged.iter().filter(|&&d| d).count()
+        self.diverged_at_s.iter().filter(|d| !d.is_nan()).count()
     }
 
     /// The metric names (dotted paths, see [`super::flatten_numeric`]) in the order first seen.
@@ -114,7 +121,8 @@ impl RunTable {
             return Err(format!("run {} appears twice", record.index));
         }
         self.present[pos] = true;
-        self.diverged[pos] = record.diverged_at_s.is_some();
+        // A divergence time is finite (JSON has no NaN); NaN marks "did not diverge".
+        self.diverged_at_s[pos] = record.diverged_at_s.unwrap_or(f64::NAN);
         self.count += 1;
         let mut path = String::new();
         self.flatten(pos, &mut path, &record.metrics);
@@ -288,7 +296,10 @@ pub(crate) fn scan_runs(
     }
 }
 
-/// The table of `runs.jsonl` of `dir` (see [`scan_runs`] for `repair` and the checks).
+/// The table of `runs.jsonl` of `dir`, read line by line. Every record must belong to
+/// `manifest`'s shard, match its key and appear once (else a damaged-file error naming the line).
+/// With `repair`, a torn last line (a kill mid-write) is cut off by truncating the file to its
+/// last complete line; without, it is an error.
 pub fn read_table(dir: &Path, manifest: &Manifest, repair: bool) -> Result<RunTable, SweepError> {
     let mut table = RunTable::new(manifest);
     scan_runs(dir, manifest, repair, |rec, _| table.insert(&rec))?;
