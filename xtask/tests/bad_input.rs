@@ -501,3 +501,22 @@ fn deployment_blocks() {
         s["controller"] = json!({"period_s": 0.01, "jitter": 1})
     });
 }
+
+/// The `idobc_robust` parameters of the `observer` block (docs/scenario.md#observer).
+#[test]
+fn robust_observer_parameters() {
+    with("robust-gain-negative", "observer.robust_noise_gain", |s| {
+        s["observer"]["robust_noise_gain"] = json!(-1.0)
+    });
+    with("robust-tau-zero", "observer.robust_noise_tau_s", |s| {
+        s["observer"]["robust_noise_tau_s"] = json!(0.0)
+    });
+    with(
+        "robust-ell-negative",
+        "observer.robust_predictor_gain",
+        |s| s["observer"]["robust_predictor_gain"] = json!(-2.0),
+    );
+    with("robust-gain-string", "observer", |s| {
+        s["observer"]["robust_noise_gain"] = json!("high")
+    });
+}
