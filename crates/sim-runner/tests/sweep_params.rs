@@ -110,12 +110,18 @@ fn fields_not_read_by_the_synthesis_leave_k_unchanged() {
     let base = paper();
     let k0 = prepare(&base).unwrap().gain().to_vec();
     let key0 = sweep::design_key(&base);
-    let changed: [(&str, Value); 12] = [
+    let changed: [(&str, Value); 18] = [
         ("name", json!("other")),
         ("disturbance", json!({"kind": "none"})),
         ("observer.c", json!(1234.5)),
         ("observer.delta", json!(7.0)),
         ("observer.predictor_gain", json!(3.0)),
+        ("observer.robust_noise_gain", json!(3.0)),
+        ("observer.robust_noise_tau_s", json!(0.5)),
+        ("observer.robust_predictor_gain", json!(4.0)),
+        ("controller", json!({"period_s": 0.01, "delay_samples": 1})),
+        ("sensors", json!({"speed": {"kind": "noisy", "noise_std_mps": 0.01}})),
+        ("actuators", json!({"max_traction_n": 3e5, "time_constant_s": 0.2})),
         ("sim.dt_s", json!(0.002)),
         ("sim.integrator", json!("dopri5")),
         ("sim.rtol", json!(1e-6)),

@@ -86,12 +86,18 @@ pub fn simulate<'a>(
 /// Fields of the scenario that the synthesis of K does not read (`docs/sweep.md#swept-parameters`):
 /// two scenarios equal but for these have the same K. Anything not listed here counts as part of
 /// the design, so a field added to the scenario later is re-synthesized for until it is listed.
-pub const NOT_READ_BY_SYNTHESIS: [&str; 12] = [
+pub const NOT_READ_BY_SYNTHESIS: [&str; 18] = [
     "name",
     "disturbance",
     "observer.c",
     "observer.delta",
     "observer.predictor_gain",
+    "observer.robust_noise_gain",
+    "observer.robust_noise_tau_s",
+    "observer.robust_predictor_gain",
+    "controller",
+    "sensors",
+    "actuators",
     "sim.dt_s",
     "sim.integrator",
     "sim.rtol",
