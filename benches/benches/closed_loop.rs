@@ -40,6 +40,38 @@ fn closed_loop(c: &mut Criterion) {
         b.iter(|| black_box(prepared.run(black_box(&spec), None)))
     });
     g.finish();
+    deployed(c, &scenario);
+}
+
+/// The paper case with a 10 ms sampled controller and noisy sensors (speed σ = 1 cm/s,
+/// position σ = 1 cm, `docs/deployment.md`) side by side with the continuous loop of the same
+/// case: the sampled loop must be no slower.
+fn deployed(c: &mut Criterion, scenario: &Scenario) {
+    let continuous = prepare(scenario).expect("paper case prepares");
+    let mut v = serde_json::to_value(scenario).expect("scenario serializes");
+    v["controller"] = serde_json::json!({"period_s": 0.01});
+    v["sensors"] = serde_json::json!({
+        "speed": {"kind": "noisy", "noise_std_mps": 0.01},
+        "position": {"kind": "noisy", "noise_std_m": 0.01}
+    });
+    let sampled = prepare(&Scenario::from_json_str(&v.to_string()).expect("valid"))
+        .expect("sampled paper case prepares");
+    let mut g = c.benchmark_group("closed_loop_paper_deployed");
+    g.sample_size(20)
+        .measurement_time(Duration::from_secs(6))
+        .warm_up_time(Duration::from_secs(1));
+    for k in StrategyKind::ALL {
+        let spec = RunSpec::new(k);
+        for (name, p) in [
+            ("continuous", &continuous),
+            ("sampled_10ms_noisy", &sampled),
+        ] {
+            g.bench_function(format!("{name}/{}", k.as_str()), |b| {
+                b.iter(|| black_box(p.run(black_box(&spec), None)))
+            });
+        }
+    }
+    g.finish();
 }
 
 criterion_group!(benches, closed_loop);

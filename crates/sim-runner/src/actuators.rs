@@ -229,6 +229,12 @@ impl Drive {
         self.f1.copy_from_slice(&u0[..n]);
     }
 
+    /// Neither lag nor dead time: the force is the command (then [`Drive::step`] and
+    /// [`Drive::forces`] need not be called).
+    pub fn is_direct(&self) -> bool {
+        self.direct
+    }
+
     /// Takes the command held over the next step and sets the forces at its start, middle and
     /// end ([`Drive::forces`]). Allocation-free.
     #[inline]

@@ -76,6 +76,16 @@ impl Stream {
         let u2 = self.unit_f64();
         (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
     }
+
+    /// Two independent standard normals from one pair of uniforms (Box–Muller, both the cosine
+    /// and the sine branch): the first equals what [`Stream::normal`] returns for that pair.
+    pub fn normal_pair(&mut self) -> (f64, f64) {
+        let u1 = 1.0 - self.unit_f64();
+        let u2 = self.unit_f64();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        (r * c, r * s)
+    }
 }
 
 #[cfg(test)]
@@ -113,6 +123,18 @@ mod tests {
         assert_eq!(a, b);
         assert_ne!(a, c);
         assert_ne!(a, d);
+    }
+
+    #[test]
+    fn normal_pair_extends_normal() {
+        let (mut a, mut b) = (Stream::new(3, 9), Stream::new(3, 9));
+        let mut s2 = 0.0;
+        for _ in 0..50_000 {
+            let (z1, z2) = b.normal_pair();
+            assert_eq!(z1.to_bits(), a.normal().to_bits());
+            s2 += z2 * z2;
+        }
+        assert!((s2 / 50_000.0 - 1.0).abs() < 0.03);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! Kinds, per quantity and per unit:
 //! - `ideal`: the true value.
 //! - `noisy`: `quantize(truth + bias + σ·N(0, 1), quantum)`, one independent normal per
-//!   controller sample; `quantum` = 0 means no quantisation, otherwise the value is rounded to
+//!   controller sample (drawn two at a time by [`Stream::normal_pair`]); `quantum` = 0 means no quantisation, otherwise the value is rounded to
 //!   the nearest multiple of it.
 //! - `tachometer`: an incremental encoder on a wheel of diameter D with p pulses per
 //!   revolution, so one pulse is πD/p of travel. The count is the number of whole pulses since
@@ -259,6 +259,8 @@ struct Channel {
     pulse_m: f64,
     /// Tachometer: whole pulses counted at the previous sample.
     count: f64,
+    /// The second normal of the last pair drawn, not used yet.
+    spare: Option<f64>,
 }
 
 impl Channel {
@@ -274,6 +276,20 @@ impl Channel {
             rng: Stream::new(seed, STREAM_SENSOR + id),
             pulse_m,
             count: 0.0,
+            spare: None,
+        }
+    }
+
+    /// The next standard normal of this channel.
+    #[inline]
+    fn normal(&mut self) -> f64 {
+        match self.spare.take() {
+            Some(z) => z,
+            None => {
+                let (a, b) = self.rng.normal_pair();
+                self.spare = Some(b);
+                a
+            }
         }
     }
 
@@ -332,7 +348,7 @@ impl Sensors {
             let c = &mut self.speed[i];
             v_m[i] = match c.kind {
                 Kind::Ideal => v[i],
-                Kind::Noisy { std, bias, quantum } => noisy(v[i], std, bias, quantum, &mut c.rng),
+                Kind::Noisy { std, bias, quantum } => noisy(v[i], std, bias, quantum, c),
                 Kind::Tachometer { .. } => {
                     let now = c.pulses(travel);
                     let speed = (now - c.count) * c.pulse_m / period_s;
@@ -343,7 +359,7 @@ impl Sensors {
             let c = &mut self.position[i];
             x_m[i] = match c.kind {
                 Kind::Ideal => x[i],
-                Kind::Noisy { std, bias, quantum } => noisy(x[i], std, bias, quantum, &mut c.rng),
+                Kind::Noisy { std, bias, quantum } => noisy(x[i], std, bias, quantum, c),
                 Kind::Tachometer { .. } => self.x0[i] + c.pulses(travel) * c.pulse_m,
             };
         }
@@ -351,10 +367,10 @@ impl Sensors {
 }
 
 #[inline]
-fn noisy(truth: f64, std: f64, bias: f64, quantum: f64, rng: &mut Stream) -> f64 {
+fn noisy(truth: f64, std: f64, bias: f64, quantum: f64, c: &mut Channel) -> f64 {
     let mut y = truth + bias;
     if std > 0.0 {
-        y += std * rng.normal();
+        y += std * c.normal();
     }
     if quantum > 0.0 {
         y = (y / quantum).round() * quantum;

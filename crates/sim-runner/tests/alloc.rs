@@ -84,3 +84,38 @@ fn run_allocations_do_not_depend_on_length() {
         }
     }
 }
+
+/// The sampled controller with noisy and tachometer sensors, limits, lag and dead time:
+/// its step loop allocates nothing either.
+#[test]
+fn sampled_run_allocations_do_not_depend_on_length() {
+    let deployed = |duration, distance| {
+        let mut v = serde_json::to_value(scenario(duration, distance)).unwrap();
+        v["controller"] = serde_json::json!({"period_s": 0.01, "delay_samples": 2});
+        v["sensors"] = serde_json::json!({
+            "speed": {"kind": "noisy", "noise_std_mps": 0.01, "quantum_mps": 0.001},
+            "position": {"kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200}
+        });
+        v["actuators"] = serde_json::json!({
+            "max_traction_n": 6e5, "max_power_w": 1e7, "max_brake_n": 6e5,
+            "rate_n_per_s": 1e6, "time_constant_s": 0.2, "delay_s": 0.05
+        });
+        prepare(&Scenario::from_json_str(&v.to_string()).unwrap()).unwrap()
+    };
+    let (short, long) = (deployed(40.0, 300.0), deployed(80.0, 700.0));
+    for k in StrategyKind::ALL {
+        let count = |p: &sim_runner::Prepared| {
+            let before = allocs();
+            let out = p.run(&RunSpec::new(k), None);
+            let n = allocs() - before;
+            assert!(out.diverged_at_s.is_none(), "{k}");
+            assert!(out.metrics.deployment.is_some());
+            (n, out.metrics.samples)
+        };
+        let (na, sa) = count(&short);
+        let (nb, sb) = count(&long);
+        assert!(sb > sa);
+        assert_eq!(na, nb, "{k} sampled: {na} vs {nb} allocations");
+        assert!(na < 128, "{k}: {na} allocations per run");
+    }
+}

@@ -61,6 +61,7 @@ pub struct DeploymentAccumulator {
     units: Vec<Unit>,
     t_stop: f64,
     dt: f64,
+    inv_dt: f64,
     samples: u64,
     any_sat_s: f64,
     stop_seen: bool,
@@ -74,6 +75,7 @@ impl DeploymentAccumulator {
             units: vec![Unit::default(); n],
             t_stop,
             dt,
+            inv_dt: 1.0 / dt,
             samples: 0,
             any_sat_s: 0.0,
             stop_seen: false,
@@ -99,7 +101,7 @@ impl DeploymentAccumulator {
         for i in 0..n {
             let u = &mut self.units[i];
             if !first {
-                let j = (accel[i] - u.a_prev) / self.dt;
+                let j = (accel[i] - u.a_prev) * self.inv_dt;
                 u.j2 += j * j;
                 u.j_max = u.j_max.max(j.abs());
             }

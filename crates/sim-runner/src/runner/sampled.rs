@@ -26,6 +26,7 @@
 use std::borrow::Cow;
 
 use dobc::DiscreteObserver;
+use train_model::model::FixedPlant;
 use train_model::{Reference, TrainModel};
 
 use super::{Prepared, RunOutcome, RunSpec, StrategyKind};
@@ -35,55 +36,148 @@ use crate::metrics::{DeploymentAccumulator, MetricsAccumulator};
 use crate::sensors::{Sensors, SensorsParams};
 use crate::trace::{TraceRecorder, TraceSample};
 
+/// A work buffer: a `Vec` for any n, or an array when the size is known at compile time (it
+/// then lives on the stack and its short loops unroll).
+trait Buf: AsRef<[f64]> + AsMut<[f64]> {
+    fn zeros(len: usize) -> Self;
+}
+
+impl Buf for Vec<f64> {
+    fn zeros(len: usize) -> Self {
+        vec![0.0; len]
+    }
+}
+
+impl<const K: usize> Buf for [f64; K] {
+    fn zeros(len: usize) -> Self {
+        debug_assert_eq!(len, K);
+        [0.0; K]
+    }
+}
+
 /// Reference, feed-forward and external force at one time.
-struct AtTime {
+struct AtTime<B> {
     r: Reference,
-    u_e: Vec<f64>,
-    o: Vec<f64>,
+    u_e: B,
+    o: B,
 }
 
 /// The plant side: model, reference and disturbance, with the right-hand side of the error
-/// state under a given force.
-struct Plant<'a> {
+/// state under a given force. `N` is the unit count when known at compile time (0: the run's
+/// n), as in the continuous loop: short loops unroll and the fixed-size plant is used.
+struct Plant<'a, const N: usize> {
     n: usize,
-    model: Cow<'a, TrainModel>,
+    model: &'a TrainModel,
+    fixed: Option<FixedPlant<'a, N>>,
     profile: &'a train_model::Profile,
     dist: Disturbance,
     accel: bool,
     offset: Vec<f64>,
-    abs: Vec<f64>,
-    ds: Vec<f64>,
 }
 
-impl Plant<'_> {
-    fn at(&self, t: f64, out: &mut AtTime) {
+impl<const N: usize> Plant<'_, N> {
+    #[inline(always)]
+    fn at<B: Buf>(&self, t: f64, out: &mut AtTime<B>) {
         out.r = self.profile.sample(t);
-        self.model
-            .feedforward(out.r.v, out.r.a, self.accel, &mut out.u_e);
-        self.dist.eval(t, &mut out.o);
+        match &self.fixed {
+            Some(fp) if N != 0 => {
+                let u_e = fp.feedforward(out.r.v, out.r.a, self.accel);
+                out.u_e.as_mut()[..N].copy_from_slice(&u_e);
+            }
+            _ => self
+                .model
+                .feedforward(out.r.v, out.r.a, self.accel, out.u_e.as_mut()),
+        }
+        self.dist.eval(t, out.o.as_mut());
     }
 
-    /// dX/dt at X under the force `f`; leaves the absolute state in `abs`.
-    #[inline]
-    fn rhs(&mut self, t: f64, at: &AtTime, X: &[f64], f: &[f64], dX: &mut [f64]) {
-        let n = self.n;
+    /// dX/dt at X under the force `f`; leaves the absolute state in `abs` and its derivative
+    /// in `ds`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn rhs<B: Buf>(
+        &self,
+        t: f64,
+        at: &AtTime<B>,
+        X: &[f64],
+        f: &[f64],
+        abs: &mut [f64],
+        ds: &mut [f64],
+        dX: &mut [f64],
+    ) {
+        let n = if N == 0 { self.n } else { N };
         let r = at.r;
+        let (X, dX, f, o) = (&X[..2 * n], &mut dX[..2 * n], &f[..n], &at.o.as_ref()[..n]);
+        let (abs, ds, offset) = (&mut abs[..2 * n], &mut ds[..2 * n], &self.offset[..n]);
         for i in 0..n {
-            self.abs[i] = X[i] + r.x - self.offset[i];
-            self.abs[n + i] = X[n + i] + r.v;
+            abs[i] = X[i] + r.x - offset[i];
+            abs[n + i] = X[n + i] + r.v;
         }
-        self.model.derivative(t, &self.abs, f, &at.o, &mut self.ds);
+        match &self.fixed {
+            Some(fp) if N != 0 => {
+                let (mut sx, mut sv, mut u, mut oo) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
+                sx.copy_from_slice(&abs[..N]);
+                sv.copy_from_slice(&abs[N..2 * N]);
+                u.copy_from_slice(&f[..N]);
+                oo.copy_from_slice(&o[..N]);
+                let dv = fp.acceleration(&sx, &sv, &u, &oo);
+                ds[..N].copy_from_slice(&sv);
+                ds[N..2 * N].copy_from_slice(&dv);
+            }
+            _ => self.model.derivative(t, abs, f, o, ds),
+        }
         for i in 0..n {
-            dX[i] = self.ds[i] - r.v;
-            dX[n + i] = self.ds[n + i] - r.a;
+            dX[i] = ds[i] - r.v;
+            dX[n + i] = ds[n + i] - r.a;
         }
     }
 }
 
 /// Runs one strategy of a prepared scenario with the sampled controller.
-pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecorder>) -> RunOutcome {
+pub(super) fn run(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> RunOutcome {
+    match p.scenario.n() {
+        2 => run_n::<2, [f64; 2], [f64; 4]>(p, spec, rec),
+        3 => run_n::<3, [f64; 3], [f64; 6]>(p, spec, rec),
+        4 => run_n::<4, [f64; 4], [f64; 8]>(p, spec, rec),
+        6 => run_n::<6, [f64; 6], [f64; 12]>(p, spec, rec),
+        _ => run_n::<0, Vec<f64>, Vec<f64>>(p, spec, rec),
+    }
+}
+
+/// `N` units (0: any), buffers of n (`BN`) and 2n (`BX`) numbers.
+fn run_n<const N: usize, BN: Buf, BX: Buf>(
+    p: &Prepared,
+    spec: &RunSpec,
+    rec: Option<&mut TraceRecorder>,
+) -> RunOutcome {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU supports AVX (checked just above).
+        return unsafe { run_avx::<N, BN, BX>(p, spec, rec) };
+    }
+    run_body::<N, BN, BX>(p, spec, rec)
+}
+
+/// [`run_body`] compiled with AVX (no FMA, so every operation rounds as in the SSE2 build).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn run_avx<const N: usize, BN: Buf, BX: Buf>(
+    p: &Prepared,
+    spec: &RunSpec,
+    rec: Option<&mut TraceRecorder>,
+) -> RunOutcome {
+    run_body::<N, BN, BX>(p, spec, rec)
+}
+
+#[inline(always)]
+fn run_body<const N: usize, BN: Buf, BX: Buf>(
+    p: &Prepared,
+    spec: &RunSpec,
+    mut rec: Option<&mut TraceRecorder>,
+) -> RunOutcome {
     let s = &p.scenario;
-    let n = s.n();
+    let n = if N == 0 { s.n() } else { N };
+    let nx = 2 * n;
     let dt = s.sim.dt_s;
     let steps = p.steps;
     let m = s.period_steps();
@@ -104,26 +198,25 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
     let offset: Vec<f64> = (0..n).map(|i| i as f64 * model.spacing()).collect();
     let x0: Vec<f64> = offset.iter().map(|o| -o).collect();
     let horizon = steps as f64 * dt;
-    let mut plant = Plant {
+    let plant = Plant::<N> {
         n,
-        model,
+        model: &model,
+        fixed: model.fixed::<N>(),
         profile: &p.profile,
         dist: Disturbance::new(&s.disturbance, n, horizon, spec.seed),
         accel: s.sim.feedforward_accel,
         offset,
-        abs: vec![0.0; 2 * n],
-        ds: vec![0.0; 2 * n],
     };
     let inv_rho_hat: Vec<f64> = rho_hat.iter().map(|r| 1.0 / r).collect();
-    let a_v: Vec<f64> = (n..2 * n)
-        .flat_map(|i| (0..2 * n).map(move |j| (i, j)))
+    let a_v: Vec<f64> = (n..nx)
+        .flat_map(|i| (0..nx).map(move |j| (i, j)))
         .map(|(i, j)| p.error_model.A[(i, j)])
         .collect();
     let K = &p.K[..];
     let oracle = spec.strategy == StrategyKind::IdobcOracle;
 
-    let mut X = vec![0.0; 2 * n];
-    let mut obs = DiscreteObserver::new(p.observers[spec.strategy.index()].clone(), &X);
+    let mut X_b = BX::zeros(nx);
+    let mut obs = DiscreteObserver::new(p.observers[spec.strategy.index()].clone(), X_b.as_ref());
     let default_sensors = SensorsParams::default();
     let mut sensors = Sensors::new(
         s.sensors.as_ref().unwrap_or(&default_sensors),
@@ -135,49 +228,68 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
     let act = s.actuators.as_ref().unwrap_or(&default_actuators);
     let mut limiter = Limiter::new(act, n);
     let mut drive = Drive::new(act, n, dt);
+    let knows_limits = act.controller_knows_limits.unwrap_or(true);
+    let direct = drive.is_direct();
 
     let mut acc = MetricsAccumulator::new(n, p.recovery);
     let mut dep = DeploymentAccumulator::new(n, p.profile.duration(), dt);
     if let Some(r) = rec.as_deref_mut() {
         r.start(spec.strategy.as_str(), n, steps as usize + 1);
     }
-    let zero = || vec![0.0; n];
     let new_at = || AtTime {
         r: Reference {
             x: 0.0,
             v: 0.0,
             a: 0.0,
         },
-        u_e: vec![0.0; n],
-        o: vec![0.0; n],
+        u_e: BN::zeros(n),
+        o: BN::zeros(n),
     };
     let (mut at0, mut at_h, mut at1) = (new_at(), new_at(), new_at());
     plant.at(0.0, &mut at0);
-    let (mut x_m, mut v_m, mut X_m) = (zero(), zero(), vec![0.0; 2 * n]);
+    // Controller-side signals (changed at samples only).
+    let zero = || vec![0.0; n];
+    let (mut x_m, mut v_m, mut X_m) = (zero(), zero(), vec![0.0; nx]);
     let (mut x_true, mut v_true) = (zero(), zero());
-    let (mut d_hat, mut u, mut w_m, mut d, mut e) = (zero(), zero(), zero(), zero(), zero());
+    let (mut d_hat, mut u, mut w_m) = (zero(), zero(), zero());
     let mut sat = vec![false; n];
-    // Commands of the last d + 1 samples (ring, sample-major).
+    // Commands of the last d + 1 samples (ring, sample-major), after and before the limiter.
     let mut sent_ring = vec![0.0; (delay + 1) * n];
     let mut raw_ring = vec![0.0; (delay + 1) * n];
     let (mut u_sent, mut u_raw) = (zero(), zero());
-    let knows_limits = act.controller_knows_limits.unwrap_or(true);
-    let (mut k1, mut k2, mut k3, mut k4) = (
-        vec![0.0; 2 * n],
-        vec![0.0; 2 * n],
-        vec![0.0; 2 * n],
-        vec![0.0; 2 * n],
-    );
-    let mut tmp = vec![0.0; 2 * n];
-    let mut accel = zero();
+    // Grid signals.
+    let (mut d_b, mut e_b, mut accel_b) = (BN::zeros(n), BN::zeros(n), BN::zeros(n));
+    let (mut k1_b, mut k2_b, mut k3_b, mut k4_b) =
+        (BX::zeros(nx), BX::zeros(nx), BX::zeros(nx), BX::zeros(nx));
+    let (mut tmp_b, mut abs_b, mut ds_b) = (BX::zeros(nx), BX::zeros(nx), BX::zeros(nx));
     let (h2, h6) = (0.5 * dt, dt / 6.0);
     let mut diverged_at_s = None;
+    // Grid steps to the next controller sample, and the sample's index.
+    let (mut to_sample, mut k) = (0u64, 0usize);
     for j in 0..=steps {
         let t = j as f64 * dt;
-        let sample = j % m == 0;
+        let X = &mut X_b.as_mut()[..nx];
+        let (d, e, accel) = (
+            &mut d_b.as_mut()[..n],
+            &mut e_b.as_mut()[..n],
+            &mut accel_b.as_mut()[..n],
+        );
+        let (k1, k2, k3, k4) = (
+            &mut k1_b.as_mut()[..nx],
+            &mut k2_b.as_mut()[..nx],
+            &mut k3_b.as_mut()[..nx],
+            &mut k4_b.as_mut()[..nx],
+        );
+        let (tmp, abs, ds) = (
+            &mut tmp_b.as_mut()[..nx],
+            &mut abs_b.as_mut()[..nx],
+            &mut ds_b.as_mut()[..nx],
+        );
+        let sample = to_sample == 0;
         if sample {
-            let k = (j / m) as usize;
+            to_sample = m;
             let r = at0.r;
+            let u_e = &at0.u_e.as_ref()[..n];
             for i in 0..n {
                 x_true[i] = X[i] + r.x - plant.offset[i];
                 v_true[i] = X[n + i] + r.v;
@@ -189,12 +301,12 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
             }
             d_hat.copy_from_slice(obs.estimate(&X_m));
             for i in 0..n {
-                let row = &K[i * 2 * n..(i + 1) * 2 * n];
+                let row = &K[i * nx..(i + 1) * nx];
                 let mut kx = 0.0;
-                for c in 0..2 * n {
+                for c in 0..nx {
                     kx += row[c] * X_m[c];
                 }
-                u[i] = (at0.u_e[i] - d_hat[i]) * inv_rho_hat[i] + kx;
+                u[i] = (u_e[i] - d_hat[i]) * inv_rho_hat[i] + kx;
             }
             u_raw.copy_from_slice(&u);
             limiter.apply(&mut u, &v_m, period, &mut sat);
@@ -214,24 +326,30 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
             u_sent.copy_from_slice(&sent_ring[old * n..(old + 1) * n]);
             let seen = if knows_limits { &sent_ring } else { &raw_ring };
             for i in 0..n {
-                w_m[i] = rho_hat[i] * seen[old * n + i] - at0.u_e[i];
+                w_m[i] = rho_hat[i] * seen[old * n + i] - u_e[i];
             }
+            k += 1;
         }
-        drive.step(&u_sent);
-        let (f0, fh, f1) = drive.forces();
-        plant.rhs(t, &at0, &X, f0, &mut k1);
+        to_sample -= 1;
+        let (f0, fh, f1) = if direct {
+            (&u_sent[..n], &u_sent[..n], &u_sent[..n])
+        } else {
+            drive.step(&u_sent);
+            drive.forces()
+        };
+        plant.rhs(t, &at0, X, f0, abs, ds, k1);
         // The truth at t: d = M·(dṽ/dt − [A X]_v) − w_m, e = d̂ − d.
         let mut power = 0.0;
         for i in 0..n {
-            let row = &a_v[i * 2 * n..(i + 1) * 2 * n];
+            let row = &a_v[i * nx..(i + 1) * nx];
             let mut ax = 0.0;
-            for c in 0..2 * n {
+            for c in 0..nx {
                 ax += row[c] * X[c];
             }
             d[i] = masses[i] * (k1[n + i] - ax) - w_m[i];
             e[i] = d_hat[i] - d[i];
-            power += rho[i] * f0[i] * plant.abs[n + i];
-            accel[i] = plant.ds[n + i];
+            power += rho[i] * f0[i] * abs[n + i];
+            accel[i] = ds[n + i];
         }
         if sample {
             obs.step(period, &X_m, &w_m, oracle.then_some(&e[..]));
@@ -241,8 +359,8 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
             diverged_at_s = Some(t);
             break;
         }
-        acc.push(t, &X[..n], &X[n..], &e, power);
-        dep.push(t, &X[..n], &accel, f0, &sat);
+        acc.push(t, &X[..n], &X[n..], e, power);
+        dep.push(t, &X[..n], accel, f0, &sat);
         if let Some(rec) = rec.as_deref_mut() {
             rec.offer(
                 &TraceSample {
@@ -251,10 +369,10 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
                     v_r: at0.r.v,
                     x_err: &X[..n],
                     v_err: &X[n..],
-                    d: &d,
+                    d,
                     d_hat: &d_hat,
                     u: f0,
-                    o: &at0.o,
+                    o: at0.o.as_ref(),
                 },
                 j == steps,
             );
@@ -265,20 +383,18 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
         plant.at(t + h2, &mut at_h);
         let t1 = (j + 1) as f64 * dt;
         plant.at(t1, &mut at1);
-        for c in 0..2 * n {
-            tmp[c] = X[c] + h2 * k1[c];
-        }
-        plant.rhs(t + h2, &at_h, &tmp, fh, &mut k2);
-        for c in 0..2 * n {
-            tmp[c] = X[c] + h2 * k2[c];
-        }
-        plant.rhs(t + h2, &at_h, &tmp, fh, &mut k3);
-        for c in 0..2 * n {
-            tmp[c] = X[c] + dt * k3[c];
-        }
-        plant.rhs(t1, &at1, &tmp, f1, &mut k4);
-        for c in 0..2 * n {
-            X[c] += h6 * (k1[c] + 2.0 * (k2[c] + k3[c]) + k4[c]);
+        axpy(tmp, X, h2, k1);
+        plant.rhs(t + h2, &at_h, tmp, fh, abs, ds, k2);
+        axpy(tmp, X, h2, k2);
+        plant.rhs(t + h2, &at_h, tmp, fh, abs, ds, k3);
+        axpy(tmp, X, dt, k3);
+        plant.rhs(t1, &at1, tmp, f1, abs, ds, k4);
+        for ((x, a), (b, (c, d))) in X
+            .iter_mut()
+            .zip(&*k1)
+            .zip(k2.iter().zip(k3.iter().zip(&*k4)))
+        {
+            *x += h6 * (a + 2.0 * (b + c) + d);
         }
         std::mem::swap(&mut at0, &mut at1);
     }
@@ -291,5 +407,12 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
     RunOutcome {
         metrics,
         diverged_at_s,
+    }
+}
+
+#[inline(always)]
+fn axpy(out: &mut [f64], x: &[f64], h: f64, k: &[f64]) {
+    for ((o, a), b) in out.iter_mut().zip(x).zip(k) {
+        *o = a + h * b;
     }
 }

@@ -1,0 +1,248 @@
+//! The measurements of `docs/deployment.md`: every strategy with a sampled controller and real
+//! sensors and actuators.
+//!
+//! ```text
+//! cargo run --release -p urt-examples --example deployment -- noise [SEEDS]
+//! cargo run --release -p urt-examples --example deployment -- metro [SEEDS]
+//! ```
+//!
+//! - `noise`: the paper case with a 10 ms controller and white speed noise
+//!   σ ∈ {0, 1 mm/s, 3 mm/s, 1 cm/s, 3 cm/s} (position ideal), SEEDS noise seeds per σ
+//!   (default 20; the disturbance keeps r = 0.5, only `sensors.seed` changes). Prints the table
+//!   of mean position MAE and writes `target/examples/deployment/noise.svg`, one line per
+//!   strategy.
+//! - `metro`: `scenarios/metro-b6.json` as given, then one assumption at a time over a range
+//!   (speed noise, encoder resolution, drive lag, dead time, controller period), SEEDS seeds
+//!   each (default 5; the run's seed draws the disturbance and the noise).
+//!
+//! Every strategy of `StrategyKind::ALL` is run, so a strategy added there shows up in every
+//! table and figure without changing this file. The gain K is synthesized once per scenario
+//! and reused (`synthesis.K`), so the variants differ only in what they vary.
+
+use serde_json::{Value, json};
+use sim_runner::plot::{Series, line_chart};
+use sim_runner::{Prepared, RunSpec, Scenario, StrategyKind, prepare};
+use std::path::Path;
+
+type Res<T> = Result<T, Box<dyn std::error::Error>>;
+
+fn main() -> Res<()> {
+    let mut args = std::env::args().skip(1);
+    let mode = args.next().unwrap_or_default();
+    let seeds: Option<u64> = match args.next() {
+        Some(s) => Some(
+            s.parse()
+                .map_err(|_| format!("SEEDS: expected a whole number, got {s:?}"))?,
+        ),
+        None => None,
+    };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    match mode.as_str() {
+        "noise" => noise(&root, seeds.unwrap_or(20)),
+        "metro" => metro(&root, seeds.unwrap_or(5)),
+        _ => Err("usage: deployment (noise | metro) [SEEDS]".into()),
+    }
+}
+
+fn load(path: &Path) -> Res<Value> {
+    Ok(serde_json::from_str(&std::fs::read_to_string(path)?)?)
+}
+
+/// Prepares `v` and returns the scenario with its gain fixed, so that variants skip the LMI.
+fn with_fixed_gain(v: &Value) -> Res<Value> {
+    let p = prepare(&Scenario::from_json_str(&v.to_string())?)?;
+    let n = p.scenario().n();
+    let rows: Vec<Vec<f64>> = p.gain().chunks(2 * n).map(<[f64]>::to_vec).collect();
+    let mut v = v.clone();
+    v["synthesis"]["K"] = json!(rows);
+    Ok(v)
+}
+
+/// Mean of the per-run metric `f` over the runs `(prepared, spec)`, on two threads.
+fn mean(runs: &[(Prepared, RunSpec)], f: fn(&sim_runner::Metrics) -> f64) -> f64 {
+    let half = runs.len().div_ceil(2);
+    let sum: f64 = std::thread::scope(|s| {
+        let parts: Vec<_> = runs
+            .chunks(half.max(1))
+            .map(|c| {
+                s.spawn(move || {
+                    c.iter()
+                        .map(|(p, spec)| {
+                            let out = p.run(spec, None);
+                            if out.diverged_at_s.is_some() {
+                                f64::INFINITY
+                            } else {
+                                f(&out.metrics)
+                            }
+                        })
+                        .sum::<f64>()
+                })
+            })
+            .collect();
+        parts.into_iter().map(|h| h.join().expect("run")).sum()
+    });
+    sum / runs.len() as f64
+}
+
+fn noise(root: &Path, seeds: u64) -> Res<()> {
+    let mut base = load(&root.join("scenarios/paper.json"))?;
+    base["controller"] = json!({"period_s": 0.01});
+    let base = with_fixed_gain(&base)?;
+    let sigmas: [f64; 5] = [0.0, 0.001, 0.003, 0.01, 0.03];
+    let mut table = vec![vec![0.0; sigmas.len()]; StrategyKind::ALL.len()];
+    for (j, &sigma) in sigmas.iter().enumerate() {
+        let prepared: Vec<Prepared> = (0..seeds)
+            .map(|seed| {
+                let mut v = base.clone();
+                v["sensors"] =
+                    json!({"speed": {"kind": "noisy", "noise_std_mps": sigma}, "seed": seed});
+                Ok(prepare(&Scenario::from_json_str(&v.to_string())?)?)
+            })
+            .collect::<Res<_>>()?;
+        for (i, &k) in StrategyKind::ALL.iter().enumerate() {
+            let runs: Vec<(Prepared, RunSpec)> = prepared
+                .iter()
+                .map(|p| (p.clone(), RunSpec::new(k)))
+                .collect();
+            table[i][j] = mean(&runs, |m| m.position_m.mae);
+        }
+    }
+    println!(
+        "paper case, T_s = 10 ms, white speed noise; mean position MAE [m] over {seeds} noise seeds\n"
+    );
+    print!("| strategy |");
+    for s in sigmas {
+        print!(" σ = {} mm/s |", s * 1e3);
+    }
+    println!("\n|---|{}", "---|".repeat(sigmas.len()));
+    for (i, k) in StrategyKind::ALL.iter().enumerate() {
+        print!("| {k} |");
+        for v in &table[i] {
+            print!(" {v:.2e} |");
+        }
+        println!();
+    }
+    let x: Vec<f64> = sigmas.iter().map(|&s| s.max(1e-4).log10()).collect();
+    let series: Vec<Series> = StrategyKind::ALL
+        .iter()
+        .zip(&table)
+        .map(|(k, row)| Series {
+            label: k.to_string(),
+            x: x.clone(),
+            y: row.iter().map(|v| v.log10()).collect(),
+        })
+        .collect();
+    let svg = line_chart(
+        &format!("Position MAE against speed noise (paper case, T_s = 10 ms, {seeds} seeds)"),
+        "log10 σ [m/s] (σ = 0 drawn at −4)",
+        "log10 mean position MAE [m]",
+        &series,
+    );
+    let out = root.join("target/examples/deployment");
+    std::fs::create_dir_all(&out)?;
+    let path = out.join("noise.svg");
+    std::fs::write(&path, svg)?;
+    println!("\nwrote {}", path.display());
+    Ok(())
+}
+
+/// One metro variant: a label and the change to the scenario.
+type Variant = (String, Box<dyn Fn(&mut Value)>);
+
+fn metro(root: &Path, seeds: u64) -> Res<()> {
+    let base = with_fixed_gain(&load(&root.join("scenarios/metro-b6.json"))?)?;
+    let mut variants: Vec<Variant> = vec![("as given".into(), Box::new(|_| {}))];
+    let ideal = |v: &mut Value| {
+        v["sensors"] = json!({});
+        v["actuators"] = json!({});
+        v["controller"] = json!({"period_s": 0.001});
+    };
+    variants.push((
+        "ideal sensors, no actuator model, T_s = 1 ms".into(),
+        Box::new(ideal),
+    ));
+    for s in [0.0, 0.003, 0.03] {
+        variants.push((
+            format!("speed noise σ = {} mm/s", s * 1e3),
+            Box::new(move |v| v["sensors"]["speed"]["noise_std_mps"] = json!(s)),
+        ));
+    }
+    variants.push((
+        "speed from the tachometer (200 pulses/rev)".into(),
+        Box::new(|v| {
+            v["sensors"]["speed"] =
+                json!({"kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200})
+        }),
+    ));
+    for p in [50, 1000] {
+        variants.push((
+            format!("position encoder {p} pulses/rev"),
+            Box::new(move |v| v["sensors"]["position"]["pulses_per_rev"] = json!(p)),
+        ));
+    }
+    for tau in [0.1, 1.0] {
+        variants.push((
+            format!("drive lag τ = {tau} s"),
+            Box::new(move |v| v["actuators"]["time_constant_s"] = json!(tau)),
+        ));
+    }
+    for d in [0.0, 0.3] {
+        variants.push((
+            format!("drive dead time {d} s"),
+            Box::new(move |v| v["actuators"]["delay_s"] = json!(d)),
+        ));
+    }
+    for ts in [0.01, 0.05] {
+        variants.push((
+            format!("controller period {} ms", ts * 1e3),
+            Box::new(move |v| v["controller"]["period_s"] = json!(ts)),
+        ));
+    }
+    variants.push((
+        "observer sees the command before the limiter".into(),
+        Box::new(|v| v["actuators"]["controller_knows_limits"] = json!(false)),
+    ));
+    println!("metro-b6: mean over {seeds} seeds (disturbance r and sensor noise drawn per seed)\n");
+    print!("| variant | metric |");
+    for k in StrategyKind::ALL {
+        print!(" {k} |");
+    }
+    println!("\n|---|---|{}", "---|".repeat(StrategyKind::ALL.len()));
+    type Metric = (&'static str, fn(&sim_runner::Metrics) -> f64);
+    let metrics: [Metric; 4] = [
+        ("x̃ MAE [m]", |m| m.position_m.mae),
+        ("max |x̃| [m]", |m| m.position_m.mpe.max(-m.position_m.mne)),
+        ("|stop error| [m]", |m| {
+            m.deployment
+                .as_ref()
+                .map_or(f64::NAN, |d| d.stop_error_m.abs())
+        }),
+        ("jerk RMS [m/s³]", |m| {
+            m.deployment.as_ref().map_or(f64::NAN, |d| d.jerk_mps3.rms)
+        }),
+    ];
+    for (label, change) in &variants {
+        let mut v = base.clone();
+        change(&mut v);
+        let p = prepare(&Scenario::from_json_str(&v.to_string())?)?;
+        for (mi, (name, f)) in metrics.iter().enumerate() {
+            print!("| {} | {name} |", if mi == 0 { label.as_str() } else { "" });
+            for k in StrategyKind::ALL {
+                let runs: Vec<(Prepared, RunSpec)> = (0..seeds)
+                    .map(|seed| {
+                        (
+                            p.clone(),
+                            RunSpec {
+                                seed: Some(seed),
+                                ..RunSpec::new(k)
+                            },
+                        )
+                    })
+                    .collect();
+                print!(" {:.2e} |", mean(&runs, *f));
+            }
+            println!();
+        }
+    }
+    Ok(())
+}
