@@ -211,8 +211,10 @@ fn metro(root: &Path, seeds: u64) -> Res<()> {
     type Metric = (&'static str, fn(&sim_runner::Metrics) -> f64);
     let metrics: [Metric; 4] = [
         ("x̃ MAE [m]", |m| m.position_m.mae),
-        ("max |x̃| [m]", |m| m.position_m.mpe.max(-m.position_m.mne)),
-        ("|stop error| [m]", |m| {
+        ("max abs x̃ [m]", |m| {
+            m.position_m.mpe.max(-m.position_m.mne)
+        }),
+        ("abs stop error [m]", |m| {
             m.deployment
                 .as_ref()
                 .map_or(f64::NAN, |d| d.stop_error_m.abs())

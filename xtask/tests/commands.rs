@@ -381,3 +381,34 @@ fn bench_summary_reads_criterion_medians() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("no criterion results"));
 }
+
+/// `cargo xtask run scenarios/metro-b6.json --out DIR --plots` works and reports the deployment
+/// metrics of every strategy.
+#[test]
+fn metro_b6_runs_with_plots() {
+    let s = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/metro-b6.json");
+    let d = temp_path("metro-b6");
+    ok(&[
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        d.to_str().unwrap(),
+        "--plots",
+    ]);
+    let report: serde_json::Value =
+        serde_json::from_slice(&fs::read(d.join("report.json")).unwrap()).unwrap();
+    let strategies = report["strategies"].as_object().unwrap();
+    assert!(strategies.len() >= 3);
+    for (k, v) in strategies {
+        assert!(v["diverged_at_s"].is_null(), "{k}");
+        let stop = v["stop_error_m"].as_f64().unwrap();
+        assert!(
+            stop.abs() < 0.3,
+            "{k}: stop error {stop} m outside ATO's ±0.30 m"
+        );
+        assert!(v["saturated_s"].as_f64().unwrap() >= 0.0);
+        assert!(v["jerk_mps3"]["rms"].as_f64().unwrap() > 0.0);
+        assert!(v["per_unit"][2]["stop_error_m"].is_f64());
+    }
+    assert!(d.join("index.html").exists() || d.join("traces.csv").exists());
+}

@@ -120,8 +120,14 @@ fn fields_not_read_by_the_synthesis_leave_k_unchanged() {
         ("observer.robust_noise_tau_s", json!(0.5)),
         ("observer.robust_predictor_gain", json!(4.0)),
         ("controller", json!({"period_s": 0.01, "delay_samples": 1})),
-        ("sensors", json!({"speed": {"kind": "noisy", "noise_std_mps": 0.01}})),
-        ("actuators", json!({"max_traction_n": 3e5, "time_constant_s": 0.2})),
+        (
+            "sensors",
+            json!({"speed": {"kind": "noisy", "noise_std_mps": 0.01}}),
+        ),
+        (
+            "actuators",
+            json!({"max_traction_n": 3e5, "time_constant_s": 0.2}),
+        ),
         ("sim.dt_s", json!(0.002)),
         ("sim.integrator", json!("dopri5")),
         ("sim.rtol", json!(1e-6)),
