@@ -115,7 +115,7 @@ fn paper_tables(page: &mut Page, report: &Report) {
     );
     page.paragraph(
         "Ours against the paper's published numbers, and the ratio ours/paper. The paper's \
-         numbers are for its own case (scenario paper); both IDOBC variants are compared with \
+         numbers are for its own case (scenario paper); every IDOBC variant is compared with \
          the paper's IDOBC row.",
     );
     let tables = [
@@ -340,9 +340,10 @@ fn synthesis_summary(page: &mut Page, report: &Report) {
 pub fn index_html(report: &Report, figures: &[Figure]) -> String {
     let mut page = Page::new(format!("urt-dobc run: {}", report.scenario.name));
     page.paragraph(
-        "Three strategies on one scenario: tdobc (traditional observer), idobc_oracle (the \
-         paper's improved observer, fed the simulator's true estimation error) and \
-         idobc_causal (the realizable improved observer). See docs/observer.md.",
+        "Every strategy on one scenario: tdobc (traditional observer), idobc_oracle (the \
+         paper's improved observer, fed the simulator's true estimation error), idobc_causal \
+         (the realizable improved observer) and idobc_robust (the realizable one for noisy \
+         measurements). See docs/observer.md#strategies.",
     );
     // Both files are written with this page (plots need the traces), so the links hold.
     for (lead, file) in [
