@@ -72,7 +72,7 @@ impl IssBound {
 /// Theorem 1 (`docs/observer.md`, section "Theorem 1"): `Φ` from [`lyapunov`], `r` and the ultimate bound on `‖e‖`
 /// for `‖ḋ‖ ≤ eps`, switching gain `c` on `n = LB.nrows()` channels and `0 < vartheta < 1`.
 ///
-/// `Q` must be symmetric positive definite (the spec's default is `I`).
+/// `Q` must be symmetric positive definite (default `I`, docs/observer.md#theorem-1).
 ///
 /// ```
 /// use faer::mat;

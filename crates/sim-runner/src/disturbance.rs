@@ -1,8 +1,8 @@
-//! External disturbance forces O_i(t) \[N\] (spec 1; positive values resist motion).
+//! External disturbance forces O_i(t) \[N\] (docs/model.md#plant; positive values resist motion).
 //!
 //! [`DisturbanceParams`] is the scenario's `"disturbance"` object, tagged by `"kind"`:
 //! - `none`: O ≡ 0.
-//! - `paper_sine` (spec 8): O(t) = A·sin(φ + s·r·t) for t_on ≤ t ≤ t_off, else 0, with r ∈ [0, 1]
+//! - `paper_sine` (docs/scenario.md#disturbance): O(t) = A·sin(φ + s·r·t) for t_on ≤ t ≤ t_off, else 0, with r ∈ [0, 1]
 //!   explicit (`r`, default 0.5) or drawn from the run's seed.
 //! - `step`: O = A for t_on ≤ t < t_off (t_off optional: forever).
 //! - `ramp`: O rises linearly from 0 at t_on to A at t_on + rise_s, holds A until t_off.
@@ -23,14 +23,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::rng::{STREAM_NOISE, STREAM_R, Stream};
 
-/// The scenario's `"disturbance"` object (spec 9), tagged by `"kind"`.
+/// The scenario's `"disturbance"` object (docs/scenario.md#disturbance), tagged by `"kind"`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum DisturbanceParams {
     /// No external force.
     #[default]
     None,
-    /// Spec 8: A·sin(φ + s·r·t) on [t_on, t_off].
+    /// The paper's disturbance (docs/scenario.md#disturbance): A·sin(φ + s·r·t) on [t_on, t_off].
     PaperSine {
         /// A \[N\].
         amplitude_n: f64,

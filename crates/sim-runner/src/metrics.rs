@@ -1,9 +1,9 @@
-//! Streaming metrics of spec 8, overall and per unit.
+//! Streaming metrics of docs/closed-loop.md#metrics, overall and per unit.
 //!
 //! Every metric is computed on the samples pushed to a [`MetricsAccumulator`], which the
 //! simulator feeds at the grid t_k = k·dt, k = 0..N (t_N = T). Nothing is stored per sample.
 //!
-//! Definitions (x̃, ṽ of spec 2; e = d̂ − d with d the truth of spec 3):
+//! Definitions (x̃, ṽ of docs/model.md#errors; e = d̂ − d with d the truth of docs/closed-loop.md#true-disturbance):
 //! - `position_m` / `speed_mps`: MPE = max, MNE = min, MAE = mean |·| over all units and samples.
 //! - `coupler_m`: min and max of the coupler deformation x_i − x_{i+1} − S = x̃_i − x̃_{i+1}
 //!   over all couplers and samples (a single unit has no coupler: both are reported as 0).
@@ -69,7 +69,7 @@ pub struct UnitMetrics {
     pub deployment: Option<Deployment>,
 }
 
-/// Metrics of one run (spec 10's per-strategy object).
+/// Metrics of one run (the per-strategy object of report.json, docs/report.md#report-json).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// x̃ statistics over all units \[m\].

@@ -1,4 +1,4 @@
-//! report.json of spec 10, the comparison with the paper's Tables 3 and 4, and writing every
+//! report.json (docs/report.md#report-json), the comparison with the paper's Tables 3 and 4, and writing every
 //! output of a scenario run atomically.
 
 use std::fmt::Write as _;
@@ -12,7 +12,7 @@ use crate::runner::{Prepared, RunSpec, SimError, StrategyKind, SynthesisReport};
 use crate::scenario::Scenario;
 use crate::trace::{TraceRecorder, Traces};
 
-/// One strategy's entry of `"strategies"`: the metrics (flattened, spec 10 names) and the
+/// One strategy's entry of `"strategies"`: the metrics (flattened, report.json names of docs/report.md#report-json) and the
 /// divergence time.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StrategyReport {
@@ -48,7 +48,7 @@ impl Strategies {
     }
 }
 
-/// report.json (spec 10).
+/// report.json (docs/report.md#report-json).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Report {
     /// The scenario as run (defaults filled in).
@@ -96,7 +96,7 @@ pub fn run_report(prepared: &Prepared, traces: bool) -> Result<(Report, Option<T
 }
 
 /// The paper's Table 3 (position error \[m\]) and Table 4 (speed error \[m/s\]): (MPE, MNE, MAE)
-/// of IDOBC and TDOBC (spec 8).
+/// of IDOBC and TDOBC (docs/reproduction.md#paper-case).
 pub const PAPER_TABLE3: [(&str, [f64; 3]); 2] = [
     ("IDOBC", [2.7326e-4, -7.8091e-4, 2.1734e-5]),
     ("TDOBC", [4.5e-3, -9.5e-3, 4.3076e-4]),

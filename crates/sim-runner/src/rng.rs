@@ -1,4 +1,4 @@
-//! Deterministic random numbers for disturbance draws (spec 8: "r ∈ [0, 1] … drawn from the
+//! Deterministic random numbers for disturbance draws (docs/scenario.md#disturbance: "r ∈ [0, 1] … drawn from the
 //! run's seed") and noise streams.
 //!
 //! The generator is SplitMix64 (Steele, Lea & Flood 2014, the seeding generator of
@@ -21,7 +21,7 @@
 //! assert!((0.0..1.0).contains(&r));
 //! ```
 
-/// Stream id base of the per-term draw r (spec 8).
+/// Stream id base of the per-term draw r (docs/scenario.md#disturbance).
 pub const STREAM_R: u64 = 0x0001_0000_0000;
 /// Stream id base of the noise knots.
 pub const STREAM_NOISE: u64 = 0x0002_0000_0000;

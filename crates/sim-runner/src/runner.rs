@@ -1,4 +1,4 @@
-//! The closed loop of spec 1–5: nonlinear plant, control law (paper eq. 20) and observer,
+//! The closed loop (docs/closed-loop.md): nonlinear plant, control law (paper eq. 20) and observer,
 //! integrated together; one [`Prepared`] scenario, many runs.
 //!
 //! [`prepare`] does everything that does not depend on the run (validation is already done by
@@ -6,7 +6,7 @@
 //! (synthesized by Theorem 2 or `synthesis.K` as given) and the three observers. A run
 //! ([`Prepared::run`]) then only allocates its work buffers and integrates.
 //!
-//! Control law (spec 4): u_i = (u_e,i − d̂_i)/ρ̂_i + [K X]_i, with ρ̂ = ρ when
+//! Control law (docs/closed-loop.md#control-law): u_i = (u_e,i − d̂_i)/ρ̂_i + [K X]_i, with ρ̂ = ρ when
 //! `faults.controller_knows` (default) and ρ̂ = 1 otherwise.
 
 mod closed_loop;
@@ -23,7 +23,7 @@ use crate::trace::TraceRecorder;
 
 pub use gain::SynthesisReport;
 
-/// The three observer strategies of spec 5.
+/// The observer strategies (docs/observer.md#strategies).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StrategyKind {
@@ -78,7 +78,7 @@ impl std::fmt::Display for StrategyKind {
 pub struct RunSpec {
     /// The observer.
     pub strategy: StrategyKind,
-    /// Some(s): the disturbance draw r (and any noise) comes from seed s (spec 8, via
+    /// Some(s): the disturbance draw r (and any noise) comes from seed s (docs/scenario.md#disturbance, via
     /// [`crate::rng`]); None: the scenario's explicit values.
     pub seed: Option<u64>,
     /// Overrides the physical ρ of `faults.rho`. The controller's ρ̂ follows it when the

@@ -1,8 +1,8 @@
-//! Scenario files (spec 9): parse, apply the documented defaults, validate everything before
+//! Scenario files (docs/scenario.md): parse, apply the documented defaults, validate everything before
 //! any work.
 //!
 //! Required sections: `name`, `train`, `track`, `profile`. Optional sections and their
-//! defaults (spec 8):
+//! defaults (docs/reproduction.md#paper-case):
 //! - `disturbance`: `{"kind": "none"}` (see [`DisturbanceParams`]).
 //! - `faults`: `rho` = all 1, `controller_knows` = true (ρ̂ = ρ; false: ρ̂ = 1).
 //! - `observer`: `l_b` = 3·10⁴ (L = l_b·[0, I]), `c` = 2·10⁴ N/s, `delta` = 50 N,
@@ -10,7 +10,7 @@
 //! - `synthesis`: `margin` = 1e-6, `lambda`, `objective` (lmi-synth's defaults), `v_star_mps`
 //!   (default: the profile's cruise speed), `K` (optional n×2n gain used as given; no LMI).
 //! - `sim`: `dt_s` = 1e-3, `integrator` = `rk4` (or `dopri5` with `rtol` = 1e-8,
-//!   `atol` = 1e-8, `h_max_s` = 0.1), `feedforward_accel` = true (the m_i·a_r term of spec 2),
+//!   `atol` = 1e-8, `h_max_s` = 0.1), `feedforward_accel` = true (the m_i·a_r term of docs/model.md#feedforward),
 //!   `recovery_band_m` = 1e-4, `trace_stride` = 10.
 //! - `controller`, `sensors`, `actuators`: absent by default (the ideal continuous loop).
 //!   Any of them makes the run a sampled digital controller (see
@@ -32,17 +32,17 @@ use crate::sensors::SensorsParams;
 /// More steps than this are rejected (`sim.dt_s`): a run must stay tractable.
 pub const MAX_STEPS: f64 = 1e8;
 
-/// A complete, validated scenario (spec 9).
+/// A complete, validated scenario (docs/scenario.md).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Scenario name (reports and output files).
     pub name: String,
-    /// The train (spec 1).
+    /// The train (docs/model.md#plant).
     pub train: TrainParams,
-    /// The line (spec 1 additional resistance).
+    /// The line (docs/model.md#plant additional resistance).
     pub track: TrackParams,
-    /// Target profile of unit 1 (spec 8).
+    /// Target profile of unit 1 (docs/model.md#profiles).
     pub profile: ProfileParams,
     /// External disturbance O_i(t).
     #[serde(default)]
@@ -50,10 +50,10 @@ pub struct Scenario {
     /// Actuator faults.
     #[serde(default)]
     pub faults: FaultParams,
-    /// Observer settings (spec 5, 8).
+    /// Observer settings (docs/observer.md#observer-equation, docs/scenario.md#observer).
     #[serde(default)]
     pub observer: ObserverParams,
-    /// Controller gain synthesis (spec 7).
+    /// Controller gain synthesis (docs/synthesis.md#theorem-2).
     #[serde(default)]
     pub synthesis: SynthesisParams,
     /// Simulation settings.
@@ -106,11 +106,11 @@ fn yes() -> bool {
     true
 }
 
-/// `observer`: L = l_b·[0, I] and the switching term of spec 5.
+/// `observer`: L = l_b·[0, I] and the switching term of docs/observer.md#observer-equation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObserverParams {
-    /// l_b \[kg/s\] in L = l_b·[0_n, I_n] (spec 8).
+    /// l_b \[kg/s\] in L = l_b·[0_n, I_n] (docs/reproduction.md#paper-case).
     pub l_b: f64,
     /// Switching gain c \[N/s\] (IDOBC).
     pub c: f64,
@@ -167,7 +167,7 @@ impl Default for ObserverParams {
     }
 }
 
-/// `synthesis`: how K is obtained (spec 7, 9).
+/// `synthesis`: how K is obtained (docs/synthesis.md#theorem-2, docs/scenario.md#synthesis).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct SynthesisParams {
@@ -213,7 +213,7 @@ pub struct SimParams {
     pub atol: f64,
     /// Largest step (dopri5) \[s\].
     pub h_max_s: f64,
-    /// Include the m_i·a_r term in u_e (spec 2; ours, on by default).
+    /// Include the m_i·a_r term in u_e (docs/model.md#feedforward; ours, on by default).
     pub feedforward_accel: bool,
     /// Half-width of the recovery band on |x̃| \[m\] (see `metrics::RecoveryWindow`).
     pub recovery_band_m: f64,

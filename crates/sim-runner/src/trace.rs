@@ -23,7 +23,7 @@ pub struct Trace {
     pub x_err: Vec<f64>,
     /// Speed errors ṽ_i \[m/s\].
     pub v_err: Vec<f64>,
-    /// Lumped disturbance d_i (truth of spec 3) \[N\].
+    /// Lumped disturbance d_i (truth of docs/closed-loop.md#true-disturbance) \[N\].
     pub d: Vec<f64>,
     /// Estimate d̂_i \[N\].
     pub d_hat: Vec<f64>,

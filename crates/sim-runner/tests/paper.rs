@@ -1,4 +1,4 @@
-//! The paper case (spec 8; issue 5 "What the paper case must show"), run with the spec's
+//! The paper case (docs/reproduction.md#paper-case; issue 5 "What the paper case must show"), run with the documented
 //! defaults exactly as `scenarios/paper.json` states them. Nothing here is tuned; a claim that
 //! does not hold is `#[ignore]`d with the reason, and `docs/reproduction.md` explains it.
 
@@ -78,7 +78,7 @@ fn idobc_recovers_faster_than_tdobc() {
 }
 
 #[test]
-#[ignore = "fails with the spec's defaults: position MAE is 7-8x the paper's Table 3 for both \
+#[ignore = "fails with the documented defaults: position MAE is 7-8x the paper's Table 3 for both \
             strategies (the unknown 8.8 kN track resistance at start-up and the min-gain K); \
             see docs/reproduction.md"]
 fn position_mae_within_3x_of_table_3() {

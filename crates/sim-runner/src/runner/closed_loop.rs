@@ -1,15 +1,15 @@
 //! The closed-loop right-hand side and the fixed-step RK4 driver.
 //!
-//! The integrated state is y = [X, z]: the error state X = [x̃, ṽ] of spec 2 (not the absolute
+//! The integrated state is y = [X, z]: the error state X = [x̃, ṽ] of docs/model.md#errors (not the absolute
 //! positions, whose size, ~10³ m, would swamp millimetre errors in an adaptive error norm and
 //! cost digits in RK4) and z the observer state (P, and the predictor X̂ for the causal IDOBC).
 //! One evaluation of the right-hand side at (t, y):
 //! 1. reference (x_r, v_r, a_r) and the absolute state x_i = x̃_i + x_r − (i−1)S, v_i = ṽ_i + v_r;
 //! 2. d̂ = P + L X (depends on z only, so the control law can use it: no algebraic loop);
-//! 3. u_i = (u_e,i − d̂_i)/ρ̂_i + [K X]_i (spec 4);
-//! 4. plant derivative with the physical ρ and O(t) (spec 1), Ẋ = [ẋ − v_r, v̇ − a_r];
-//! 5. the truth d = M·(dṽ/dt − [A X]_v) − w_m with dṽ/dt = v̇ − a_r, and e = d̂ − d (spec 3);
-//! 6. observer derivative (spec 5), the oracle being given e.
+//! 3. u_i = (u_e,i − d̂_i)/ρ̂_i + [K X]_i (docs/closed-loop.md#control-law);
+//! 4. plant derivative with the physical ρ and O(t) (docs/model.md#plant), Ẋ = [ẋ − v_r, v̇ − a_r];
+//! 5. the truth d = M·(dṽ/dt − [A X]_v) − w_m with dṽ/dt = v̇ − a_r, and e = d̂ − d (docs/closed-loop.md#true-disturbance);
+//! 6. observer derivative (docs/observer.md#observer-equation), the oracle being given e.
 //!
 //! The grid sample at t_k is the first RK4 stage of step k, so sampling costs nothing extra.
 //! Work buffers are allocated once per run; the step loop allocates nothing.
@@ -161,7 +161,7 @@ impl<'a> Loop<'a> {
     }
 
     /// y(0): every unit on its reference (X(0) = 0), P(0) = −L X(0),
-    /// X̂(0) = X(0) (spec 5).
+    /// X̂(0) = X(0) (docs/observer.md#observer-equation).
     pub(super) fn initial(&self) -> Vec<f64> {
         let n = self.n;
         let mut y = vec![0.0; self.dim()];
@@ -198,7 +198,7 @@ impl<'a> Loop<'a> {
         let (dX, dz) = dy.split_at_mut(2 * n);
         let X = &mut self.X[..2 * n];
         X.copy_from_slice(&Xs[..2 * n]);
-        // The plant works on absolute positions and speeds (spec 1).
+        // The plant works on absolute positions and speeds (docs/model.md#plant).
         let s = &mut self.abs[..2 * n];
         let offset = &self.offset[..n];
         for i in 0..n {
@@ -352,7 +352,7 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
     }
 }
 
-/// Classical RK4 over `steps` steps of `dt`; t_k = k·dt as a product (spec 8). Returns the
+/// Classical RK4 over `steps` steps of `dt`; t_k = k·dt as a product (docs/closed-loop.md#metrics). Returns the
 /// divergence time, if any.
 fn rk4(
     lp: &mut Loop<'_>,

@@ -1,4 +1,4 @@
-//! Observer gain L = l_b·[0, I] (spec 8) and controller gain K (spec 7 or `synthesis.K`).
+//! Observer gain L = l_b·[0, I] (docs/reproduction.md#paper-case) and controller gain K (docs/synthesis.md#theorem-2 or `synthesis.K`).
 
 use faer::Mat;
 use lmi_synth::{Matrix, PlantVertex, SynthesisOptions};
@@ -8,7 +8,7 @@ use train_model::ErrorModel;
 use super::SimError;
 use crate::scenario::Scenario;
 
-/// report.json's `"synthesis"` (spec 10).
+/// report.json's `"synthesis"` (docs/report.md#report-json).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SynthesisReport {
     /// The gain used (n rows of 2n).
