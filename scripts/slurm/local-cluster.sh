@@ -26,7 +26,13 @@ die() { say "$*"; exit 1; }
 
 need_root() { [ "$(id -u)" = 0 ] || die "must run as root (it installs packages and starts daemons)"; }
 
-alive() { [ -f "$1" ] && kill -0 "$(cat "$1")" 2>/dev/null; }
+# alive PIDFILE NAME: the pid in PIDFILE runs and is NAME (a stale file whose pid was reused by
+# another process after a reboot or a kill does not count).
+alive() {
+    local p
+    [ -f "$1" ] && p=$(cat "$1") && [ -n "$p" ] && kill -0 "$p" 2>/dev/null &&
+        [ "$(cat "/proc/$p/comm" 2>/dev/null)" = "$2" ]
+}
 
 have_slurm() { command -v slurmctld >/dev/null && command -v slurmd >/dev/null && command -v sbatch >/dev/null && command -v munged >/dev/null; }
 
@@ -44,7 +50,7 @@ node_state() { timeout 10 sinfo -h -N -o '%T' 2>/dev/null | head -1; }
 
 status() {
     have_slurm || return 1
-    alive "$CTLD_PID" && alive "$SLURMD_PID" || return 1
+    alive "$CTLD_PID" slurmctld && alive "$SLURMD_PID" slurmd || return 1
     case "$(node_state)" in idle*|mixed*|allocated*|completing*) return 0 ;; *) return 1 ;; esac
 }
 
@@ -84,7 +90,7 @@ CONF
 }
 
 start_munge() {
-    if [ -f "$MUNGE_PID" ] && alive "$MUNGE_PID"; then return 0; fi
+    if alive "$MUNGE_PID" munged; then return 0; fi
     if [ ! -s "$MUNGE_KEY" ]; then
         mkdir -p /etc/munge
         if command -v mungekey >/dev/null; then mungekey -c -f -k "$MUNGE_KEY"; else dd if=/dev/urandom of="$MUNGE_KEY" bs=1 count=1024 2>/dev/null; fi
@@ -106,13 +112,12 @@ start() {
     install
     start_munge
     write_conf
-    if ! alive "$CTLD_PID"; then
+    if ! alive "$CTLD_PID" slurmctld; then
         slurmctld -c || true   # -c: clear state left by an earlier run (no jobs survive a restart)
-        rm -f "$CTLD_PID.dead"
     fi
-    for _ in $(seq 1 50); do alive "$CTLD_PID" && break; sleep 0.2; done
-    alive "$CTLD_PID" || die "slurmctld did not start (see $LOG/slurmctld.log)"
-    if ! alive "$SLURMD_PID"; then slurmd; fi
+    for _ in $(seq 1 50); do alive "$CTLD_PID" slurmctld && break; sleep 0.2; done
+    alive "$CTLD_PID" slurmctld || die "slurmctld did not start (see $LOG/slurmctld.log)"
+    if ! alive "$SLURMD_PID" slurmd; then slurmd; fi
     for _ in $(seq 1 100); do
         case "$(node_state)" in
             idle*|mixed*|allocated*) say "up: $(hostname -s) $(node_state), $(nproc) CPUs"; return 0 ;;
@@ -125,7 +130,7 @@ start() {
 
 stop_pid() {
     local f=$1 name=$2
-    if alive "$f"; then
+    if alive "$f" "$name"; then
         local p; p=$(cat "$f")
         kill "$p" 2>/dev/null || true
         for _ in $(seq 1 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
