@@ -47,7 +47,6 @@ pub struct Deployment {
 #[derive(Clone, Copy, Debug, Default)]
 struct Unit {
     stop: f64,
-    end: f64,
     sat_s: f64,
     a_prev: f64,
     j2: f64,
@@ -85,7 +84,7 @@ impl DeploymentAccumulator {
 
     /// The sample at grid time `t`: position errors, accelerations v̇, applied forces, and
     /// whether each unit's command is saturated over [t, t + dt).
-    #[inline]
+    #[inline(always)]
     pub fn push(
         &mut self,
         t: f64,
@@ -95,42 +94,45 @@ impl DeploymentAccumulator {
         saturated: &[bool],
     ) {
         let n = self.units.len();
+        let units = &mut self.units[..n];
+        let (x_err, accel, force, saturated) =
+            (&x_err[..n], &accel[..n], &force[..n], &saturated[..n]);
+        // The first sample has no jerk: its "previous" acceleration is itself.
         let first = self.samples == 0;
-        let at_stop = !self.stop_seen && t >= self.t_stop - 0.5 * self.dt;
         let mut any = false;
         for i in 0..n {
-            let u = &mut self.units[i];
-            if !first {
-                let j = (accel[i] - u.a_prev) * self.inv_dt;
-                u.j2 += j * j;
-                u.j_max = u.j_max.max(j.abs());
-            }
+            let u = &mut units[i];
+            let a_prev = if first { accel[i] } else { u.a_prev };
+            let j = (accel[i] - a_prev) * self.inv_dt;
+            u.j2 += j * j;
+            u.j_max = u.j_max.max(j.abs());
             u.a_prev = accel[i];
             u.f2 += force[i] * force[i];
-            if at_stop {
-                u.stop = x_err[i];
-            }
-            u.end = x_err[i];
             if saturated[i] {
                 u.sat_s += self.dt;
                 any = true;
             }
         }
+        if !self.stop_seen && t >= self.t_stop - 0.5 * self.dt {
+            for (u, &x) in units.iter_mut().zip(x_err) {
+                u.stop = x;
+            }
+            self.stop_seen = true;
+        }
         if any {
             self.any_sat_s += self.dt;
         }
-        self.stop_seen |= at_stop;
         self.samples += 1;
         self.t_last = t;
     }
 
     /// The last sample's interval does not extend the run: its saturation is not counted.
-    fn unit(&self, u: &Unit, last_sat: bool) -> Deployment {
+    fn unit(&self, u: &Unit, last_sat: bool, x_end: f64) -> Deployment {
         let s = self.samples as f64;
         let past = self.t_last > self.t_stop + 0.5 * self.dt;
         Deployment {
             stop_error_m: if self.stop_seen { u.stop } else { f64::NAN },
-            stop_error_end_m: past.then_some(u.end),
+            stop_error_end_m: past.then_some(x_end),
             saturated_s: u.sat_s - if last_sat { self.dt } else { 0.0 },
             jerk_mps3: JerkStats {
                 rms: (u.j2 / (s - 1.0).max(1.0)).sqrt(),
@@ -141,13 +143,15 @@ impl DeploymentAccumulator {
     }
 
     /// Overall and per-unit metrics. `last_saturated`: the saturation flags of the last sample
-    /// pushed (its interval lies past the run's end and is taken back out).
-    pub fn finish(&self, last_saturated: &[bool]) -> (Deployment, Vec<Deployment>) {
+    /// pushed (its interval lies past the run's end and is taken back out); `x_end`: the
+    /// position errors of the last sample.
+    pub fn finish(&self, last_saturated: &[bool], x_end: &[f64]) -> (Deployment, Vec<Deployment>) {
         let per: Vec<Deployment> = self
             .units
             .iter()
             .zip(last_saturated)
-            .map(|(u, &l)| self.unit(u, l))
+            .zip(x_end)
+            .map(|((u, &l), &x)| self.unit(u, l, x))
             .collect();
         let any_last = last_saturated.iter().any(|&b| b);
         let n = self.units.len() as f64;
@@ -170,7 +174,7 @@ mod tests {
         a.push(0.0, &[0.0, 0.0], &[0.0, 0.0], &[3.0, 0.0], &[true, false]);
         a.push(1.0, &[0.1, 0.2], &[2.0, 0.0], &[4.0, 0.0], &[false, true]);
         a.push(2.0, &[-0.2, 0.3], &[1.0, 0.0], &[0.0, 0.0], &[true, false]);
-        let (all, per) = a.finish(&[true, false]);
+        let (all, per) = a.finish(&[true, false], &[-0.2, 0.3]);
         assert_eq!(all.stop_error_m, -0.2);
         assert_eq!(per[1].stop_error_m, 0.3);
         assert_eq!(all.stop_error_end_m, None);

@@ -5,7 +5,8 @@
 //! 1. measures the absolute speeds and positions through the [`Sensors`] and forms the
 //!    measured error state X_m = [x_m − x_r + (i−1)S, v_m − v_r];
 //! 2. reads d̂_k = P_k + L X_m from its [`dobc::DiscreteObserver`] (the type embedded users
-//!    run, not a copy of it);
+//!    run, not a copy of it; for n = 2, 3, 4, 6 its fixed-size, allocation-free twin
+//!    [`dobc::FixedDiscreteObserver`], which `dobc` tests to agree with it bit for bit);
 //! 3. computes u = (u_e − d̂_k)/ρ̂ + K X_m (paper eq. 20) and passes it through its own
 //!    [`Limiter`] (rate, traction, power, brake);
 //! 4. sends the command; `controller.delay_samples` = d delays it by d whole samples, so the
@@ -25,7 +26,7 @@
 
 use std::borrow::Cow;
 
-use dobc::DiscreteObserver;
+use dobc::{DiscreteObserver, FixedDiscreteObserver};
 use train_model::model::FixedPlant;
 use train_model::{Reference, TrainModel};
 
@@ -53,6 +54,45 @@ impl<const K: usize> Buf for [f64; K] {
         debug_assert_eq!(len, K);
         [0.0; K]
     }
+}
+
+/// The controller's observer: the slice form, or the fixed-size form when n is known at
+/// compile time (the same arithmetic, bit for bit). One per run, on the stack: the size
+/// difference of the variants does not matter.
+#[allow(clippy::large_enum_variant)]
+enum Obs<const N: usize, const NX: usize> {
+    Slice(DiscreteObserver),
+    Fixed(FixedDiscreteObserver<N, NX>),
+}
+
+impl<const N: usize, const NX: usize> Obs<N, NX> {
+    #[inline(always)]
+    fn estimate(&mut self, X: &[f64], d_hat: &mut [f64]) {
+        match self {
+            Obs::Slice(o) => d_hat.copy_from_slice(o.estimate(X)),
+            Obs::Fixed(o) => d_hat[..N].copy_from_slice(&o.estimate(&arr(X))),
+        }
+    }
+
+    #[inline(always)]
+    fn step(&mut self, dt: f64, X: &[f64], w_m: &[f64], e: Option<&[f64]>) {
+        match self {
+            Obs::Slice(o) => {
+                o.step(dt, X, w_m, e);
+            }
+            Obs::Fixed(o) => {
+                let e = e.map(arr::<N>);
+                o.step(dt, &arr(X), &arr(w_m), e.as_ref());
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn arr<const K: usize>(v: &[f64]) -> [f64; K] {
+    let mut a = [0.0; K];
+    a.copy_from_slice(&v[..K]);
+    a
 }
 
 /// Reference, feed-forward and external force at one time.
@@ -136,16 +176,16 @@ impl<const N: usize> Plant<'_, N> {
 /// Runs one strategy of a prepared scenario with the sampled controller.
 pub(super) fn run(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> RunOutcome {
     match p.scenario.n() {
-        2 => run_n::<2, [f64; 2], [f64; 4]>(p, spec, rec),
-        3 => run_n::<3, [f64; 3], [f64; 6]>(p, spec, rec),
-        4 => run_n::<4, [f64; 4], [f64; 8]>(p, spec, rec),
-        6 => run_n::<6, [f64; 6], [f64; 12]>(p, spec, rec),
-        _ => run_n::<0, Vec<f64>, Vec<f64>>(p, spec, rec),
+        2 => run_n::<2, 4, [f64; 2], [f64; 4]>(p, spec, rec),
+        3 => run_n::<3, 6, [f64; 3], [f64; 6]>(p, spec, rec),
+        4 => run_n::<4, 8, [f64; 4], [f64; 8]>(p, spec, rec),
+        6 => run_n::<6, 12, [f64; 6], [f64; 12]>(p, spec, rec),
+        _ => run_n::<0, 0, Vec<f64>, Vec<f64>>(p, spec, rec),
     }
 }
 
-/// `N` units (0: any), buffers of n (`BN`) and 2n (`BX`) numbers.
-fn run_n<const N: usize, BN: Buf, BX: Buf>(
+/// `N` units (0: any), `NX` = 2N, buffers of n (`BN`) and 2n (`BX`) numbers.
+fn run_n<const N: usize, const NX: usize, BN: Buf, BX: Buf>(
     p: &Prepared,
     spec: &RunSpec,
     rec: Option<&mut TraceRecorder>,
@@ -153,24 +193,24 @@ fn run_n<const N: usize, BN: Buf, BX: Buf>(
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the CPU supports AVX (checked just above).
-        return unsafe { run_avx::<N, BN, BX>(p, spec, rec) };
+        return unsafe { run_avx::<N, NX, BN, BX>(p, spec, rec) };
     }
-    run_body::<N, BN, BX>(p, spec, rec)
+    run_body::<N, NX, BN, BX>(p, spec, rec)
 }
 
 /// [`run_body`] compiled with AVX (no FMA, so every operation rounds as in the SSE2 build).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-fn run_avx<const N: usize, BN: Buf, BX: Buf>(
+fn run_avx<const N: usize, const NX: usize, BN: Buf, BX: Buf>(
     p: &Prepared,
     spec: &RunSpec,
     rec: Option<&mut TraceRecorder>,
 ) -> RunOutcome {
-    run_body::<N, BN, BX>(p, spec, rec)
+    run_body::<N, NX, BN, BX>(p, spec, rec)
 }
 
 #[inline(always)]
-fn run_body<const N: usize, BN: Buf, BX: Buf>(
+fn run_body<const N: usize, const NX: usize, BN: Buf, BX: Buf>(
     p: &Prepared,
     spec: &RunSpec,
     mut rec: Option<&mut TraceRecorder>,
@@ -216,7 +256,11 @@ fn run_body<const N: usize, BN: Buf, BX: Buf>(
     let oracle = spec.strategy == StrategyKind::IdobcOracle;
 
     let mut X_b = BX::zeros(nx);
-    let mut obs = DiscreteObserver::new(p.observers[spec.strategy.index()].clone(), X_b.as_ref());
+    let observer = &p.observers[spec.strategy.index()];
+    let mut obs: Obs<N, NX> = match observer.fixed::<N, NX>() {
+        Some(f) if N != 0 => Obs::Fixed(FixedDiscreteObserver::new(f, &arr(X_b.as_ref()))),
+        _ => Obs::Slice(DiscreteObserver::new(observer.clone(), X_b.as_ref())),
+    };
     let default_sensors = SensorsParams::default();
     let mut sensors = Sensors::new(
         s.sensors.as_ref().unwrap_or(&default_sensors),
@@ -266,6 +310,7 @@ fn run_body<const N: usize, BN: Buf, BX: Buf>(
     let mut diverged_at_s = None;
     // Grid steps to the next controller sample, and the sample's index.
     let (mut to_sample, mut k) = (0u64, 0usize);
+    let mut x_last = vec![0.0; n];
     for j in 0..=steps {
         let t = j as f64 * dt;
         let X = &mut X_b.as_mut()[..nx];
@@ -299,7 +344,7 @@ fn run_body<const N: usize, BN: Buf, BX: Buf>(
                 X_m[i] = x_m[i] - r.x + plant.offset[i];
                 X_m[n + i] = v_m[i] - r.v;
             }
-            d_hat.copy_from_slice(obs.estimate(&X_m));
+            obs.estimate(&X_m, &mut d_hat);
             for i in 0..n {
                 let row = &K[i * nx..(i + 1) * nx];
                 let mut kx = 0.0;
@@ -361,6 +406,9 @@ fn run_body<const N: usize, BN: Buf, BX: Buf>(
         }
         acc.push(t, &X[..n], &X[n..], e, power);
         dep.push(t, &X[..n], accel, f0, &sat);
+        if j == steps {
+            x_last.copy_from_slice(&X[..n]);
+        }
         if let Some(rec) = rec.as_deref_mut() {
             rec.offer(
                 &TraceSample {
@@ -399,7 +447,7 @@ fn run_body<const N: usize, BN: Buf, BX: Buf>(
         std::mem::swap(&mut at0, &mut at1);
     }
     let mut metrics = acc.finish();
-    let (all, per) = dep.finish(&sat);
+    let (all, per) = dep.finish(&sat, &x_last);
     for (um, dm) in metrics.per_unit.iter_mut().zip(per) {
         um.deployment = Some(dm);
     }
