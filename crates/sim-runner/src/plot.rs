@@ -76,7 +76,9 @@ fn reduce(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
     out
 }
 
-fn fmt_tick(v: f64) -> String {
+/// A tick label: `0`, three significant decimals without trailing zeros, or `1.0e5` style
+/// outside [1e-2, 1e4).
+pub(crate) fn fmt_tick(v: f64) -> String {
     if v == 0.0 {
         "0".into()
     } else if v.abs() >= 1e4 || v.abs() < 1e-2 {

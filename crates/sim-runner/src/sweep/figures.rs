@@ -8,7 +8,7 @@
 
 use std::fmt::Write as _;
 
-use crate::plot::ticks;
+use crate::plot::{fmt_tick, ticks};
 
 const COLORS: [&str; 6] = [
     "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",
@@ -130,17 +130,6 @@ impl Scale {
     }
 }
 
-fn fmt_num(v: f64) -> String {
-    if v == 0.0 {
-        "0".into()
-    } else if v.abs() >= 1e4 || v.abs() < 1e-2 {
-        format!("{v:.1e}")
-    } else {
-        let s = format!("{v:.3}");
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    }
-}
-
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -170,7 +159,7 @@ fn y_axis(out: &mut String, y: &Scale, x0: f64, x1: f64, label: &str) {
             r##"<line x1="{x0}" y1="{py:.1}" x2="{x1}" y2="{py:.1}" stroke="#e4e4e4"/><text x="{}" y="{:.1}" text-anchor="end">{}</text>"##,
             x0 - 6.0,
             py + 4.0,
-            fmt_num(t)
+            fmt_tick(t)
         );
     }
     let mid = (y.p0 + y.p1) / 2.0;
@@ -262,7 +251,7 @@ pub fn band_chart(
                     out,
                     r##"<line x1="{px:.1}" y1="{y0}" x2="{px:.1}" y2="{y1}" stroke="#f0f0f0"/><text x="{px:.1}" y="{}" text-anchor="middle">{}</text>"##,
                     y1 + 16.0,
-                    fmt_num(t)
+                    fmt_tick(t)
                 );
             }
         }

@@ -26,9 +26,9 @@ pub const SHARDS: &str = "shards";
 
 const TMP_PREFIX: &str = ".tmp-";
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same directory, synced, then
-/// renamed over `path`, so a reader (or a crash) sees either the old file or the whole new one.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
+/// The temporary file beside `path` that [`write_atomic`] and [`write_atomic_with`] write
+/// first: same directory (so the rename is atomic), named by [`TMP_PREFIX`] and the process id.
+fn tmp_path(path: &Path) -> PathBuf {
     let dir = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
@@ -37,7 +37,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = dir.join(format!("{TMP_PREFIX}{}-{name}", std::process::id()));
+    dir.join(format!("{TMP_PREFIX}{}-{name}", std::process::id()))
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same directory, synced, then
+/// renamed over `path`, so a reader (or a crash) sees either the old file or the whole new one.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
+    let tmp = tmp_path(path);
     let result = (|| {
         let mut f = File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -56,15 +62,7 @@ pub fn write_atomic_with(
     path: &Path,
     fill: impl FnOnce(&mut BufWriter<File>) -> Result<(), SweepError>,
 ) -> Result<(), SweepError> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!("{TMP_PREFIX}{}-{name}", std::process::id()));
+    let tmp = tmp_path(path);
     let result = (|| {
         let f = File::create(&tmp).map_err(SweepError::io(&tmp))?;
         let mut w = BufWriter::with_capacity(1 << 20, f);
