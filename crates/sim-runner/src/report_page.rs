@@ -3,14 +3,13 @@
 //! closed-loop eigenvalues, the certificate's margins), every figure inline with a caption, and
 //! the scenario as run. Built with [`crate::html`]; written by [`crate::report::write_outputs`].
 
-use faer::Mat;
-use lmi_synth::{PlantVertex, Theorem2Data};
+use lmi_synth::PlantVertex;
 use train_model::TrainModel;
 
 use crate::html::{Page, Table};
 use crate::plot::Figure;
 use crate::report::{PAPER_TABLE3, PAPER_TABLE4, Report, paper_row};
-use crate::runner::StrategyKind;
+use crate::runner::{StrategyKind, certificate_data};
 
 /// The synthesis certificate re-checked in f64 from the scenario's own model: eigenvalues of
 /// A + BρK at v* and, when an LMI was solved, the margins of Theorem 2 (paper eq. 23).
@@ -45,7 +44,6 @@ pub struct LmiMargins {
 pub fn certificate_summary(report: &Report) -> Result<CertificateSummary, String> {
     let s = &report.scenario;
     let syn = &report.synthesis;
-    let n = s.n();
     let model = TrainModel::new(&s.train, &s.track, &s.rho()).map_err(|e| e.to_string())?;
     let em = model.error_model(syn.v_star_mps);
     let vertex = PlantVertex {
@@ -58,18 +56,7 @@ pub fn certificate_summary(report: &Report) -> Result<CertificateSummary, String
     let mut passed = gain.stable;
     let mut lmi = None;
     if let (Some(H1), Some(H2), Some(H3), Some(lambda)) = (&syn.H1, &syn.H2, &syn.H3, syn.lambda) {
-        // L = l_b·[0_n, I_n], as the runner builds it.
-        let l_b = s.observer.l_b;
-        let L = Mat::from_fn(n, 2 * n, |i, j| if j == n + i { l_b } else { 0.0 });
-        let data = Theorem2Data {
-            vertices: vec![vertex],
-            B: em.B.clone(),
-            LB: &L * &em.B,
-            C1: Mat::identity(2 * n, 2 * n),
-            C2: Mat::zeros(2 * n, n),
-            lambda,
-            decay_rate: 0.0,
-        };
+        let data = certificate_data(s, &em, vertex, lambda);
         let v =
             lmi_synth::verify_certificate(&data, &H1.to_faer(), &H2.to_faer(), &H3.to_faer(), &K)
                 .map_err(|e| format!("verification: {e}"))?;

@@ -21,7 +21,7 @@ use crate::metrics::{Metrics, RecoveryWindow};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::trace::TraceRecorder;
 
-pub use gain::SynthesisReport;
+pub use gain::{SynthesisReport, certificate_data};
 
 /// The observer strategies (docs/observer.md#strategies).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]

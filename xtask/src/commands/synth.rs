@@ -3,8 +3,8 @@
 
 use crate::error::CliError;
 use crate::print;
-use faer::Mat;
-use lmi_synth::{PlantVertex, Theorem2Data};
+use lmi_synth::PlantVertex;
+use sim_runner::runner::certificate_data;
 use std::path::PathBuf;
 use train_model::TrainModel;
 
@@ -81,20 +81,7 @@ pub fn main(args: SynthArgs) -> Result<(), CliError> {
     );
     let mut passed = gain.stable;
     if let (Some(H1), Some(H2), Some(H3), Some(lambda)) = (&syn.H1, &syn.H2, &syn.H3, syn.lambda) {
-        let L = Mat::from_fn(
-            n,
-            2 * n,
-            |i, j| if j == n + i { s.observer.l_b } else { 0.0 },
-        );
-        let data = Theorem2Data {
-            vertices: vec![vertex],
-            B: em.B.clone(),
-            LB: &L * &em.B,
-            C1: Mat::identity(2 * n, 2 * n),
-            C2: Mat::zeros(2 * n, n),
-            lambda,
-            decay_rate: 0.0,
-        };
+        let data = certificate_data(&s, &em, vertex, lambda);
         let v =
             lmi_synth::verify_certificate(&data, &H1.to_faer(), &H2.to_faer(), &H3.to_faer(), &K)
                 .map_err(|e| CliError::Failure(format!("verification: {e}")))?;

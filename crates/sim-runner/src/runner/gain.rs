@@ -1,7 +1,7 @@
 //! Observer gain L = l_b·[0, I] (docs/reproduction.md#paper-case) and controller gain K (docs/synthesis.md#theorem-2 or `synthesis.K`).
 
 use faer::Mat;
-use lmi_synth::{Matrix, PlantVertex, SynthesisOptions};
+use lmi_synth::{Matrix, PlantVertex, SynthesisOptions, Theorem2Data};
 use serde::{Deserialize, Serialize};
 use train_model::ErrorModel;
 
@@ -37,6 +37,29 @@ pub struct SynthesisReport {
 /// L = l_b·[0_n, I_n] (n × 2n).
 pub(crate) fn observer_gain(n: usize, l_b: f64) -> Mat<f64> {
     Mat::from_fn(n, 2 * n, |i, j| if j == n + i { l_b } else { 0.0 })
+}
+
+/// The data of Theorem 2's certificate check for a scenario's design point: the one vertex
+/// (A(v*), B·diag(ρ̂)), L = l_b·[0, I] as the runner builds it, C1 = I, C2 = 0 and λ, so that a
+/// report's (H1, H2, H3, K) can be re-checked in f64 with [`lmi_synth::verify_certificate`]
+/// (`cargo xtask synth` and the run page both do).
+pub fn certificate_data(
+    s: &Scenario,
+    em: &ErrorModel,
+    vertex: PlantVertex,
+    lambda: f64,
+) -> Theorem2Data {
+    let n = s.n();
+    let L = observer_gain(n, s.observer.l_b);
+    Theorem2Data {
+        vertices: vec![vertex],
+        B: em.B.clone(),
+        LB: &L * &em.B,
+        C1: Mat::identity(2 * n, 2 * n),
+        C2: Mat::zeros(2 * n, n),
+        lambda,
+        decay_rate: 0.0,
+    }
 }
 
 /// K from Theorem 2 at the single vertex (A(v*), B·diag(ρ̂)), or `synthesis.K` as given.
