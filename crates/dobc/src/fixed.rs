@@ -4,6 +4,8 @@
 //! It is built from precomputed matrices given as arrays ([`FixedMatrices`]), either exported
 //! from a checked [`Observer`](crate::Observer) (`std`) or computed offline.
 
+mod lanes;
+
 use crate::strategy::Gains;
 use crate::{ObserverError, Strategy};
 

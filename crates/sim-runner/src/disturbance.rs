@@ -19,6 +19,8 @@
 //! A [`Disturbance`] is the compiled, per-run form: knots are generated once, evaluation
 //! ([`Disturbance::eval`]) is O(terms·n) and allocation-free.
 
+pub(crate) mod lanes;
+
 use serde::{Deserialize, Serialize};
 
 use crate::rng::{STREAM_NOISE, STREAM_R, Stream};

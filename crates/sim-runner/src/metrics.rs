@@ -16,6 +16,7 @@
 //! value (the divergence time itself is in `RunOutcome::diverged_at_s`).
 
 pub mod deployment;
+pub(crate) mod lanes;
 
 use serde::{Deserialize, Serialize};
 

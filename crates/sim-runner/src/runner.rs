@@ -9,6 +9,7 @@
 //! Control law (docs/closed-loop.md#control-law): u_i = (u_e,i − d̂_i)/ρ̂_i + [K X]_i, with ρ̂ = ρ when
 //! `faults.controller_knows` (default) and ρ̂ = 1 otherwise.
 
+mod batch;
 mod closed_loop;
 mod dopri5;
 mod gain;
@@ -21,6 +22,7 @@ use crate::metrics::{Metrics, RecoveryWindow};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::trace::TraceRecorder;
 
+pub use batch::{BatchKernel, Unbatched};
 pub use gain::{SynthesisReport, certificate_data};
 
 /// The observer strategies (docs/observer.md#strategies).

@@ -1,5 +1,7 @@
 //! The nonlinear multiple point-mass plant (docs/model.md#plant, paper eq. 6) and its feed-forward (docs/model.md#feedforward).
 
+mod lanes;
+
 use crate::error::ModelError;
 use crate::linear::ErrorModel;
 use crate::params::{TrackParams, TrainParams, validate_rho};
@@ -391,6 +393,19 @@ mod tests {
                 let mut ds = vec![0.0; 6];
                 model.derivative(0.0, &state, &u, &o, &mut ds);
                 assert_eq!(f.acceleration(&x, &v, &u, &o)[..], ds[3..]);
+                // Lane 1 of a two-lane batch whose lane 0 is garbage.
+                let two = |a: &[f64; 3], junk: f64| -> [[f64; 2]; 3] {
+                    std::array::from_fn(|i| [junk * (i as f64 + 1.0), a[i]])
+                };
+                let dv = f.acceleration_lanes(
+                    &two(&x, 7.0),
+                    &two(&v, -3.0),
+                    &two(&u, 1e6),
+                    &two(&o, 9.0),
+                );
+                let lane1: Vec<u64> = dv.iter().map(|d| d[1].to_bits()).collect();
+                let bits: Vec<u64> = ds[3..].iter().map(|d| d.to_bits()).collect();
+                assert_eq!(lane1, bits);
                 let mut u_e = [0.0; 3];
                 model.feedforward(v[0], g(12), true, &mut u_e);
                 assert_eq!(f.feedforward(v[0], g(12), true), u_e);

@@ -1,0 +1,145 @@
+//! Runtime CPU dispatch of the batched kernel: the lane count W and the instruction set, then
+//! the unit count and the strategy as compile-time parameters.
+
+use std::fmt;
+
+use dobc::Strategy;
+
+use super::kernel::{CAUSAL, Kernel, ORACLE, TDOBC};
+use super::rk4::rk4;
+use super::{Batch, Unbatched};
+use crate::runner::RunOutcome;
+
+/// The batched kernels: lanes per batch and the instruction set they are compiled for.
+///
+/// Every kernel gives the same bits as the scalar path (and so as every other kernel); they
+/// differ in speed only. [`BatchKernel::detect`] picks the widest the CPU runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BatchKernel {
+    /// 4 lanes, one AVX2 vector of f64 per signal component.
+    Avx2x4,
+    /// 8 lanes as two AVX2 vectors per component ("2×4": more independent work per step).
+    Avx2x8,
+    /// 8 lanes, one AVX-512 vector per component.
+    Avx512x8,
+}
+
+impl BatchKernel {
+    /// Every kernel, narrowest first.
+    pub const ALL: [Self; 3] = [Self::Avx2x4, Self::Avx2x8, Self::Avx512x8];
+
+    /// The kernel for this CPU: AVX-512 (8 lanes) when it has AVX-512F, else AVX2 (4 lanes),
+    /// else None (runs are then not batched).
+    pub fn detect() -> Option<Self> {
+        [Self::Avx512x8, Self::Avx2x4]
+            .into_iter()
+            .find(|k| k.supported())
+    }
+
+    /// Lanes per batch.
+    pub fn lanes(self) -> usize {
+        match self {
+            Self::Avx2x4 => 4,
+            Self::Avx2x8 | Self::Avx512x8 => 8,
+        }
+    }
+
+    /// Whether this CPU runs the kernel.
+    pub fn supported(self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            match self {
+                Self::Avx2x4 | Self::Avx2x8 => std::arch::is_x86_feature_detected!("avx2"),
+                Self::Avx512x8 => std::arch::is_x86_feature_detected!("avx512f"),
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    }
+}
+
+impl fmt::Display for BatchKernel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Avx2x4 => "AVX2, 4 lanes",
+            Self::Avx2x8 => "AVX2, 8 lanes",
+            Self::Avx512x8 => "AVX-512, 8 lanes",
+        })
+    }
+}
+
+/// Runs a batch of at most `kernel.lanes()` runs on `kernel` (which the caller has checked
+/// the CPU supports).
+pub(super) fn run(b: &Batch<'_>, kernel: BatchKernel) -> Result<Vec<RunOutcome>, Unbatched> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: `kernel.supported()` was checked by the caller (run_batch_with), so the CPU
+        // has the features each function is compiled for.
+        unsafe {
+            match kernel {
+                BatchKernel::Avx2x4 => by_size_avx2::<4>(b),
+                BatchKernel::Avx2x8 => by_size_avx2::<8>(b),
+                BatchKernel::Avx512x8 => by_size_avx512::<8>(b),
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (b, kernel);
+        Err(Unbatched::Cpu)
+    }
+}
+
+/// No fused multiply-add is enabled (and rustc contracts none without `mul_add` anyway), so
+/// every operation rounds as in the scalar build.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn by_size_avx2<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
+    by_size::<W>(b)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn by_size_avx512<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
+    by_size::<W>(b)
+}
+
+/// The unit counts with a batched kernel.
+pub(super) const UNITS: [usize; 4] = [2, 3, 4, 6];
+
+#[inline(always)]
+fn by_size<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
+    macro_rules! sizes {
+        ($($n:literal),*) => {
+            match (b.n(), b.strategy()) {
+                $(
+                    ($n, Strategy::Tdobc) => go::<$n, { 2 * $n }, { 3 * $n }, TDOBC, W>(b),
+                    ($n, Strategy::IdobcOracle { .. }) => go::<$n, { 2 * $n }, { 3 * $n }, ORACLE, W>(b),
+                    // As the scalar continuous loop: the robust strategy is the causal kernel
+                    // with its own c, δ, ℓ (docs/observer.md#robust).
+                    ($n, Strategy::IdobcCausal { .. } | Strategy::IdobcRobust { .. }) => go::<$n, { 2 * $n }, { 4 * $n }, CAUSAL, W>(b),
+                )*
+                (n, _) => Err(Unbatched::Units(n)),
+            }
+        };
+    }
+    sizes!(2, 3, 4, 6)
+}
+
+#[inline(always)]
+fn go<const N: usize, const NX: usize, const D: usize, const S: u8, const W: usize>(
+    b: &Batch<'_>,
+) -> Result<Vec<RunOutcome>, Unbatched> {
+    let k: Kernel<'_, N, NX, W> = b.kernel().ok_or(Unbatched::Observer)?;
+    let y0: [f64; D] = b.initial().try_into().map_err(|_| Unbatched::Observer)?;
+    Ok(rk4::<N, NX, D, S, W>(
+        &k,
+        &y0,
+        b.steps(),
+        b.dt(),
+        b.recovery(),
+        b.used(),
+    ))
+}

@@ -1,0 +1,177 @@
+//! Classical RK4 over W lanes: the batched twin of the scalar fixed-size loop
+//! (`closed_loop/fixed.rs`, then its last sample), with a lane mask for divergence.
+//!
+//! A lane whose sample or state turns non-finite stops at the exact step where the scalar run
+//! stops: its metrics are taken out of the batch's accumulator then ([`MetricsLanes::lane`])
+//! with the divergence time, and its state is reset to y(0) so that it keeps computing
+//! harmless numbers until the batch ends. The other lanes go on unaffected (lanes never mix).
+
+use super::kernel::{Kernel, Signals};
+use crate::metrics::lanes::MetricsLanes;
+use crate::metrics::{MetricsAccumulator, RecoveryWindow};
+use crate::runner::RunOutcome;
+
+/// Per lane: is the sample check of the scalar loop (`power + Σe + ΣX` finite) failed?
+#[inline(always)]
+fn bad_sample<const N: usize, const W: usize, const D: usize>(
+    s: &Signals<N, W>,
+    y: &[[f64; W]; D],
+    nx: usize,
+) -> [bool; W] {
+    // The scalar check sums in this order; only finiteness is read, so the sign of a zero
+    // start does not matter.
+    let (mut es, mut xs) = ([0.0; W], [0.0; W]);
+    for i in 0..N {
+        for l in 0..W {
+            es[l] += s.e[i][l];
+        }
+    }
+    for row in &y[..nx] {
+        for l in 0..W {
+            xs[l] += row[l];
+        }
+    }
+    std::array::from_fn(|l| !(s.power[l] + es[l] + xs[l]).is_finite())
+}
+
+/// Per lane: is the state not finite (the scalar `all_finite`: Σy finite)?
+#[inline(always)]
+fn bad_state<const W: usize, const D: usize>(y: &[[f64; W]; D]) -> [bool; W] {
+    let mut sum = [0.0; W];
+    for row in y {
+        for l in 0..W {
+            sum[l] += row[l];
+        }
+    }
+    std::array::from_fn(|l| !sum[l].is_finite())
+}
+
+/// What has become of each lane.
+struct Lanes<const W: usize> {
+    done: [Option<(MetricsAccumulator, Option<f64>)>; W],
+    live: usize,
+    /// Lanes that run and count (padding lanes of a partial batch are never live).
+    used: usize,
+}
+
+impl<const W: usize> Lanes<W> {
+    /// Retires the live lanes flagged in `bad` at time `t`: their metrics so far and t.
+    /// Returns whether any lane was retired.
+    fn retire<const N: usize>(&mut self, bad: [bool; W], t: f64, acc: &MetricsLanes<N, W>) -> bool {
+        let mut any = false;
+        for l in 0..self.used {
+            if bad[l] && self.done[l].is_none() {
+                self.done[l] = Some((acc.lane(l), Some(t)));
+                self.live -= 1;
+                any = true;
+            }
+        }
+        any
+    }
+}
+
+/// Resets the retired lanes (and padding) to y(0).
+#[inline(never)]
+#[cold]
+fn reset<const W: usize, const D: usize>(
+    y: &mut [[f64; W]; D],
+    y0: &[f64; D],
+    done: &[Option<(MetricsAccumulator, Option<f64>)>; W],
+) {
+    for (l, d) in done.iter().enumerate() {
+        if d.is_some() {
+            for j in 0..D {
+                y[j][l] = y0[j];
+            }
+        }
+    }
+}
+
+/// RK4 of `used` ≤ W lanes from y(0) = `y0` (every lane), `steps` steps of `dt`, then the last
+/// sample at t_N = steps·dt; one outcome per used lane.
+#[inline(always)]
+pub(super) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8, const W: usize>(
+    k: &Kernel<'_, N, NX, W>,
+    y0: &[f64; D],
+    steps: u64,
+    dt: f64,
+    recovery: Option<RecoveryWindow>,
+    used: usize,
+) -> Vec<RunOutcome> {
+    let mut y = [[0.0; W]; D];
+    for j in 0..D {
+        y[j] = [y0[j]; W];
+    }
+    let (mut k1, mut k2, mut k3, mut k4) =
+        ([[0.0; W]; D], [[0.0; W]; D], [[0.0; W]; D], [[0.0; W]; D]);
+    let mut tmp = [[0.0; W]; D];
+    let (h2, h6) = (0.5 * dt, dt / 6.0);
+    let mut acc = MetricsLanes::<N, W>::new(recovery);
+    let mut lanes = Lanes::<W> {
+        done: std::array::from_fn(|_| None),
+        live: used,
+        used,
+    };
+    let mut at0 = k.at(0.0);
+    for step in 0..steps {
+        let t = step as f64 * dt;
+        let s = k.rhs::<D, S, true>(&at0, &y, &mut k1);
+        if lanes.retire(bad_sample(&s, &y, NX), t, &acc) && lanes.live == 0 {
+            break;
+        }
+        acc.push(t, &y[..N], &y[N..NX], &s.e, &s.power);
+        let at_half = k.at(t + h2);
+        for j in 0..D {
+            for l in 0..W {
+                tmp[j][l] = y[j][l] + h2 * k1[j][l];
+            }
+        }
+        k.rhs::<D, S, false>(&at_half, &tmp, &mut k2);
+        for j in 0..D {
+            for l in 0..W {
+                tmp[j][l] = y[j][l] + h2 * k2[j][l];
+            }
+        }
+        k.rhs::<D, S, false>(&at_half, &tmp, &mut k3);
+        for j in 0..D {
+            for l in 0..W {
+                tmp[j][l] = y[j][l] + dt * k3[j][l];
+            }
+        }
+        let t1 = (step + 1) as f64 * dt;
+        let at1 = k.at(t1);
+        k.rhs::<D, S, false>(&at1, &tmp, &mut k4);
+        for j in 0..D {
+            for l in 0..W {
+                y[j][l] += h6 * (k1[j][l] + 2.0 * (k2[j][l] + k3[j][l]) + k4[j][l]);
+            }
+        }
+        if lanes.retire(bad_state(&y), t1, &acc) && lanes.live == 0 {
+            break;
+        }
+        if lanes.live < lanes.used {
+            reset(&mut y, y0, &lanes.done);
+        }
+        at0 = at1;
+    }
+    if lanes.live > 0 {
+        // The last sample, at t_N (the scalar loop's `finish`).
+        let t_n = steps as f64 * dt;
+        let at = k.at(t_n);
+        let s = k.rhs::<D, S, true>(&at, &y, &mut k1);
+        lanes.retire(bad_sample(&s, &y, NX), t_n, &acc);
+        acc.push(t_n, &y[..N], &y[N..NX], &s.e, &s.power);
+    }
+    (0..used)
+        .map(|l| {
+            let (m, diverged_at_s) = match lanes.done[l].take() {
+                Some((m, t)) => (m, t),
+                None => (acc.lane(l), None),
+            };
+            RunOutcome {
+                metrics: m.finish(),
+                diverged_at_s,
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,208 @@
+//! Batched runs (`Prepared::run_batch`, `sim_runner::runner::batch`) against the scalar path
+//! (`Prepared::run`): every metric of every lane equal by `to_bits()`, for every strategy, every
+//! batched kernel this CPU has, partial batches, ρ overrides, a position-dependent track, noise
+//! disturbances, and runs that diverge (each lane at its own step).
+//!
+//! Short scenarios (30 s profile at dt = 2 ms) keep this lean; release profile.
+
+use std::sync::OnceLock;
+
+use proptest::prelude::*;
+use sim_runner::{BatchKernel, Prepared, RunOutcome, RunSpec, Scenario, StrategyKind, prepare};
+
+/// The paper case on a 30 s, 150 m profile with the disturbance window at 10–15 s, and
+/// `disturbance`, `track_extra` spliced in.
+fn scenario(masses: &str, disturbance: &str, track_extra: &str) -> Scenario {
+    let json = format!(
+        r#"{{
+        "name": "batch-test",
+        "train": {{ "masses_kg": {masses}, "davis_a": 2.031, "davis_b": 0.0622,
+            "davis_c": 0.00187, "coupler_stiffness": 80000, "spacing_m": 46.6, "g": 9.8 }},
+        "track": {{ "curve_length_m": 1000, "curve_angle_rad": 2.0943951, "slope_rad": 0.0087266,
+            "tunnel_length_m": 5000 {track_extra} }},
+        "profile": {{ "kind": "trapezoid", "distance_m": 150, "duration_s": 30, "accel_mps2": 0.8 }},
+        "disturbance": {disturbance},
+        "observer": {{ "l_b": 30000, "c": 20000, "delta": 50, "predictor_gain": 20 }},
+        "synthesis": {{ "margin": 1e-6, "objective": {{"kind": "two_stage", "decay_rate": 1.0, "h1_min": 1e-3}} }},
+        "sim": {{ "dt_s": 0.002, "integrator": "rk4" }}
+    }}"#
+    );
+    serde_json::from_str(&json).expect("test scenario parses")
+}
+
+const SINE: &str = r#"{ "kind": "paper_sine", "amplitude_n": 5000, "phase_rad": 5,
+    "freq_scale": 0.1, "t_on_s": 10, "t_off_s": 15 }"#;
+/// Sine plus band-limited noise (per-seed knots) and a step on unit 2.
+const NOISY: &str = r#"{ "kind": "sum", "terms": [
+    { "kind": "paper_sine", "amplitude_n": 5000, "phase_rad": 5, "freq_scale": 0.1, "t_on_s": 10, "t_off_s": 15 },
+    { "kind": "noise", "std_n": 800, "bandwidth_hz": 5 },
+    { "kind": "step", "amplitude_n": 2000, "t_on_s": 12, "t_off_s": 20, "units": [2] } ] }"#;
+/// A sine so large that the runs blow up (the quadratic drag) within about a second of its
+/// onset, each at a step that depends on its draw r.
+const HUGE: &str = r#"{ "kind": "paper_sine", "amplitude_n": 1e9, "phase_rad": 0,
+    "freq_scale": 10, "t_on_s": 10, "t_off_s": 15 }"#;
+const SEGMENTS: &str = r#", "segments": [ { "start_m": 40, "end_m": 90, "slope_rad": 0.02 } ]"#;
+
+/// The designs of the property test, prepared once.
+fn designs() -> &'static [Prepared] {
+    static D: OnceLock<Vec<Prepared>> = OnceLock::new();
+    D.get_or_init(|| {
+        let m = "[95800, 95600, 95800]";
+        [
+            scenario(m, SINE, ""),
+            scenario(m, NOISY, SEGMENTS),
+            scenario(m, HUGE, ""),
+        ]
+        .iter()
+        .map(|s| prepare(s).expect("test design prepares"))
+        .collect()
+    })
+}
+
+/// Every metric and the divergence time, as bits (serde_json would print NaN as null).
+fn bits(o: &RunOutcome) -> Vec<u64> {
+    let m = &o.metrics;
+    let mut v = vec![
+        m.position_m.mpe,
+        m.position_m.mne,
+        m.position_m.mae,
+        m.speed_mps.mpe,
+        m.speed_mps.mne,
+        m.speed_mps.mae,
+        m.coupler_m.min,
+        m.coupler_m.max,
+        m.estimation_n.mae,
+        m.estimation_n.max_abs,
+        m.energy_kwh,
+        m.recovery_time_s.unwrap_or(-1.0),
+        m.samples as f64,
+        o.diverged_at_s.unwrap_or(-1.0),
+    ];
+    for u in &m.per_unit {
+        v.extend([
+            u.position_m.mpe,
+            u.position_m.mne,
+            u.position_m.mae,
+            u.speed_mps.mpe,
+            u.speed_mps.mne,
+            u.speed_mps.mae,
+            u.estimation_n.mae,
+            u.estimation_n.max_abs,
+            u.recovery_time_s.unwrap_or(-1.0),
+        ]);
+        if let Some(c) = u.coupler_m {
+            v.extend([c.min, c.max]);
+        }
+    }
+    let mut b: Vec<u64> = v.into_iter().map(f64::to_bits).collect();
+    b.push(m.recovery_time_s.is_some() as u64);
+    b
+}
+
+/// Batched (auto and every kernel of this CPU) against scalar, run by run; returns the scalar
+/// outcomes.
+fn check(p: &Prepared, specs: &[RunSpec]) -> Vec<RunOutcome> {
+    let scalar: Vec<RunOutcome> = specs.iter().map(|s| p.run(s, None)).collect();
+    let want: Vec<Vec<u64>> = scalar.iter().map(bits).collect();
+    let mut kernels: Vec<Option<BatchKernel>> = vec![None];
+    kernels.extend(
+        BatchKernel::ALL
+            .into_iter()
+            .filter(|k| k.supported())
+            .map(Some),
+    );
+    for k in kernels {
+        let got = match k {
+            None => p.run_batch(specs),
+            Some(k) => p.run_batch_with(specs, k).expect("batched"),
+        };
+        assert_eq!(got.len(), specs.len());
+        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+            assert_eq!(&bits(g), w, "kernel {k:?}, run {i} ({:?})", specs[i]);
+        }
+    }
+    scalar
+}
+
+fn specs(strategy: StrategyKind, seeds: &[u64], rho: Option<Vec<f64>>) -> Vec<RunSpec> {
+    seeds
+        .iter()
+        .map(|&s| RunSpec {
+            strategy,
+            seed: Some(s),
+            rho: rho.clone(),
+        })
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 6, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Random seeds (1–11 runs: full and partial batches of 4 and 8), strategies, designs and
+    /// ρ overrides.
+    #[test]
+    fn batched_equals_scalar(
+        design in 0usize..3,
+        strategy in 0usize..4,
+        first in 0u64..1_000_000,
+        count in 1usize..12,
+        rho in proptest::option::of(proptest::collection::vec(0.3f64..=1.0, 3)),
+    ) {
+        let p = &designs()[design];
+        let seeds: Vec<u64> = (0..count as u64).map(|k| first + 7919 * k).collect();
+        check(p, &specs(StrategyKind::ALL[strategy], &seeds, rho));
+    }
+}
+
+/// Every strategy on the diverging design: every run diverges, not all at the same step, and
+/// each lane stops exactly where its scalar run does.
+#[test]
+fn diverging_lanes_stop_at_their_own_step() {
+    let p = &designs()[2];
+    let seeds: Vec<u64> = (0..9).collect();
+    for s in StrategyKind::ALL {
+        let scalar = check(p, &specs(s, &seeds, None));
+        let times: Vec<f64> = scalar
+            .iter()
+            .map(|o| o.diverged_at_s.expect("diverges"))
+            .collect();
+        assert!(
+            times.iter().any(|&t| t != times[0]),
+            "{s}: every run diverged at {} s; the test wants lanes that stop at different steps",
+            times[0]
+        );
+    }
+}
+
+/// A batch mixing strategies and ρ overrides is split where they change; the seedless run
+/// (the scenario's own r) batches too.
+#[test]
+fn mixed_specs_split_into_batches() {
+    let p = &designs()[0];
+    let mut all = specs(StrategyKind::Tdobc, &[1, 2, 3], None);
+    all.push(RunSpec::new(StrategyKind::Tdobc));
+    all.extend(specs(
+        StrategyKind::IdobcCausal,
+        &[4, 5],
+        Some(vec![1.0, 0.5, 0.9]),
+    ));
+    all.extend(specs(StrategyKind::IdobcCausal, &[6], None));
+    all.extend(specs(
+        StrategyKind::IdobcOracle,
+        &[7, 8, 9, 10, 11, 12, 13, 14, 15],
+        None,
+    ));
+    check(p, &all);
+}
+
+/// Every unit count with a batched kernel, every strategy, a partial batch.
+#[test]
+fn every_batched_unit_count() {
+    for n in [2usize, 4, 6, 8, 12] {
+        let masses = format!("[{}]", vec!["95800"; n].join(", "));
+        let p = prepare(&scenario(&masses, SINE, "")).expect("prepares");
+        for s in StrategyKind::ALL {
+            check(&p, &specs(s, &[3, 14, 15, 92, 65], None));
+        }
+    }
+}
