@@ -138,7 +138,7 @@ fn specs(strategy: StrategyKind, seeds: &[u64], rho: Option<Vec<f64>>) -> Vec<Ru
 proptest! {
     #![proptest_config(ProptestConfig { cases: 6, failure_persistence: None, ..ProptestConfig::default() })]
 
-    /// Random seeds (1–11 runs: full and partial batches of 4 and 8), strategies, designs and
+    /// Random seeds (1–11 runs: full and partial batches), strategies, designs and
     /// ρ overrides.
     #[test]
     fn batched_equals_scalar(
@@ -198,7 +198,7 @@ fn mixed_specs_split_into_batches() {
 /// Every unit count with a batched kernel, every strategy, a partial batch.
 #[test]
 fn every_batched_unit_count() {
-    for n in [2usize, 4, 6, 8, 12] {
+    for n in [2usize, 4, 6] {
         let masses = format!("[{}]", vec!["95800"; n].join(", "));
         let p = prepare(&scenario(&masses, SINE, "")).expect("prepares");
         for s in StrategyKind::ALL {

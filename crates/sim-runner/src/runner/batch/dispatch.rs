@@ -12,35 +12,30 @@ use crate::runner::RunOutcome;
 
 /// The batched kernels: lanes per batch and the instruction set they are compiled for.
 ///
-/// Every kernel gives the same bits as the scalar path (and so as every other kernel); they
-/// differ in speed only. [`BatchKernel::detect`] picks the widest the CPU runs.
+/// Every kernel gives the same bits as the scalar path; kernels differ in speed only. One is
+/// built: 4 lanes on AVX2. Eight lanes, as two AVX2 vectors ("2×4") or one AVX-512 vector, were
+/// measured slower on the paper case (`docs/performance.md#batched-runs`) and would add a
+/// minute of build time each, so they are not compiled.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum BatchKernel {
     /// 4 lanes, one AVX2 vector of f64 per signal component.
     Avx2x4,
-    /// 8 lanes as two AVX2 vectors per component ("2×4": more independent work per step).
-    Avx2x8,
-    /// 8 lanes, one AVX-512 vector per component.
-    Avx512x8,
 }
 
 impl BatchKernel {
-    /// Every kernel, narrowest first.
-    pub const ALL: [Self; 3] = [Self::Avx2x4, Self::Avx2x8, Self::Avx512x8];
+    /// Every kernel built.
+    pub const ALL: [Self; 1] = [Self::Avx2x4];
 
-    /// The kernel for this CPU: AVX-512 (8 lanes) when it has AVX-512F, else AVX2 (4 lanes),
-    /// else None (runs are then not batched).
+    /// The kernel for this CPU: AVX2 (4 lanes), or None (runs are then not batched).
     pub fn detect() -> Option<Self> {
-        [Self::Avx512x8, Self::Avx2x4]
-            .into_iter()
-            .find(|k| k.supported())
+        Self::ALL.into_iter().find(|k| k.supported())
     }
 
     /// Lanes per batch.
     pub fn lanes(self) -> usize {
         match self {
             Self::Avx2x4 => 4,
-            Self::Avx2x8 | Self::Avx512x8 => 8,
         }
     }
 
@@ -49,12 +44,12 @@ impl BatchKernel {
         #[cfg(target_arch = "x86_64")]
         {
             match self {
-                Self::Avx2x4 | Self::Avx2x8 => std::arch::is_x86_feature_detected!("avx2"),
-                Self::Avx512x8 => std::arch::is_x86_feature_detected!("avx512f"),
+                Self::Avx2x4 => std::arch::is_x86_feature_detected!("avx2"),
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
+            let _ = self;
             false
         }
     }
@@ -64,8 +59,6 @@ impl fmt::Display for BatchKernel {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
             Self::Avx2x4 => "AVX2, 4 lanes",
-            Self::Avx2x8 => "AVX2, 8 lanes",
-            Self::Avx512x8 => "AVX-512, 8 lanes",
         })
     }
 }
@@ -80,8 +73,6 @@ pub(super) fn run(b: &Batch<'_>, kernel: BatchKernel) -> Result<Vec<RunOutcome>,
         unsafe {
             match kernel {
                 BatchKernel::Avx2x4 => by_size_avx2::<4>(b),
-                BatchKernel::Avx2x8 => by_size_avx2::<8>(b),
-                BatchKernel::Avx512x8 => by_size_avx512::<8>(b),
             }
         }
     }
@@ -97,12 +88,6 @@ pub(super) fn run(b: &Batch<'_>, kernel: BatchKernel) -> Result<Vec<RunOutcome>,
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn by_size_avx2<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
-    by_size::<W>(b)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn by_size_avx512<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
     by_size::<W>(b)
 }
 
