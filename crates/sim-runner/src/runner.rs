@@ -14,6 +14,8 @@ mod closed_loop;
 mod dopri5;
 mod gain;
 mod sampled;
+#[cfg(test)]
+mod testkit;
 
 use serde::{Deserialize, Serialize};
 use train_model::{ErrorModel, ModelError, Profile, TrainModel, validate_rho};

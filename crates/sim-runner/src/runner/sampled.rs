@@ -22,12 +22,19 @@
 //! controller). Metrics and traces see every grid point t = j·dt, with the truth d computed
 //! from the plant's acceleration there and d̂ the controller's latest estimate.
 //!
+//! Two loops share the controller ([`Controller`]: everything that happens at a sample) and
+//! differ in the grid part: [`fixed`] for n ∈ {2, 3, 4, 6, 8, 12} (unit count known at compile
+//! time, every grid signal in a fixed-size array, the fixed-size plant), and the slice loop
+//! here for any n. Both do the same operations in the same order, so they give the same bits
+//! (the unit tests below compare them).
+//!
 //! Work buffers are allocated once per run; the step loop allocates nothing.
+
+mod fixed;
 
 use std::borrow::Cow;
 
 use dobc::{DiscreteObserver, FixedDiscreteObserver};
-use train_model::model::FixedPlant;
 use train_model::{Reference, TrainModel};
 
 use super::{Prepared, RunOutcome, RunSpec, StrategyKind};
@@ -36,25 +43,6 @@ use crate::disturbance::Disturbance;
 use crate::metrics::{DeploymentAccumulator, MetricsAccumulator};
 use crate::sensors::{Sensors, SensorsParams};
 use crate::trace::{TraceRecorder, TraceSample};
-
-/// A work buffer: a `Vec` for any n, or an array when the size is known at compile time (it
-/// then lives on the stack and its short loops unroll).
-trait Buf: AsRef<[f64]> + AsMut<[f64]> {
-    fn zeros(len: usize) -> Self;
-}
-
-impl Buf for Vec<f64> {
-    fn zeros(len: usize) -> Self {
-        vec![0.0; len]
-    }
-}
-
-impl<const K: usize> Buf for [f64; K] {
-    fn zeros(len: usize) -> Self {
-        debug_assert_eq!(len, K);
-        [0.0; K]
-    }
-}
 
 /// The controller's observer: the slice form, or the fixed-size form when n is known at
 /// compile time (the same arithmetic, bit for bit). One per run, on the stack: the size
@@ -95,77 +83,258 @@ fn arr<const K: usize>(v: &[f64]) -> [f64; K] {
     a
 }
 
-/// Reference, feed-forward and external force at one time.
-struct AtTime<B> {
-    r: Reference,
-    u_e: B,
-    o: B,
+/// The run's constants, common to both loops.
+struct Setup<'a> {
+    n: usize,
+    dt: f64,
+    steps: u64,
+    /// Grid steps per controller sample.
+    m: u64,
+    model: Cow<'a, TrainModel>,
+    rho_hat: Vec<f64>,
+    rho: Vec<f64>,
+    masses: Vec<f64>,
+    /// (i−1)·S.
+    offset: Vec<f64>,
+    /// The velocity rows of A, dense (n × 2n), for [A X]_v in the truth.
+    a_v: Vec<f64>,
+    oracle: bool,
 }
 
-/// The plant side: model, reference and disturbance, with the right-hand side of the error
-/// state under a given force. `N` is the unit count when known at compile time (0: the run's
-/// n), as in the continuous loop: short loops unroll and the fixed-size plant is used.
-struct Plant<'a, const N: usize> {
+impl<'a> Setup<'a> {
+    fn new(p: &'a Prepared, spec: &RunSpec) -> Self {
+        let s = &p.scenario;
+        let n = s.n();
+        let nx = 2 * n;
+        let (model, rho_hat) = match &spec.rho {
+            Some(rho) => (
+                Cow::Owned(TrainModel::new(&s.train, &s.track, rho).expect("validated rho")),
+                super::rho_hat_of(s, rho),
+            ),
+            None => (Cow::Borrowed(&p.model), p.rho_hat.clone()),
+        };
+        Self {
+            n,
+            dt: s.sim.dt_s,
+            steps: p.steps,
+            m: s.period_steps(),
+            rho: model.rho().to_vec(),
+            masses: model.masses().to_vec(),
+            offset: (0..n).map(|i| i as f64 * model.spacing()).collect(),
+            model,
+            rho_hat,
+            a_v: (n..nx)
+                .flat_map(|i| (0..nx).map(move |j| (i, j)))
+                .map(|(i, j)| p.error_model.A[(i, j)])
+                .collect(),
+            oracle: spec.strategy == StrategyKind::IdobcOracle,
+        }
+    }
+
+    fn disturbance(&self, p: &Prepared, spec: &RunSpec) -> Disturbance {
+        let horizon = self.steps as f64 * self.dt;
+        Disturbance::new(&p.scenario.disturbance, self.n, horizon, spec.seed)
+    }
+}
+
+/// The sampled controller: sensors, observer, control law, limiter and the delay line of its
+/// commands. Its signals change at samples only; both loops read them between samples.
+struct Controller<'a, const N: usize, const NX: usize> {
+    n: usize,
+    period: f64,
+    delay: usize,
+    K: &'a [f64],
+    rho_hat: Vec<f64>,
+    inv_rho_hat: Vec<f64>,
+    obs: Obs<N, NX>,
+    sensors: Sensors,
+    limiter: Limiter,
+    knows_limits: bool,
+    /// Index of the next sample.
+    k: usize,
+    x_true: Vec<f64>,
+    v_true: Vec<f64>,
+    x_m: Vec<f64>,
+    v_m: Vec<f64>,
+    /// The measured error state X_m, held for the observer step.
+    X_m: Vec<f64>,
+    d_hat: Vec<f64>,
+    u: Vec<f64>,
+    u_raw: Vec<f64>,
+    sat: Vec<bool>,
+    /// Commands of the last d + 1 samples (ring, sample-major), after and before the limiter.
+    sent_ring: Vec<f64>,
+    raw_ring: Vec<f64>,
+    /// The command the drive receives (of sample k − d) and the observer's w_m.
+    u_sent: Vec<f64>,
+    w_m: Vec<f64>,
+}
+
+impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
+    /// `N` = n when the fixed-size observer is to be tried, 0 for the slice observer.
+    fn new(p: &'a Prepared, spec: &RunSpec, setup: &Setup<'_>, act: &ActuatorsParams) -> Self {
+        let s = &p.scenario;
+        let n = setup.n;
+        let nx = 2 * n;
+        let delay = s
+            .controller
+            .as_ref()
+            .map_or(0, |c| c.delay_samples as usize);
+        let X0 = vec![0.0; nx];
+        let observer = &p.observers[spec.strategy.index()];
+        let obs = match observer.fixed::<N, NX>() {
+            Some(f) if N != 0 => Obs::Fixed(FixedDiscreteObserver::new(f, &arr(&X0))),
+            _ => Obs::Slice(DiscreteObserver::new(observer.clone(), &X0)),
+        };
+        let x0: Vec<f64> = setup.offset.iter().map(|o| -o).collect();
+        let default_sensors = SensorsParams::default();
+        let sensors = Sensors::new(
+            s.sensors.as_ref().unwrap_or(&default_sensors),
+            n,
+            &x0,
+            spec.seed,
+        );
+        let zero = || vec![0.0; n];
+        Self {
+            n,
+            period: setup.m as f64 * setup.dt,
+            delay,
+            K: &p.K,
+            inv_rho_hat: setup.rho_hat.iter().map(|r| 1.0 / r).collect(),
+            rho_hat: setup.rho_hat.clone(),
+            obs,
+            sensors,
+            limiter: Limiter::new(act, n),
+            knows_limits: act.controller_knows_limits.unwrap_or(true),
+            k: 0,
+            x_true: zero(),
+            v_true: zero(),
+            x_m: zero(),
+            v_m: zero(),
+            X_m: vec![0.0; nx],
+            d_hat: zero(),
+            u: zero(),
+            u_raw: zero(),
+            sat: vec![false; n],
+            sent_ring: vec![0.0; (delay + 1) * n],
+            raw_ring: vec![0.0; (delay + 1) * n],
+            u_sent: zero(),
+            w_m: zero(),
+        }
+    }
+
+    /// The sample at the grid point whose true error state is `X`, with the reference `r`
+    /// and feed-forward `u_e` there: measure, estimate, control, limit, delay; starts the
+    /// drive at the first sample. Leaves d̂_k, u_sent and w_m in the fields.
+    #[inline(always)]
+    fn sample(&mut self, X: &[f64], r: Reference, u_e: &[f64], offset: &[f64], drive: &mut Drive) {
+        let n = self.n;
+        let nx = 2 * n;
+        let (delay, k) = (self.delay, self.k);
+        for i in 0..n {
+            self.x_true[i] = X[i] + r.x - offset[i];
+            self.v_true[i] = X[n + i] + r.v;
+        }
+        self.sensors.measure(
+            &self.x_true,
+            &self.v_true,
+            self.period,
+            &mut self.x_m,
+            &mut self.v_m,
+        );
+        for i in 0..n {
+            self.X_m[i] = self.x_m[i] - r.x + offset[i];
+            self.X_m[n + i] = self.v_m[i] - r.v;
+        }
+        self.obs.estimate(&self.X_m, &mut self.d_hat);
+        for i in 0..n {
+            let row = &self.K[i * nx..(i + 1) * nx];
+            let mut kx = 0.0;
+            for c in 0..nx {
+                kx += row[c] * self.X_m[c];
+            }
+            self.u[i] = (u_e[i] - self.d_hat[i]) * self.inv_rho_hat[i] + kx;
+        }
+        self.u_raw.copy_from_slice(&self.u);
+        self.limiter
+            .apply(&mut self.u, &self.v_m, self.period, &mut self.sat);
+        let slot = k % (delay + 1);
+        if k == 0 {
+            for c in 0..=delay {
+                self.sent_ring[c * n..(c + 1) * n].copy_from_slice(&self.u);
+                self.raw_ring[c * n..(c + 1) * n].copy_from_slice(&self.u_raw);
+            }
+            drive.start(&self.u);
+        } else {
+            self.sent_ring[slot * n..(slot + 1) * n].copy_from_slice(&self.u);
+            self.raw_ring[slot * n..(slot + 1) * n].copy_from_slice(&self.u_raw);
+        }
+        // The command of sample k − d is the oldest in the ring, the slot after k's.
+        let old = (k + 1) % (delay + 1);
+        self.u_sent
+            .copy_from_slice(&self.sent_ring[old * n..(old + 1) * n]);
+        let seen = if self.knows_limits {
+            &self.sent_ring
+        } else {
+            &self.raw_ring
+        };
+        for i in 0..n {
+            self.w_m[i] = self.rho_hat[i] * seen[old * n + i] - u_e[i];
+        }
+        self.k += 1;
+    }
+}
+
+/// Reference, feed-forward and external force at one time.
+struct AtTime {
+    r: Reference,
+    u_e: Vec<f64>,
+    o: Vec<f64>,
+}
+
+/// The plant side of the slice loop: model, reference and disturbance, with the right-hand
+/// side of the error state under a given force.
+struct Plant<'a> {
     n: usize,
     model: &'a TrainModel,
-    fixed: Option<FixedPlant<'a, N>>,
     profile: &'a train_model::Profile,
     dist: Disturbance,
     accel: bool,
-    offset: Vec<f64>,
+    offset: &'a [f64],
 }
 
-impl<const N: usize> Plant<'_, N> {
+impl Plant<'_> {
     #[inline(always)]
-    fn at<B: Buf>(&self, t: f64, out: &mut AtTime<B>) {
+    fn at(&self, t: f64, out: &mut AtTime) {
         out.r = self.profile.sample(t);
-        match &self.fixed {
-            Some(fp) if N != 0 => {
-                let u_e = fp.feedforward(out.r.v, out.r.a, self.accel);
-                out.u_e.as_mut()[..N].copy_from_slice(&u_e);
-            }
-            _ => self
-                .model
-                .feedforward(out.r.v, out.r.a, self.accel, out.u_e.as_mut()),
-        }
-        self.dist.eval(t, out.o.as_mut());
+        self.model
+            .feedforward(out.r.v, out.r.a, self.accel, &mut out.u_e);
+        self.dist.eval(t, &mut out.o);
     }
 
     /// dX/dt at X under the force `f`; leaves the absolute state in `abs` and its derivative
     /// in `ds`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn rhs<B: Buf>(
+    fn rhs(
         &self,
         t: f64,
-        at: &AtTime<B>,
+        at: &AtTime,
         X: &[f64],
         f: &[f64],
         abs: &mut [f64],
         ds: &mut [f64],
         dX: &mut [f64],
     ) {
-        let n = if N == 0 { self.n } else { N };
+        let n = self.n;
         let r = at.r;
-        let (X, dX, f, o) = (&X[..2 * n], &mut dX[..2 * n], &f[..n], &at.o.as_ref()[..n]);
+        let (X, dX, f, o) = (&X[..2 * n], &mut dX[..2 * n], &f[..n], &at.o[..n]);
         let (abs, ds, offset) = (&mut abs[..2 * n], &mut ds[..2 * n], &self.offset[..n]);
         for i in 0..n {
             abs[i] = X[i] + r.x - offset[i];
             abs[n + i] = X[n + i] + r.v;
         }
-        match &self.fixed {
-            Some(fp) if N != 0 => {
-                let (mut sx, mut sv, mut u, mut oo) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
-                sx.copy_from_slice(&abs[..N]);
-                sv.copy_from_slice(&abs[N..2 * N]);
-                u.copy_from_slice(&f[..N]);
-                oo.copy_from_slice(&o[..N]);
-                let dv = fp.acceleration(&sx, &sv, &u, &oo);
-                ds[..N].copy_from_slice(&sv);
-                ds[N..2 * N].copy_from_slice(&dv);
-            }
-            _ => self.model.derivative(t, abs, f, o, ds),
-        }
+        self.model.derivative(t, abs, f, o, ds);
         for i in 0..n {
             dX[i] = ds[i] - r.v;
             dX[n + i] = ds[n + i] - r.a;
@@ -176,103 +345,53 @@ impl<const N: usize> Plant<'_, N> {
 /// Runs one strategy of a prepared scenario with the sampled controller.
 pub(super) fn run(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> RunOutcome {
     match p.scenario.n() {
-        2 => run_n::<2, 4, [f64; 2], [f64; 4]>(p, spec, rec),
-        3 => run_n::<3, 6, [f64; 3], [f64; 6]>(p, spec, rec),
-        4 => run_n::<4, 8, [f64; 4], [f64; 8]>(p, spec, rec),
-        6 => run_n::<6, 12, [f64; 6], [f64; 12]>(p, spec, rec),
-        _ => run_n::<0, 0, Vec<f64>, Vec<f64>>(p, spec, rec),
+        2 => fixed::run::<2, 4>(p, spec, rec),
+        3 => fixed::run::<3, 6>(p, spec, rec),
+        4 => fixed::run::<4, 8>(p, spec, rec),
+        6 => fixed::run::<6, 12>(p, spec, rec),
+        8 => fixed::run::<8, 16>(p, spec, rec),
+        12 => fixed::run::<12, 24>(p, spec, rec),
+        _ => run_slice(p, spec, rec),
     }
 }
 
-/// `N` units (0: any), `NX` = 2N, buffers of n (`BN`) and 2n (`BX`) numbers.
-fn run_n<const N: usize, const NX: usize, BN: Buf, BX: Buf>(
-    p: &Prepared,
-    spec: &RunSpec,
-    rec: Option<&mut TraceRecorder>,
-) -> RunOutcome {
+/// The slice loop, for any n.
+fn run_slice(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> RunOutcome {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the CPU supports AVX (checked just above).
-        return unsafe { run_avx::<N, NX, BN, BX>(p, spec, rec) };
+        return unsafe { run_slice_avx(p, spec, rec) };
     }
-    run_body::<N, NX, BN, BX>(p, spec, rec)
+    run_slice_body(p, spec, rec)
 }
 
-/// [`run_body`] compiled with AVX (no FMA, so every operation rounds as in the SSE2 build).
+/// [`run_slice_body`] compiled with AVX (no FMA, so every operation rounds as in the SSE2
+/// build).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-fn run_avx<const N: usize, const NX: usize, BN: Buf, BX: Buf>(
-    p: &Prepared,
-    spec: &RunSpec,
-    rec: Option<&mut TraceRecorder>,
-) -> RunOutcome {
-    run_body::<N, NX, BN, BX>(p, spec, rec)
+fn run_slice_avx(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> RunOutcome {
+    run_slice_body(p, spec, rec)
 }
 
 #[inline(always)]
-fn run_body<const N: usize, const NX: usize, BN: Buf, BX: Buf>(
-    p: &Prepared,
-    spec: &RunSpec,
-    mut rec: Option<&mut TraceRecorder>,
-) -> RunOutcome {
+fn run_slice_body(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecorder>) -> RunOutcome {
+    let setup = Setup::new(p, spec);
     let s = &p.scenario;
-    let n = if N == 0 { s.n() } else { N };
+    let (n, dt, steps) = (setup.n, setup.dt, setup.steps);
     let nx = 2 * n;
-    let dt = s.sim.dt_s;
-    let steps = p.steps;
-    let m = s.period_steps();
-    let period = m as f64 * dt;
-    let delay = s
-        .controller
-        .as_ref()
-        .map_or(0, |c| c.delay_samples as usize);
-    let (model, rho_hat) = match &spec.rho {
-        Some(rho) => (
-            Cow::Owned(TrainModel::new(&s.train, &s.track, rho).expect("validated rho")),
-            super::rho_hat_of(s, rho),
-        ),
-        None => (Cow::Borrowed(&p.model), p.rho_hat.clone()),
-    };
-    let rho = model.rho().to_vec();
-    let masses = model.masses().to_vec();
-    let offset: Vec<f64> = (0..n).map(|i| i as f64 * model.spacing()).collect();
-    let x0: Vec<f64> = offset.iter().map(|o| -o).collect();
-    let horizon = steps as f64 * dt;
-    let plant = Plant::<N> {
+    let plant = Plant {
         n,
-        model: &model,
-        fixed: model.fixed::<N>(),
+        model: &setup.model,
         profile: &p.profile,
-        dist: Disturbance::new(&s.disturbance, n, horizon, spec.seed),
+        dist: setup.disturbance(p, spec),
         accel: s.sim.feedforward_accel,
-        offset,
+        offset: &setup.offset,
     };
-    let inv_rho_hat: Vec<f64> = rho_hat.iter().map(|r| 1.0 / r).collect();
-    let a_v: Vec<f64> = (n..nx)
-        .flat_map(|i| (0..nx).map(move |j| (i, j)))
-        .map(|(i, j)| p.error_model.A[(i, j)])
-        .collect();
-    let K = &p.K[..];
-    let oracle = spec.strategy == StrategyKind::IdobcOracle;
-
-    let mut X_b = BX::zeros(nx);
-    let observer = &p.observers[spec.strategy.index()];
-    let mut obs: Obs<N, NX> = match observer.fixed::<N, NX>() {
-        Some(f) if N != 0 => Obs::Fixed(FixedDiscreteObserver::new(f, &arr(X_b.as_ref()))),
-        _ => Obs::Slice(DiscreteObserver::new(observer.clone(), X_b.as_ref())),
-    };
-    let default_sensors = SensorsParams::default();
-    let mut sensors = Sensors::new(
-        s.sensors.as_ref().unwrap_or(&default_sensors),
-        n,
-        &x0,
-        spec.seed,
-    );
+    let (rho, masses, a_v) = (&setup.rho[..n], &setup.masses[..n], &setup.a_v[..n * nx]);
     let default_actuators = ActuatorsParams::default();
     let act = s.actuators.as_ref().unwrap_or(&default_actuators);
-    let mut limiter = Limiter::new(act, n);
+    let mut ctl = Controller::<0, 0>::new(p, spec, &setup, act);
     let mut drive = Drive::new(act, n, dt);
-    let knows_limits = act.controller_knows_limits.unwrap_or(true);
     let direct = drive.is_direct();
 
     let mut acc = MetricsAccumulator::new(n, p.recovery);
@@ -286,104 +405,39 @@ fn run_body<const N: usize, const NX: usize, BN: Buf, BX: Buf>(
             v: 0.0,
             a: 0.0,
         },
-        u_e: BN::zeros(n),
-        o: BN::zeros(n),
+        u_e: vec![0.0; n],
+        o: vec![0.0; n],
     };
     let (mut at0, mut at_h, mut at1) = (new_at(), new_at(), new_at());
     plant.at(0.0, &mut at0);
-    // Controller-side signals (changed at samples only).
-    let zero = || vec![0.0; n];
-    let (mut x_m, mut v_m, mut X_m) = (zero(), zero(), vec![0.0; nx]);
-    let (mut x_true, mut v_true) = (zero(), zero());
-    let (mut d_hat, mut u, mut w_m) = (zero(), zero(), zero());
-    let mut sat = vec![false; n];
-    // Commands of the last d + 1 samples (ring, sample-major), after and before the limiter.
-    let mut sent_ring = vec![0.0; (delay + 1) * n];
-    let mut raw_ring = vec![0.0; (delay + 1) * n];
-    let (mut u_sent, mut u_raw) = (zero(), zero());
+    let zero = || vec![0.0; nx];
+    let mut X = zero();
     // Grid signals.
-    let (mut d_b, mut e_b, mut accel_b) = (BN::zeros(n), BN::zeros(n), BN::zeros(n));
-    let (mut k1_b, mut k2_b, mut k3_b, mut k4_b) =
-        (BX::zeros(nx), BX::zeros(nx), BX::zeros(nx), BX::zeros(nx));
-    let (mut tmp_b, mut abs_b, mut ds_b) = (BX::zeros(nx), BX::zeros(nx), BX::zeros(nx));
+    let (mut d, mut e, mut accel) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut k1, mut k2, mut k3, mut k4) = (zero(), zero(), zero(), zero());
+    let (mut tmp, mut abs, mut ds) = (zero(), zero(), zero());
     let (h2, h6) = (0.5 * dt, dt / 6.0);
     let mut diverged_at_s = None;
-    // Grid steps to the next controller sample, and the sample's index.
-    let (mut to_sample, mut k) = (0u64, 0usize);
+    // Grid steps to the next controller sample.
+    let mut to_sample = 0u64;
     let mut x_last = vec![0.0; n];
     for j in 0..=steps {
         let t = j as f64 * dt;
-        let X = &mut X_b.as_mut()[..nx];
-        let (d, e, accel) = (
-            &mut d_b.as_mut()[..n],
-            &mut e_b.as_mut()[..n],
-            &mut accel_b.as_mut()[..n],
-        );
-        let (k1, k2, k3, k4) = (
-            &mut k1_b.as_mut()[..nx],
-            &mut k2_b.as_mut()[..nx],
-            &mut k3_b.as_mut()[..nx],
-            &mut k4_b.as_mut()[..nx],
-        );
-        let (tmp, abs, ds) = (
-            &mut tmp_b.as_mut()[..nx],
-            &mut abs_b.as_mut()[..nx],
-            &mut ds_b.as_mut()[..nx],
-        );
         let sample = to_sample == 0;
         if sample {
-            to_sample = m;
-            let r = at0.r;
-            let u_e = &at0.u_e.as_ref()[..n];
-            for i in 0..n {
-                x_true[i] = X[i] + r.x - plant.offset[i];
-                v_true[i] = X[n + i] + r.v;
-            }
-            sensors.measure(&x_true, &v_true, period, &mut x_m, &mut v_m);
-            for i in 0..n {
-                X_m[i] = x_m[i] - r.x + plant.offset[i];
-                X_m[n + i] = v_m[i] - r.v;
-            }
-            obs.estimate(&X_m, &mut d_hat);
-            for i in 0..n {
-                let row = &K[i * nx..(i + 1) * nx];
-                let mut kx = 0.0;
-                for c in 0..nx {
-                    kx += row[c] * X_m[c];
-                }
-                u[i] = (u_e[i] - d_hat[i]) * inv_rho_hat[i] + kx;
-            }
-            u_raw.copy_from_slice(&u);
-            limiter.apply(&mut u, &v_m, period, &mut sat);
-            let slot = k % (delay + 1);
-            if k == 0 {
-                for c in 0..=delay {
-                    sent_ring[c * n..(c + 1) * n].copy_from_slice(&u);
-                    raw_ring[c * n..(c + 1) * n].copy_from_slice(&u_raw);
-                }
-                drive.start(&u);
-            } else {
-                sent_ring[slot * n..(slot + 1) * n].copy_from_slice(&u);
-                raw_ring[slot * n..(slot + 1) * n].copy_from_slice(&u_raw);
-            }
-            // The command of sample k − d is the oldest in the ring, the slot after k's.
-            let old = (k + 1) % (delay + 1);
-            u_sent.copy_from_slice(&sent_ring[old * n..(old + 1) * n]);
-            let seen = if knows_limits { &sent_ring } else { &raw_ring };
-            for i in 0..n {
-                w_m[i] = rho_hat[i] * seen[old * n + i] - u_e[i];
-            }
-            k += 1;
+            to_sample = setup.m;
+            ctl.sample(&X, at0.r, &at0.u_e, &setup.offset, &mut drive);
         }
         to_sample -= 1;
         let (f0, fh, f1) = if direct {
-            (&u_sent[..n], &u_sent[..n], &u_sent[..n])
+            (&ctl.u_sent[..n], &ctl.u_sent[..n], &ctl.u_sent[..n])
         } else {
-            drive.step(&u_sent);
+            drive.step(&ctl.u_sent);
             drive.forces()
         };
-        plant.rhs(t, &at0, X, f0, abs, ds, k1);
+        plant.rhs(t, &at0, &X, f0, &mut abs, &mut ds, &mut k1);
         // The truth at t: d = M·(dṽ/dt − [A X]_v) − w_m, e = d̂ − d.
+        let (w_m, d_hat) = (&ctl.w_m[..n], &ctl.d_hat[..n]);
         let mut power = 0.0;
         for i in 0..n {
             let row = &a_v[i * nx..(i + 1) * nx];
@@ -397,15 +451,18 @@ fn run_body<const N: usize, const NX: usize, BN: Buf, BX: Buf>(
             accel[i] = ds[n + i];
         }
         if sample {
-            obs.step(period, &X_m, &w_m, oracle.then_some(&e[..]));
+            // The observer steps over the period with X_m and w_m held; the oracle is given
+            // the truth e at the sample.
+            let e = setup.oracle.then_some(&e[..]);
+            ctl.obs.step(ctl.period, &ctl.X_m, &ctl.w_m, e);
         }
         let check: f64 = power + e.iter().sum::<f64>() + X.iter().sum::<f64>();
         if !check.is_finite() {
             diverged_at_s = Some(t);
             break;
         }
-        acc.push(t, &X[..n], &X[n..], e, power);
-        dep.push(t, &X[..n], accel, f0, &sat);
+        acc.push(t, &X[..n], &X[n..], &e, power);
+        dep.push(t, &X[..n], &accel, f0, &ctl.sat);
         if j == steps {
             x_last.copy_from_slice(&X[..n]);
         }
@@ -417,10 +474,10 @@ fn run_body<const N: usize, const NX: usize, BN: Buf, BX: Buf>(
                     v_r: at0.r.v,
                     x_err: &X[..n],
                     v_err: &X[n..],
-                    d,
-                    d_hat: &d_hat,
+                    d: &d,
+                    d_hat: &ctl.d_hat,
                     u: f0,
-                    o: at0.o.as_ref(),
+                    o: &at0.o,
                 },
                 j == steps,
             );
@@ -431,23 +488,30 @@ fn run_body<const N: usize, const NX: usize, BN: Buf, BX: Buf>(
         plant.at(t + h2, &mut at_h);
         let t1 = (j + 1) as f64 * dt;
         plant.at(t1, &mut at1);
-        axpy(tmp, X, h2, k1);
-        plant.rhs(t + h2, &at_h, tmp, fh, abs, ds, k2);
-        axpy(tmp, X, h2, k2);
-        plant.rhs(t + h2, &at_h, tmp, fh, abs, ds, k3);
-        axpy(tmp, X, dt, k3);
-        plant.rhs(t1, &at1, tmp, f1, abs, ds, k4);
-        for ((x, a), (b, (c, d))) in X
-            .iter_mut()
-            .zip(&*k1)
-            .zip(k2.iter().zip(k3.iter().zip(&*k4)))
-        {
+        axpy(&mut tmp, &X, h2, &k1);
+        plant.rhs(t + h2, &at_h, &tmp, fh, &mut abs, &mut ds, &mut k2);
+        axpy(&mut tmp, &X, h2, &k2);
+        plant.rhs(t + h2, &at_h, &tmp, fh, &mut abs, &mut ds, &mut k3);
+        axpy(&mut tmp, &X, dt, &k3);
+        plant.rhs(t1, &at1, &tmp, f1, &mut abs, &mut ds, &mut k4);
+        for ((x, a), (b, (c, d))) in X.iter_mut().zip(&k1).zip(k2.iter().zip(k3.iter().zip(&k4))) {
             *x += h6 * (a + 2.0 * (b + c) + d);
         }
         std::mem::swap(&mut at0, &mut at1);
     }
+    outcome(acc, &dep, &ctl.sat, &x_last, diverged_at_s)
+}
+
+/// The run's metrics with the deployment metrics added.
+fn outcome(
+    acc: MetricsAccumulator,
+    dep: &DeploymentAccumulator,
+    sat: &[bool],
+    x_last: &[f64],
+    diverged_at_s: Option<f64>,
+) -> RunOutcome {
     let mut metrics = acc.finish();
-    let (all, per) = dep.finish(&sat, &x_last);
+    let (all, per) = dep.finish(sat, x_last);
     for (um, dm) in metrics.per_unit.iter_mut().zip(per) {
         um.deployment = Some(dm);
     }
@@ -462,5 +526,81 @@ fn run_body<const N: usize, const NX: usize, BN: Buf, BX: Buf>(
 fn axpy(out: &mut [f64], x: &[f64], h: f64, k: &[f64]) {
     for ((o, a), b) in out.iter_mut().zip(x).zip(k) {
         *o = a + h * b;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::runner::testkit::{assert_same_bits, scaled};
+
+    /// A short run with every block of the deployed loop: sampled controller with a delay,
+    /// noisy and quantised speeds, encoder positions, limits (the traction of
+    /// the ρ = 0.6 units saturates while accelerating), lag and dead time.
+    fn deployed(n: usize, gain_scale: f64) -> Prepared {
+        scaled(
+            n,
+            gain_scale,
+            75.0,
+            600.0,
+            serde_json::json!({
+                "controller": {"period_s": 0.01, "delay_samples": 1},
+                "sensors": {
+                    "speed": {"kind": "noisy", "noise_std_mps": 0.01, "bias_mps": 0.001,
+                              "quantum_mps": 0.0005},
+                    "position": {"kind": "tachometer", "wheel_diameter_m": 0.84,
+                                 "pulses_per_rev": 200}
+                },
+                "actuators": {"max_traction_n": 400000, "max_brake_n": 400000,
+                              "rate_n_per_s": 3000000, "time_constant_s": 0.1, "delay_s": 0.01}
+            }),
+        )
+    }
+
+    /// Every strategy, with the scenario's draw and with a seed and a ρ override: the
+    /// fixed-size loop gives the slice loop's outcome bit for bit. Returns the outcomes.
+    fn fixed_equals_slice<const N: usize, const NX: usize>(p: &Prepared) -> Vec<RunOutcome> {
+        let mut rho = vec![0.9; N];
+        rho[N / 2] = 0.7;
+        let mut out = Vec::new();
+        for k in StrategyKind::ALL {
+            let specs = [
+                RunSpec::new(k),
+                RunSpec {
+                    strategy: k,
+                    seed: Some(7),
+                    rho: Some(rho.clone()),
+                },
+            ];
+            for spec in specs {
+                let a = fixed::run::<N, NX>(p, &spec, None);
+                let b = run_slice(p, &spec, None);
+                assert_same_bits(&a, &b, &format!("n = {N}, {spec:?}"));
+                out.push(a);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn fixed_loop_is_the_slice_loop_bit_for_bit() {
+        let outs = fixed_equals_slice::<3, 6>(&deployed(3, 1.0));
+        let dep = |o: &RunOutcome| o.metrics.deployment.clone().expect("deployment metrics");
+        assert!(outs.iter().all(|o| o.diverged_at_s.is_none()));
+        assert!(
+            outs.iter().any(|o| dep(o).saturated_s > 0.0),
+            "the limiter acts"
+        );
+        fixed_equals_slice::<2, 4>(&deployed(2, 1.0));
+        fixed_equals_slice::<4, 8>(&deployed(4, 1.0));
+        fixed_equals_slice::<6, 12>(&deployed(6, 1.0));
+        fixed_equals_slice::<8, 16>(&deployed(8, 1.0));
+        fixed_equals_slice::<12, 24>(&deployed(12, 1.0));
+    }
+
+    #[test]
+    fn fixed_loop_diverges_where_the_slice_loop_does() {
+        let outs = fixed_equals_slice::<3, 6>(&deployed(3, -5.0));
+        assert!(outs.iter().all(|o| o.diverged_at_s.is_some()));
     }
 }
