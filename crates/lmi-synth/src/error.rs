@@ -64,8 +64,9 @@ pub enum SynthError {
         /// Clarabel's figures.
         report: SolverReport,
     },
-    /// Clarabel stopped without a full-accuracy solution.
-    #[error("Clarabel did not solve the LMI (status {}, {} iterations, residuals {:.3e}/{:.3e})", .report.status, .report.iterations, .report.r_prim, .report.r_dual)]
+    /// The solver (Clarabel, or the normal-equations method when asked for explicitly) stopped
+    /// without a full-accuracy solution.
+    #[error("the SDP solver did not solve the LMI (status {}, {} iterations, residuals {:.3e}/{:.3e})", .report.status, .report.iterations, .report.r_prim, .report.r_dual)]
     SolverFailed {
         /// Clarabel's figures.
         report: SolverReport,

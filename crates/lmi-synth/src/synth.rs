@@ -3,7 +3,7 @@
 use crate::elimination::{add_eliminated, rebuild_H3};
 use crate::error::{SolverReport, SynthError};
 use crate::finsler::finsler_H3;
-use crate::lmi::{BlockMatrix, Expr, LmiProblem, Sense, SolverOptions};
+use crate::lmi::{BlockMatrix, Expr, LmiProblem, SdpMethod, Sense, SolverOptions};
 use crate::matrix::Matrix;
 use crate::scaling::Scaling;
 use crate::theorem2::{Form, PlantVertex, Theorem2Data};
@@ -54,6 +54,12 @@ pub enum Objective {
         h1_min: f64,
     },
 }
+
+/// From this many units on, [`SdpMethod::Auto`] solves the min-gain objective with the
+/// normal-equations method instead of Clarabel (docs/synthesis.md#normal-equations). Below
+/// it Clarabel is as fast, and the results of the paper case (n = 3) stay bit for bit those
+/// of Clarabel.
+pub const NORMAL_EQUATIONS_MIN_N: usize = 8;
 
 /// Stage 1 of [`Objective::TwoStage`] asks for this multiple of the decay rate, so that
 /// stage 2's Finsler gain meets α with room to spare (docs/synthesis.md, section 2.1).
@@ -379,7 +385,21 @@ pub fn synthesize(
         lmi.minimize_scalar(g, 1.0);
     }
 
-    let sol = lmi.solve(&opts.solver)?;
+    let sol = match opts.solver.method {
+        SdpMethod::Clarabel => lmi.solve(&opts.solver)?,
+        SdpMethod::NormalEquations => lmi.solve_normal_equations(&opts.solver),
+        SdpMethod::Auto if goal == Goal::MinGain && n >= NORMAL_EQUATIONS_MIN_N => {
+            let sol = lmi.solve_normal_equations(&opts.solver);
+            if sol.status == SolverStatus::Solved {
+                sol
+            } else {
+                // Not converged to Clarabel's criteria (or an infeasible problem, which
+                // only Clarabel's homogeneous embedding certifies): Clarabel decides.
+                lmi.solve(&opts.solver)?
+            }
+        }
+        SdpMethod::Auto => lmi.solve(&opts.solver)?,
+    };
     let report = SolverReport::from(&sol);
     match sol.status {
         SolverStatus::Solved => {}

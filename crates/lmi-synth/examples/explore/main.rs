@@ -45,6 +45,12 @@ fn main() {
     if mode.contains("nochordal") {
         o.solver.chordal_decomposition = false;
     }
+    if mode.contains("ipm") {
+        o.solver.method = lmi::SdpMethod::NormalEquations;
+    }
+    if mode.contains("clarabel") {
+        o.solver.method = lmi::SdpMethod::Clarabel;
+    }
     if mode.contains("verbose") {
         o.solver.verbose = true;
     }
@@ -76,7 +82,7 @@ fn main() {
                 s.K.to_faer().singular_values().unwrap()[0]
             );
             println!(
-                "max|K| {:.4e} scaling s {:?} e {} t {:?} form {:?}",
+                "max|K| {:.10e} scaling s {:?} e {} t {:?} form {:?}",
                 s.K.max_abs(),
                 &s.scaling.s[..n.min(3)],
                 s.scaling.e,

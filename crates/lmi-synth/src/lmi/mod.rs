@@ -7,10 +7,12 @@
 
 mod assemble;
 mod expr;
+mod ipm;
+pub use ipm::OBJECTIVE_GAP_REL;
 mod problem;
 mod solve;
 pub mod svec;
 
 pub use expr::{Expr, Var, VarKind};
 pub use problem::{BlockMatrix, LmiError, LmiProblem, Sense};
-pub use solve::{LinearSolver, LmiSolution, SetupError, SolverOptions};
+pub use solve::{LinearSolver, LmiSolution, SdpMethod, SetupError, SolverOptions};

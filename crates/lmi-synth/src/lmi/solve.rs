@@ -22,10 +22,29 @@ pub enum LinearSolver {
     Auto,
 }
 
+/// Which interior-point method solves an LMI problem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SdpMethod {
+    /// `synthesize` picks: the normal-equations method for the min-gain objective from
+    /// n = [`NORMAL_EQUATIONS_MIN_N`](crate::NORMAL_EQUATIONS_MIN_N) units on (with Clarabel
+    /// as the fallback should it not reach Clarabel's criteria), Clarabel otherwise
+    /// (docs/synthesis.md#normal-equations).
+    #[default]
+    Auto,
+    /// Always Clarabel.
+    Clarabel,
+    /// Always the normal-equations method ([`LmiProblem::solve_normal_equations`]), no fallback.
+    NormalEquations,
+}
+
 /// The Clarabel settings this crate exposes (the rest keep Clarabel's defaults).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverOptions {
+    /// Which method solves the LMI (the settings below apply to both where they make sense:
+    /// `max_iter`, `tol` and `verbose` to either, the rest to Clarabel only).
+    pub method: SdpMethod,
     /// KKT factorisation.
     pub linear_solver: LinearSolver,
     /// Threads for the faer factorisation (0 = rayon's default). Results do not depend on it.
@@ -43,6 +62,7 @@ pub struct SolverOptions {
 impl Default for SolverOptions {
     fn default() -> Self {
         Self {
+            method: SdpMethod::Auto,
             linear_solver: LinearSolver::Faer,
             threads: 0,
             chordal_decomposition: true,
@@ -146,6 +166,16 @@ impl LmiProblem {
     /// Solves with Clarabel. Any status is returned; check [`LmiSolution::status`].
     pub fn solve(&self, opts: &SolverOptions) -> Result<LmiSolution, SetupError> {
         self.solve_with(opts.settings())
+    }
+
+    /// Solves with the normal-equations interior-point method (docs/synthesis.md#normal-equations):
+    /// same problem, same stopping criteria as Clarabel (`opts.tol` on the relative residuals
+    /// and the gap), but each Newton system is reduced to the unknowns, so the cost of an
+    /// iteration grows with the number of unknowns, not with the sixth power of the largest
+    /// cone. Returns `Solved`, `MaxIterations` or `NumericalError`; it does not certify
+    /// infeasibility (use [`LmiProblem::solve`] for that).
+    pub fn solve_normal_equations(&self, opts: &SolverOptions) -> LmiSolution {
+        super::ipm::solve_normal(self, opts)
     }
 
     /// Solves with explicit Clarabel settings.
