@@ -30,8 +30,8 @@ pub use finsler::FINSLER_SAFETY;
 pub use matrix::{Matrix, RaggedRows};
 pub use robust::robust_vertices;
 pub use synth::{
-    DEFAULT_LAMBDA, FormChoice, NORMAL_EQUATIONS_MIN_N, Objective, STAGE1_DECAY_FACTOR, Synthesis, SynthesisOptions,
-    synthesize,
+    DEFAULT_LAMBDA, FormChoice, NORMAL_EQUATIONS_MIN_N, Objective, STAGE1_DECAY_FACTOR, Synthesis,
+    SynthesisOptions, synthesize,
 };
 pub use theorem2::{Form, PlantVertex, Theorem2Data, Theorem2Vars};
 pub use verify::{GainVerification, Verification, VerifyError, omega, verify, verify_certificate};

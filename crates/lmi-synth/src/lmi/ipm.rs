@@ -438,11 +438,7 @@ pub(crate) fn solve_normal(p: &LmiProblem, opts: &SolverOptions) -> LmiSolution 
     let n = data.n;
     // Starting point (CVXOPT's): x = argmin ‖A x − b‖, s = b − A x, z = argmin ‖z‖ with
     // Aᵀz + q = 0, both shifted into the cones' interiors.
-    let ident: Vec<Mat<f64>> = data
-        .cones
-        .iter()
-        .map(|c| Mat::identity(c.d, c.d))
-        .collect();
+    let ident: Vec<Mat<f64>> = data.cones.iter().map(|c| Mat::identity(c.d, c.d)).collect();
     let Some(normal0) = Normal::new(data.schur(&ident)) else {
         return fail(SolverStatus::NumericalError, 0, vec![0.0; n]);
     };
@@ -472,7 +468,11 @@ pub(crate) fn solve_normal(p: &LmiProblem, opts: &SolverOptions) -> LmiSolution 
             let corr = data.ax(&normal0.solve(&rd));
             for t in [1.0, 0.5, 0.25] {
                 let zc: Vec<f64> = z.iter().zip(&corr).map(|(z, c)| z + t * c).collect();
-                if data.cone_mats(&zc).iter().all(|m| m.llt(Side::Lower).is_ok()) {
+                if data
+                    .cone_mats(&zc)
+                    .iter()
+                    .all(|m| m.llt(Side::Lower).is_ok())
+                {
                     z = zc;
                     atz = data.aty(&z);
                     break;
