@@ -41,13 +41,17 @@ pub const OBJECTIVE_GAP_REL: f64 = 2e-6;
 /// (`InsufficientProgress`; `synthesize` then asks Clarabel).
 const STALL_ITERATIONS: u32 = 8;
 
+/// The nonzero entries (p, q, v), p ≤ q, of one coefficient matrix A_j within a cone: v is the
+/// matrix entry at (p, q) and at (q, p).
+type Entries = Vec<(usize, usize, f64)>;
+
 /// One PSD cone of the problem: its place in the stacked svec vector and its columns.
 struct Cone {
     d: usize,
     off: usize,
     /// For every unknown with a coefficient in this cone: (unknown, entries (p, q, v)) with
     /// p ≤ q and v the matrix entry at (p, q) (and at (q, p)).
-    cols: Vec<(usize, Vec<(usize, usize, f64)>)>,
+    cols: Vec<(usize, Entries)>,
 }
 
 /// The NT scaling of one cone: W = R·Rᵀ with Rᵀ·Z·R = R⁻¹·S·R⁻ᵀ = Λ (diagonal).
@@ -118,7 +122,7 @@ impl Data {
             let off = b.len();
             b.extend_from_slice(&c.b);
             // c.a is sorted by (unknown, row).
-            let mut cols: Vec<(usize, Vec<(usize, usize, f64)>)> = Vec::new();
+            let mut cols: Vec<(usize, Entries)> = Vec::new();
             for &(r, k, v) in &c.a {
                 trip.push((off + r, k, v));
                 let (pp, qq) = svec_pos(r);
