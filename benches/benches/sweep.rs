@@ -1,9 +1,11 @@
-//! A sweep of 200 seeds × 3 strategies on the paper case (`scenarios/paper.json`, 150 s at
-//! dt = 1 ms, RK4), 1 thread versus 2 threads, through the real [`run_sweep`] (journal and
-//! summary included). Target (issue 5): 2 threads at least 1.8× faster than 1.
+//! A sweep of 200 seeds × 3 strategies (`StrategyKind::PAPER`) on the paper case
+//! (`scenarios/paper.json`, 150 s at dt = 1 ms, RK4) through the real [`run_sweep`] (journal
+//! and summary included), side by side: batched runs (the default) on 1 and 2 threads, and the
+//! scalar path (`--no-batch`) on 1 thread. Targets (issue 11): batched at least 2.5× faster than
+//! `--no-batch` on one thread (aim 4×), and 2 threads at least 1.8× faster than 1.
 //!
-//! Each iteration is a whole sweep (about 600 runs) into a fresh temporary directory, so the
-//! group uses flat sampling with the minimum of 10 samples of one sweep each.
+//! Each iteration is a whole sweep (600 runs) into a fresh temporary directory, so the group
+//! uses flat sampling with the minimum of 10 samples of one sweep each.
 
 use criterion::{BenchmarkId, Criterion, SamplingMode, criterion_group, criterion_main};
 use sim_runner::sweep::{self, NoProgress, Shard, SweepConfig, run_sweep};
@@ -15,17 +17,21 @@ fn bench_sweep(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/paper.json");
     let scenario = Scenario::load(&path).expect("scenarios/paper.json");
     let prepared = vec![prepare(&scenario).expect("the paper case prepares")];
-    let strategies = StrategyKind::ALL.to_vec();
-    let run = sweep::simulate(&prepared, &strategies);
+    let strategies = StrategyKind::PAPER.to_vec();
     let mut group = c.benchmark_group("sweep_paper_200x3");
     group.sampling_mode(SamplingMode::Flat);
     group.sample_size(10);
     group.warm_up_time(Duration::from_millis(1));
     group.measurement_time(Duration::from_secs(1));
     let mut counter = 0u64;
-    for threads in [1usize, 2] {
+    for (name, batched, threads) in [
+        ("batched", true, 1usize),
+        ("batched", true, 2),
+        ("no_batch", false, 1),
+    ] {
+        let run = sweep::simulate(&prepared, &strategies).batched(batched);
         group.bench_with_input(
-            BenchmarkId::new("threads", threads),
+            BenchmarkId::new(format!("{name}/threads"), threads),
             &threads,
             |b, &threads| {
                 b.iter_custom(|iters| {

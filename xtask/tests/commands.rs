@@ -148,7 +148,7 @@ fn model_prints_the_design_model() {
 }
 
 #[test]
-fn sweep_summary_is_identical_for_1_2_3_threads_and_shards_merge_to_it() {
+fn sweep_summary_is_identical_for_1_2_3_threads_no_batch_and_shards_merge_to_it() {
     let s = fast_paper("threads");
     let p = s.to_str().unwrap();
     let base = ["sweep", p, "--seeds", "3", "--rho", "1,0.8,0.6;1,1,0.7"];
@@ -163,6 +163,19 @@ fn sweep_summary_is_identical_for_1_2_3_threads_and_shards_merge_to_it() {
     }
     assert_eq!(summary(&dirs[0]), summary(&dirs[1]));
     assert_eq!(summary(&dirs[0]), summary(&dirs[2]));
+    // The scalar path (--no-batch) gives the batched sweep's bytes.
+    let scalar = temp_path("no-batch");
+    let mut args = base.to_vec();
+    args.extend([
+        "--threads",
+        "2",
+        "--no-batch",
+        "--out",
+        scalar.to_str().unwrap(),
+    ]);
+    ok(&args);
+    assert_eq!(summary(&scalar), summary(&dirs[0]));
+    fs::remove_dir_all(&scalar).unwrap();
     let sum: Value = serde_json::from_slice(&summary(&dirs[0])).unwrap();
     assert_eq!(sum["by_strategy"]["tdobc"]["runs"], 6);
     assert_eq!(sum["by_rho"][1]["rho"], json!([1.0, 1.0, 0.7]));

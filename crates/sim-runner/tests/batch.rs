@@ -206,3 +206,47 @@ fn every_batched_unit_count() {
         }
     }
 }
+
+/// A real sweep (two fault vectors, every strategy, 7 seeds: partial batches) batched on 2
+/// threads and on the scalar path on 1 thread: byte-identical `summary.json`, and the same
+/// journal lines once sorted.
+#[test]
+fn batched_and_scalar_sweeps_write_the_same_bytes() {
+    use sim_runner::sweep::{self, NoProgress, Shard, SweepConfig, run_sweep};
+    let base = designs()[1].clone();
+    let rho = vec![base.scenario().rho(), vec![1.0, 0.7, 0.9]];
+    let prepared = sweep::prepare_fault_vectors(&base, &rho, 2)
+        .unwrap()
+        .unwrap();
+    let strategies = StrategyKind::ALL.to_vec();
+    let mut out = Vec::new();
+    for (batched, threads) in [(true, 2), (false, 1)] {
+        let dir =
+            std::env::temp_dir().join(format!("urt-batch-sweep-{}-{batched}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let config = SweepConfig {
+            scenario: sweep::scenario_id(base.scenario()),
+            seeds: 7,
+            rho: rho.clone(),
+            params: Vec::new(),
+            strategies: sweep::strategy_names(&strategies),
+            shard: Shard::WHOLE,
+            threads,
+            out: dir.clone(),
+        };
+        let run = sweep::simulate(&prepared, &strategies).batched(batched);
+        let done = run_sweep(&config, &run, &NoProgress).unwrap();
+        assert_eq!(done.ran, 56);
+        let summary = std::fs::read(dir.join(sweep::SUMMARY)).unwrap();
+        let mut lines: Vec<String> = std::fs::read_to_string(dir.join(sweep::RUNS))
+            .unwrap()
+            .lines()
+            .map(str::to_owned)
+            .collect();
+        lines.sort();
+        out.push((summary, lines));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    assert_eq!(out[0].0, out[1].0);
+    assert_eq!(out[0].1, out[1].1);
+}

@@ -1,5 +1,5 @@
 //! `cargo xtask sweep SCENARIO --seeds N [--set PATH=V1,V2,…]… [--grid PATH=START:STOP:COUNT[:log]]…
-//! [--rho LIST | --rho-grid MIN:STEP] [--threads T] [--shard I/N] [--strategies LIST] --out DIR`:
+//! [--rho LIST | --rho-grid MIN:STEP] [--threads T] [--shard I/N] [--strategies LIST] [--no-batch] --out DIR`:
 //! Monte Carlo over (seed × point × fault vector × strategy).
 //!
 //! Order of work: every argument and the scenario are checked (every point of the swept
@@ -53,6 +53,10 @@ pub struct SweepArgs {
     /// Worker threads (default: all cores). Results are identical for any value.
     #[arg(long, value_name = "T", allow_hyphen_values = true)]
     pub threads: Option<usize>,
+    /// Run every run on the scalar path, one at a time, instead of in batches of SIMD lanes
+    /// (the results are identical; for comparison).
+    #[arg(long)]
+    pub no_batch: bool,
     /// Run only shard I of N (0 <= I < N): the runs whose index mod N is I.
     #[arg(long, value_name = "I/N", allow_hyphen_values = true)]
     pub shard: Option<String>,
@@ -201,7 +205,7 @@ pub fn main(args: SweepArgs) -> Result<(), CliError> {
         );
         return Ok(());
     }
-    let run = sweep::simulate(&prepared, &strategies);
+    let run = sweep::simulate(&prepared, &strategies).batched(!args.no_batch);
     let t1 = Instant::now();
     let bar = Bar::new();
     let out = sweep::run_sweep(&config, run, &bar)?;

@@ -2,14 +2,16 @@
 //! deterministic for any thread count, resumable after a kill, and shardable across machines.
 //!
 //! The core is generic: [`run_sweep`] takes a [`SweepConfig`] and any `Fn(&RunKey) -> RunRecordBody`
+//! (or a [`SweepRuns`], which may compute several runs at once)
 //! and handles scheduling, the run journal, resume, sharding and the summary; the wiring to the
-//! simulator (one `Prepared` per fault vector, `Prepared::run` per key) is a thin closure.
+//! simulator (one `Prepared` per case, [`Prepared::run_batch`](crate::Prepared::run_batch) per batch
+//! of seeds, or `Prepared::run` per key with `--no-batch`) is [`Simulation`].
 //!
 //! A sweep directory holds:
 //! - `manifest.json`: the scenario (name and hash) and the sweep arguments, written first
 //!   (atomically). Resuming with other arguments, or merging shards of different sweeps, is an error.
-//! - `runs.jsonl`: one compact JSON [`RunRecord`] per finished run, appended and flushed as each
-//!   finishes (completion order). A torn last line (a kill mid-write) is cut off and redone on resume.
+//! - `runs.jsonl`: one compact JSON [`RunRecord`] per finished run, appended and flushed in index
+//!   order (a finished run waits until the runs before it are written). A torn last line (a kill mid-write) is cut off and redone on resume.
 //! - `summary.json`: see [`summarize`] (written atomically at the end; a function of the set of
 //!   runs only, so byte-identical across thread counts, resumes and shard merges).
 //!
@@ -46,10 +48,10 @@ pub use params::{
 pub use plan::{MAX_THREADS, RunKey, ScenarioId, SweepConfig, fnv1a64_hex};
 pub use record::{RunRecord, RunRecordBody};
 pub use report::{DEFAULT_METRIC, MAX_BOXES, ReportFiles, sweep_report};
-pub use run::{NoProgress, SweepOutcome, SweepProgress, preflight, run_sweep};
+pub use run::{NoProgress, SweepOutcome, SweepProgress, SweepRuns, preflight, run_sweep};
 pub use summary::{SUMMARY_FORMAT, flatten_numeric, nearest_rank, summarize};
 pub use table::{RunTable, read_table};
 pub use wiring::{
-    CaseError, Cases, FaultVectorError, NOT_READ_BY_SYNTHESIS, design_key, prepare_cases,
-    prepare_fault_vectors, scenario_id, simulate, strategy_names,
+    CaseError, Cases, FaultVectorError, NOT_READ_BY_SYNTHESIS, Simulation, design_key,
+    prepare_cases, prepare_fault_vectors, scenario_id, simulate, strategy_names,
 };

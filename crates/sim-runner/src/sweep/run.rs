@@ -1,5 +1,11 @@
 //! Running a sweep: check the directory, write the manifest, do the missing runs on a local
 //! rayon pool, append each to `runs.jsonl` as it finishes, then write `summary.json`.
+//!
+//! The missing runs are grouped by (case, strategy), each group in index order (seed
+//! ascending), and cut into batches of the width the run function asks for
+//! ([`SweepRuns::batch`]; 1 for a plain closure): one rayon task per batch. A run's result
+//! depends on its key only, whatever batch it shares, so the records are the same for any
+//! width, thread count, resume or shard.
 
 use super::error::SweepError;
 use super::files::{self, DirState, Manifest};
@@ -23,6 +29,98 @@ pub trait SweepProgress: Sync {
     fn advance(&self) {}
     /// After the last run, before the summary is written.
     fn finish(&self) {}
+}
+
+/// How a sweep computes its runs: one at a time (any `Fn(&RunKey) -> RunRecordBody`), or
+/// several runs of one case and strategy at once (the simulator's batched runs,
+/// [`super::Simulation`]).
+pub trait SweepRuns: Sync {
+    /// How many runs of `key`'s case and strategy one [`SweepRuns::run_many`] call takes
+    /// (1: one at a time). Asked once per (case, strategy) group, before any run.
+    fn batch(&self, key: &RunKey) -> usize {
+        let _ = key;
+        1
+    }
+    /// The results of `keys`, in order: at most [`SweepRuns::batch`] keys of one case and
+    /// strategy, seeds ascending. Each result must depend on its key only.
+    fn run_many(&self, keys: &[RunKey]) -> Vec<RunRecordBody>;
+}
+
+impl<F: Fn(&RunKey) -> RunRecordBody + Sync> SweepRuns for F {
+    fn run_many(&self, keys: &[RunKey]) -> Vec<RunRecordBody> {
+        keys.iter().map(self).collect()
+    }
+}
+
+/// The missing runs cut into batches: grouped by (case, strategy) in index order, each group
+/// chunked by its width; batches ordered by their first index.
+fn batches<R: SweepRuns>(config: &SweepConfig, todo: &[u64], run: &R) -> Vec<Vec<u64>> {
+    let mut groups: std::collections::BTreeMap<(usize, usize), Vec<u64>> = Default::default();
+    let nr = config.rho.len();
+    for &index in todo {
+        let (_, point, rho_index, strategy) = config.coordinates(index);
+        let case = point as usize * nr + rho_index;
+        groups.entry((case, strategy)).or_default().push(index);
+    }
+    let mut out: Vec<Vec<u64>> = Vec::new();
+    for indices in groups.values() {
+        let width = run.batch(&config.key(indices[0])).max(1);
+        out.extend(indices.chunks(width).map(<[u64]>::to_vec));
+    }
+    out.sort_unstable_by_key(|b| b[0]);
+    out
+}
+
+/// `runs.jsonl` and the records read back, written in index order: a finished run waits in
+/// `pending` until every run before it in the shard's list (`todo[..next]`) is written, so the
+/// journal's bytes do not depend on the thread count or on how runs are batched.
+struct Journal {
+    file: fs::File,
+    table: super::table::RunTable,
+    pending: std::collections::BTreeMap<u64, (String, RunRecord)>,
+    /// Position in `todo` of the next run to write.
+    next: usize,
+}
+
+impl Journal {
+    /// Takes a batch's finished runs and writes every run that is now next in order.
+    fn finished(
+        &mut self,
+        done: Vec<(u64, String, RunRecord)>,
+        todo: &[u64],
+        path: &std::path::Path,
+        progress: &dyn SweepProgress,
+    ) -> Result<(), SweepError> {
+        for (index, line, back) in done {
+            self.pending.insert(index, (line, back));
+        }
+        let mut bytes = String::new();
+        let mut ready = Vec::new();
+        while let Some((line, back)) = todo.get(self.next).and_then(|i| self.pending.remove(i)) {
+            bytes.push_str(&line);
+            ready.push(back);
+            self.next += 1;
+        }
+        if ready.is_empty() {
+            return Ok(());
+        }
+        // One write of whole lines: a kill leaves at most a torn last line.
+        self.file
+            .write_all(bytes.as_bytes())
+            .and_then(|_| self.file.flush())
+            .map_err(SweepError::io(path))?;
+        for back in &ready {
+            self.table
+                .insert(back)
+                .map_err(|message| SweepError::Corrupt {
+                    path: path.to_path_buf(),
+                    line: 0,
+                    message,
+                })?;
+            progress.advance();
+        }
+        Ok(())
+    }
 }
 
 /// No progress reporting.
@@ -51,21 +149,22 @@ pub fn preflight(config: &SweepConfig) -> Result<(), SweepError> {
     files::inspect_dir(config).map(|_| ())
 }
 
-/// Runs (or resumes) the sweep `config` with `run` computing one run's result from its key.
+/// Runs (or resumes) the sweep `config` with `run` computing the runs' results from their keys
+/// (a closure for one run at a time, or a [`SweepRuns`] such as [`super::simulate`]'s, which
+/// batches).
 ///
 /// `run` must depend on the key only (that makes the result independent of threads, order,
-/// resume and sharding). Runs go to a local rayon pool of `config.threads` threads; each finished
-/// run is appended to `runs.jsonl` as one line and flushed, so a kill loses at most the runs in
-/// flight (a torn last line is cut off and redone on resume). The summary is computed from the
+/// resume and sharding). Runs go to a local rayon pool of `config.threads` threads, in batches
+/// (see the module docs); each finished run is appended to `runs.jsonl` as one line and flushed
+/// as soon as every run before it in index order is written, so the journal's bytes do not
+/// depend on threads or batching, and a kill loses at most the runs in flight and the finished
+/// runs waiting for them (a torn last line is cut off; they are all redone on resume). The summary is computed from the
 /// records as they read back from `runs.jsonl` (held as columns, [`super::RunTable`]), by index.
-pub fn run_sweep<F>(
+pub fn run_sweep<R: SweepRuns>(
     config: &SweepConfig,
-    run: F,
+    run: R,
     progress: &dyn SweepProgress,
-) -> Result<SweepOutcome, SweepError>
-where
-    F: Fn(&RunKey) -> RunRecordBody + Sync,
-{
+) -> Result<SweepOutcome, SweepError> {
     config.validate()?;
     let manifest = Manifest::of(config)?;
     let dir = &config.out;
@@ -82,53 +181,55 @@ where
         .collect();
     let shard_runs = config.shard_runs();
     progress.start(shard_runs, resumed);
-    let table = Mutex::new(table);
-
-    let journal = Mutex::new(files::open_journal(dir)?);
     let journal_path = dir.join(files::RUNS);
+    let journal = Mutex::new(Journal {
+        file: files::open_journal(dir)?,
+        table,
+        pending: std::collections::BTreeMap::new(),
+        next: 0,
+    });
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(config.threads)
         .thread_name(|i| format!("sweep-{i}"))
         .build()
         .map_err(|e| SweepError::ThreadPool(e.to_string()))?;
+    let batches = batches(config, &todo, &run);
     pool.install(|| {
-        todo.par_iter().with_max_len(1).try_for_each(|&index| {
-            let key = config.key(index);
-            let point = (!config.params.is_empty())
-                .then(|| super::params::point_values(&config.params, key.point_index));
-            let line = RunRecord::new(&key, point, run(&key)).to_line();
-            // The summary is made from what the journal holds: the record as parsed back from
-            // its line, exactly what a later read of runs.jsonl gives.
-            let back: RunRecord = serde_json::from_str(&line).map_err(|e| SweepError::Corrupt {
-                path: journal_path.clone(),
-                line: 0,
-                message: format!("run {index} does not read back: {e}"),
-            })?;
-            // One write of the whole line: a kill leaves at most a torn last line.
-            let mut f = journal.lock().unwrap_or_else(|p| p.into_inner());
-            f.write_all(line.as_bytes())
-                .and_then(|_| f.flush())
-                .map_err(SweepError::io(&journal_path))?;
-            drop(f);
-            let inserted = table
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .insert(&back);
-            inserted.map_err(|message| SweepError::Corrupt {
-                path: journal_path.clone(),
-                line: 0,
-                message,
-            })?;
-            progress.advance();
-            Ok::<(), SweepError>(())
+        batches.par_iter().with_max_len(1).try_for_each(|batch| {
+            let keys: Vec<RunKey> = batch.iter().map(|&i| config.key(i)).collect();
+            let bodies = run.run_many(&keys);
+            debug_assert_eq!(bodies.len(), keys.len());
+            let mut done = Vec::with_capacity(keys.len());
+            for (key, body) in keys.iter().zip(bodies) {
+                let index = key.index;
+                let point = (!config.params.is_empty())
+                    .then(|| super::params::point_values(&config.params, key.point_index));
+                let line = RunRecord::new(key, point, body).to_line();
+                // The summary is made from what the journal holds: the record as parsed back
+                // from its line, exactly what a later read of runs.jsonl gives.
+                let back: RunRecord =
+                    serde_json::from_str(&line).map_err(|e| SweepError::Corrupt {
+                        path: journal_path.clone(),
+                        line: 0,
+                        message: format!("run {index} does not read back: {e}"),
+                    })?;
+                done.push((index, line, back));
+            }
+            let mut j = journal.lock().unwrap_or_else(|p| p.into_inner());
+            j.finished(done, &todo, &journal_path, progress)
         })
     })?;
-    let f = journal.into_inner().unwrap_or_else(|p| p.into_inner());
+    let Journal {
+        file: f,
+        table,
+        pending,
+        ..
+    } = journal.into_inner().unwrap_or_else(|p| p.into_inner());
+    debug_assert!(pending.is_empty());
     f.sync_all().map_err(SweepError::io(&journal_path))?;
     drop(f);
     progress.finish();
 
-    let table = table.into_inner().unwrap_or_else(|p| p.into_inner());
     if table.len() as u64 != shard_runs {
         return Err(SweepError::Corrupt {
             path: journal_path,

@@ -5,6 +5,7 @@ use super::error::SweepError;
 use super::params::{Points, expanded_json};
 use super::plan::{RunKey, ScenarioId, fnv1a64_hex};
 use super::record::RunRecordBody;
+use super::run::SweepRuns;
 use crate::runner::{Prepared, RunSpec, SimError, StrategyKind, prepare_with_gain};
 use crate::scenario::Scenario;
 use rayon::prelude::*;
@@ -68,18 +69,101 @@ pub fn prepare_fault_vectors(
 /// The run function of a sweep over `prepared` (indexed by [`RunKey::case_index`], which is
 /// the fault vector's index without swept parameters) and
 /// `strategies` (by [`RunKey::strategy_index`]): the run's disturbance draw comes from its seed.
-pub fn simulate<'a>(
+/// Runs are batched where the case allows it ([`Prepared::batch_kernel`]); use
+/// [`Simulation::batched`]`(false)` for the scalar path (`--no-batch`). Both give the same bits.
+pub fn simulate<'a>(prepared: &'a [Prepared], strategies: &'a [StrategyKind]) -> Simulation<'a> {
+    Simulation {
+        prepared,
+        strategies,
+        batched: true,
+        told: std::sync::Once::new(),
+    }
+}
+
+/// The simulator as a sweep's run function ([`simulate`]).
+pub struct Simulation<'a> {
     prepared: &'a [Prepared],
     strategies: &'a [StrategyKind],
-) -> impl Fn(&RunKey) -> RunRecordBody + Sync + 'a {
-    move |key: &RunKey| {
-        let spec = RunSpec {
-            strategy: strategies[key.strategy_index],
+    batched: bool,
+    told: std::sync::Once,
+}
+
+impl Simulation<'_> {
+    /// With `false`, every run takes the scalar path ([`Prepared::run`]) one at a time, as
+    /// `cargo xtask sweep --no-batch`; with `true` (the default) runs are batched where the
+    /// case allows it.
+    pub fn batched(mut self, on: bool) -> Self {
+        self.batched = on;
+        self
+    }
+
+    fn spec(&self, key: &RunKey) -> RunSpec {
+        RunSpec {
+            strategy: self.strategies[key.strategy_index],
             seed: Some(key.seed),
             rho: None,
+        }
+    }
+
+    /// Says once, on stderr, which cases run on the scalar path and why.
+    fn tell_unbatched(&self) {
+        self.told.call_once(|| {
+            let mut reasons: Vec<(String, usize)> = Vec::new();
+            for p in self.prepared {
+                if let Err(e) = p.batch_kernel() {
+                    let e = e.to_string();
+                    match reasons.iter_mut().find(|r| r.0 == e) {
+                        Some(r) => r.1 += 1,
+                        None => reasons.push((e, 1)),
+                    }
+                }
+            }
+            for (why, count) in reasons {
+                eprintln!(
+                    "sweep: {count} of {} case(s) run one at a time on the scalar path: {why}",
+                    self.prepared.len()
+                );
+            }
+        });
+    }
+}
+
+impl SweepRuns for Simulation<'_> {
+    fn batch(&self, key: &RunKey) -> usize {
+        if !self.batched {
+            return 1;
+        }
+        self.tell_unbatched();
+        self.prepared[key.case_index]
+            .batch_kernel()
+            .map_or(1, |k| k.lanes())
+    }
+
+    fn run_many(&self, keys: &[RunKey]) -> Vec<RunRecordBody> {
+        let Some(first) = keys.first() else {
+            return Vec::new();
         };
-        let outcome = prepared[key.case_index].run(&spec, None);
-        RunRecordBody::new(&outcome.metrics, outcome.diverged_at_s)
+        let p = &self.prepared[first.case_index];
+        let specs: Vec<RunSpec> = keys.iter().map(|k| self.spec(k)).collect();
+        let outcomes = if self.batched && keys.len() > 1 {
+            p.run_batch(&specs)
+        } else {
+            specs.iter().map(|s| p.run(s, None)).collect()
+        };
+        outcomes
+            .iter()
+            .map(|o| RunRecordBody::new(&o.metrics, o.diverged_at_s))
+            .collect()
+    }
+}
+
+impl SweepRuns for &Simulation<'_> {
+    fn batch(&self, key: &RunKey) -> usize {
+        (**self).batch(key)
+    }
+
+    fn run_many(&self, keys: &[RunKey]) -> Vec<RunRecordBody> {
+        (**self).run_many(keys)
     }
 }
 
