@@ -3,7 +3,9 @@
 //! (see docs/synthesis.md#theorem-2).
 //!
 //! - [`lmi`]: a small general LMI layer (matrix variables, affine block expressions,
-//!   `⪰`/`⪯` constraints with margins) on Clarabel's `PSDTriangleConeT`.
+//!   `⪰`/`⪯` constraints with margins) on Clarabel's `PSDTriangleConeT`, and a
+//!   normal-equations interior-point method for the same problems
+//!   (`LmiProblem::solve_normal_equations`, docs/synthesis.md#normal-equations).
 //! - [`theorem2`]: Ω of eq. (23) on that layer, full 6n×6n or the exact 4n×4n reduction.
 //! - [`synthesize`]: scaling, solve, map back, f64 verification; typed errors, never an
 //!   unverified K.

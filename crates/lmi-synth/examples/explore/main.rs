@@ -1,6 +1,7 @@
 //! Exploration of the synthesis (figures in docs/synthesis.md):
-//! `cargo run --release -p lmi-synth --example explore -- n lambda decay h1_min [feas,two,full,noscale,qdldl,nochordal,verbose]`,
-//! margin from the environment variable `LMI_MARGIN`.
+//! `cargo run --release -p lmi-synth --example explore -- n lambda decay h1_min [feas,two,full,noscale,qdldl,nochordal,ipm,clarabel,verbose]`,
+//! margin from the environment variable `LMI_MARGIN`; `ipm` forces the normal-equations method,
+//! `clarabel` forces Clarabel (default: `SdpMethod::Auto`).
 mod plant;
 use lmi_synth::*;
 
