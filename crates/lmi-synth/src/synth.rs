@@ -113,7 +113,7 @@ pub struct SynthesisOptions {
     pub form: FormChoice,
     /// Scale states, inputs and disturbance channel before solving.
     pub scaling: bool,
-    /// Clarabel settings.
+    /// Solver settings (which method, and Clarabel's settings).
     pub solver: SolverOptions,
 }
 
@@ -137,7 +137,7 @@ pub struct Synthesis {
     pub K: Matrix,
     /// The λ of the certificate.
     pub lambda: f64,
-    /// Clarabel's status (always "Solved" for a returned synthesis).
+    /// The solver's status, in Clarabel's names (always "Solved" for a returned synthesis).
     pub status: String,
     /// max Re eig(A + BρK) over the vertices.
     pub closed_loop_max_real_eig: f64,
@@ -152,9 +152,9 @@ pub struct Synthesis {
     pub objective: f64,
     /// For MinGain: the bound √(γ/h1_min) ≥ ‖K‖₂.
     pub gain_bound: Option<f64>,
-    /// Clarabel iterations.
+    /// Interior-point iterations (Clarabel's or the normal-equations method's).
     pub iterations: u32,
-    /// Clarabel's solve time (s).
+    /// The solver's time (s).
     pub solve_time_s: f64,
     /// Wall time of the whole call (forming, solving, verifying) (s).
     pub wall_time_s: f64,
@@ -164,7 +164,7 @@ pub struct Synthesis {
     pub form: Form,
     /// Number of vertices the certificate covers.
     pub n_vertices: usize,
-    /// Clarabel's final figures.
+    /// The solver's final figures.
     pub solver: SolverReport,
     /// The f64 check in the caller's coordinates.
     pub verification: Verification,

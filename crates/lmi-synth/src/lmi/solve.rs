@@ -53,9 +53,10 @@ pub struct SolverOptions {
     pub chordal_decomposition: bool,
     /// Iteration limit.
     pub max_iter: u32,
-    /// Clarabel's `tol_gap_abs`, `tol_gap_rel` and `tol_feas`.
+    /// Clarabel's `tol_gap_abs`, `tol_gap_rel` and `tol_feas` (the normal-equations method uses
+    /// the same tests, docs/synthesis.md#normal-equations).
     pub tol: f64,
-    /// Print Clarabel's iteration log.
+    /// Print the solver's iteration log.
     pub verbose: bool,
 }
 
@@ -95,12 +96,13 @@ impl SolverOptions {
     }
 }
 
-/// Clarabel's answer: the scalar unknowns and the solver's figures.
+/// The solver's answer (Clarabel's or the normal-equations method's): the scalar unknowns
+/// and the solver's figures.
 #[derive(Clone, Debug)]
 pub struct LmiSolution {
     /// All scalar unknowns.
     pub x: Vec<f64>,
-    /// Clarabel's status.
+    /// The status, in Clarabel's terms.
     pub status: SolverStatus,
     /// Primal objective.
     pub objective: f64,
@@ -108,7 +110,7 @@ pub struct LmiSolution {
     pub objective_dual: f64,
     /// Interior-point iterations.
     pub iterations: u32,
-    /// Clarabel's solve time (s) (setup and solve).
+    /// Solve time (s) (setup and solve).
     pub solve_time_s: f64,
     /// Primal residual.
     pub r_prim: f64,
@@ -117,7 +119,7 @@ pub struct LmiSolution {
 }
 
 impl LmiSolution {
-    /// Whether Clarabel reported `Solved` (full accuracy).
+    /// Whether the solver reported `Solved` (full accuracy).
     pub fn is_solved(&self) -> bool {
         self.status == SolverStatus::Solved
     }
