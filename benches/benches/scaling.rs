@@ -1,6 +1,6 @@
 //! How one closed-loop run scales with the number of units n (docs/performance.md).
 //!
-//! The paper case with its masses and ρ = (1, 0.8, 0.6) repeated to n = 3, 6, 12, 24, 48 units,
+//! The paper case with its masses and ρ = (1, 0.8, 0.6) repeated to n = 3, 6, 8, 12, 24, 48 units,
 //! 150 s at dt = 1 ms with RK4, no traces. The gain is a given decentralized PD law
 //! (`synthesis.K`: u_i = −m_i·(ω² x̃_i + 2ω ṽ_i), ω = 1 s⁻¹, stable for any n since the couplers
 //! only add stiffness), so that the bench measures the simulation, not the LMI, whose own scaling
@@ -40,7 +40,7 @@ fn scaling(c: &mut Criterion) {
     g.sample_size(10)
         .measurement_time(Duration::from_secs(5))
         .warm_up_time(Duration::from_secs(1));
-    for n in [3, 6, 12, 24, 48] {
+    for n in [3, 6, 8, 12, 24, 48] {
         let prepared = prepare(&scaled(n)).expect("scaled scenario prepares");
         assert!(prepared.synthesis().closed_loop_max_real_eig < 0.0);
         for k in StrategyKind::ALL {

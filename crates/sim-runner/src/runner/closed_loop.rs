@@ -15,6 +15,7 @@
 //! Work buffers are allocated once per run; the step loop allocates nothing.
 
 mod fixed;
+mod kx;
 
 use std::borrow::Cow;
 
@@ -62,6 +63,10 @@ impl SparseRows {
     }
 }
 
+/// From this many units on, the slice loop computes K X with the vectorised product of
+/// [`kx`] (for fewer, the call costs more than it saves).
+const KX_VECTOR_MIN_N: usize = 8;
+
 /// Everything one run needs, plus the outputs of the latest right-hand-side evaluation.
 pub(super) struct Loop<'a> {
     n: usize,
@@ -71,6 +76,11 @@ pub(super) struct Loop<'a> {
     oracle: bool,
     dist: Disturbance,
     K: &'a [f64],
+    /// K column-major and the product K X, for the vectorised product of long trains
+    /// (n >= [`KX_VECTOR_MIN_N`]; empty otherwise).
+    KT: Vec<f64>,
+    kx: Vec<f64>,
+    kx_fn: kx::KxFn,
     rho: Vec<f64>,
     rho_hat: Vec<f64>,
     inv_rho_hat: Vec<f64>,
@@ -125,6 +135,13 @@ impl<'a> Loop<'a> {
             oracle: spec.strategy == StrategyKind::IdobcOracle,
             dist: Disturbance::new(&s.disturbance, n, horizon, spec.seed),
             K: &p.K,
+            KT: if n >= KX_VECTOR_MIN_N {
+                kx::transpose(&p.K, n)
+            } else {
+                Vec::new()
+            },
+            kx: vec![0.0; n],
+            kx_fn: kx::select(),
             inv_rho_hat: rho_hat.iter().map(|r| 1.0 / r).collect(),
             rho_hat,
             a_v: SparseRows::velocity_rows(p.error_model.A.as_ref(), n),
@@ -208,13 +225,22 @@ impl<'a> Loop<'a> {
         self.obs.d_hat(z, X, &mut self.d_hat);
         let (d_hat, u_e, u) = (&self.d_hat[..n], &self.u_e[..n], &mut self.u[..n]);
         let inv = &self.inv_rho_hat[..n];
-        for i in 0..n {
-            let k = &self.K[i * 2 * n..(i + 1) * 2 * n];
-            let mut kx = 0.0;
-            for j in 0..2 * n {
-                kx += k[j] * X[j];
+        if !self.KT.is_empty() {
+            // Several rows at once, each summed in the order of the loop below (kx.rs).
+            let kx = &mut self.kx[..n];
+            (self.kx_fn)(&self.KT, X, kx);
+            for i in 0..n {
+                u[i] = (u_e[i] - d_hat[i]) * inv[i] + kx[i];
             }
-            u[i] = (u_e[i] - d_hat[i]) * inv[i] + kx;
+        } else {
+            for i in 0..n {
+                let k = &self.K[i * 2 * n..(i + 1) * 2 * n];
+                let mut kx = 0.0;
+                for j in 0..2 * n {
+                    kx += k[j] * X[j];
+                }
+                u[i] = (u_e[i] - d_hat[i]) * inv[i] + kx;
+            }
         }
         let ds = &mut self.ds[..2 * n];
         self.model.derivative(t, s, u, &self.o, ds);
@@ -322,7 +348,7 @@ fn rk4_any(
             }
         };
     }
-    let fast = fixed!(2, 3, 4, 6);
+    let fast = fixed!(2, 3, 4, 6, 8, 12);
     match fast {
         Some(Some(t)) => Some(t),
         Some(None) => finish(lp, steps, dt, y, acc, rec),
@@ -414,4 +440,64 @@ fn finish(
         return Some(t_n);
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::runner::testkit::{assert_same_bits, scaled};
+
+    /// One run by `rk4_any` (the fixed-size loop for n = 8, 12; the vectorised K X of the
+    /// slice loop beyond), or by the slice loop with the row-by-row K X (`plain`).
+    fn run_with(p: &Prepared, spec: &RunSpec, plain: bool) -> RunOutcome {
+        let mut lp = Loop::new(p, spec);
+        if plain {
+            lp.KT.clear();
+        }
+        let mut acc = MetricsAccumulator::new(lp.n, p.recovery);
+        let mut y = lp.initial();
+        let dt = p.scenario.sim.dt_s;
+        let mut rec = None;
+        let diverged_at_s = if plain {
+            rk4(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec)
+        } else {
+            rk4_any(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec)
+        };
+        RunOutcome {
+            metrics: acc.finish(),
+            diverged_at_s,
+        }
+    }
+
+    /// Long trains: the fast paths give the plain slice loop's outcome bit for bit, for every
+    /// strategy, with the scenario's draw and with a seed and a ρ override; n = 20 is not a
+    /// whole number of vector registers (5 registers of 4 rows with AVX, then no tail;
+    /// `kx.rs` tests every block and tail shape). A short run through the disturbance onset.
+    #[test]
+    fn long_train_fast_paths_are_the_plain_slice_loop_bit_for_bit() {
+        for n in [8, 12, 20] {
+            let p = scaled(n, 1.0, 65.0, 500.0, serde_json::json!({}));
+            let mut rho = vec![0.9; n];
+            rho[n / 2] = 0.7;
+            for k in StrategyKind::ALL {
+                let specs = [
+                    RunSpec::new(k),
+                    RunSpec {
+                        strategy: k,
+                        seed: Some(3),
+                        rho: Some(rho.clone()),
+                    },
+                ];
+                for spec in specs {
+                    let fast = run_with(&p, &spec, false);
+                    assert!(fast.diverged_at_s.is_none(), "n = {n}, {spec:?}");
+                    assert_same_bits(
+                        &fast,
+                        &run_with(&p, &spec, true),
+                        &format!("n = {n}, {spec:?}"),
+                    );
+                }
+            }
+        }
+    }
 }

@@ -49,6 +49,9 @@ struct Kernel<'l, 'a, const N: usize, const NX: usize> {
     obs: FixedObserver<N, NX>,
     K: [[f64; NX]; N],
     a_v: [[f64; NX]; N],
+    /// K and the velocity rows of A column-major, for long trains (N >= [`COLUMNS_MIN_N`]).
+    KT: [[f64; N]; NX],
+    a_vT: [[f64; N]; NX],
     inv_rho_hat: [f64; N],
     rho_hat: [f64; N],
     rho: [f64; N],
@@ -60,6 +63,33 @@ fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
     let mut a = [0.0; N];
     a.copy_from_slice(&v[..N]);
     a
+}
+
+/// From this many units on, the dense products K X and [A X]_v go column by column: the inner
+/// loop then runs over rows and vectorises, each row still summed over j in increasing order
+/// from 0.0 (so the bits are those of the row-by-row sums).
+const COLUMNS_MIN_N: usize = 8;
+
+/// `out[i] = Σ_j M[j][i]·x[j]` for a column-major M, each sum from 0.0 with j increasing.
+#[inline(always)]
+fn mul_columns<const N: usize, const NX: usize>(M: &[[f64; N]; NX], x: &[f64; NX]) -> [f64; N] {
+    let mut out = [0.0; N];
+    for j in 0..NX {
+        for i in 0..N {
+            out[i] += M[j][i] * x[j];
+        }
+    }
+    out
+}
+
+fn transpose<const N: usize, const NX: usize>(a: &[[f64; NX]; N]) -> [[f64; N]; NX] {
+    let mut t = [[0.0; N]; NX];
+    for i in 0..N {
+        for j in 0..NX {
+            t[j][i] = a[i][j];
+        }
+    }
+    t
 }
 
 fn rows<const N: usize, const NX: usize>(v: &[f64]) -> [[f64; NX]; N] {
@@ -101,12 +131,19 @@ impl<'l, 'a, const N: usize, const NX: usize> Kernel<'l, 'a, N, NX> {
         }
         let d_hat = self.obs.d_hat(&P, &X);
         let mut u = [0.0; N];
-        for i in 0..N {
-            let mut kx = 0.0;
-            for j in 0..NX {
-                kx += self.K[i][j] * X[j];
+        if N >= COLUMNS_MIN_N {
+            let kx = mul_columns(&self.KT, &X);
+            for i in 0..N {
+                u[i] = (at.u_e[i] - d_hat[i]) * self.inv_rho_hat[i] + kx[i];
             }
-            u[i] = (at.u_e[i] - d_hat[i]) * self.inv_rho_hat[i] + kx;
+        } else {
+            for i in 0..N {
+                let mut kx = 0.0;
+                for j in 0..NX {
+                    kx += self.K[i][j] * X[j];
+                }
+                u[i] = (at.u_e[i] - d_hat[i]) * self.inv_rho_hat[i] + kx;
+            }
         }
         let dv = self.plant.acceleration(&sx, &sv, &u, &at.o);
         let mut dX = [0.0; NX];
@@ -120,11 +157,21 @@ impl<'l, 'a, const N: usize, const NX: usize> Kernel<'l, 'a, N, NX> {
         }
         let (mut d, mut e, mut power) = ([0.0; N], [0.0; N], 0.0);
         if TRUTH || S == ORACLE {
+            let ax_cols = if N >= COLUMNS_MIN_N {
+                mul_columns(&self.a_vT, &X)
+            } else {
+                [0.0; N]
+            };
             for i in 0..N {
-                let mut ax = 0.0;
-                for j in 0..NX {
-                    ax += self.a_v[i][j] * X[j];
-                }
+                let ax = if N >= COLUMNS_MIN_N {
+                    ax_cols[i]
+                } else {
+                    let mut ax = 0.0;
+                    for j in 0..NX {
+                        ax += self.a_v[i][j] * X[j];
+                    }
+                    ax
+                };
                 d[i] = self.masses[i] * (dX[N + i] - ax) - w_m[i];
                 e[i] = d_hat[i] - d[i];
                 power += self.rho[i] * u[i] * sv[i];
@@ -236,11 +283,14 @@ fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8>(
     debug_assert!(lp.n == N && NX == 2 * N && y_out.len() == D);
     let obs = lp.obs.fixed::<N, NX>()?;
     let plant = lp.model.fixed::<N>()?;
+    let (K, a_v) = (rows(lp.K), rows(&lp.a_v_dense));
     let k = Kernel::<N, NX> {
         plant,
         obs,
-        K: rows(lp.K),
-        a_v: rows(&lp.a_v_dense),
+        KT: transpose(&K),
+        a_vT: transpose(&a_v),
+        K,
+        a_v,
         inv_rho_hat: arr(&lp.inv_rho_hat),
         rho_hat: arr(&lp.rho_hat),
         rho: arr(&lp.rho),
