@@ -10,6 +10,10 @@ use super::{Disturbance, Shape, catmull_rom, scalar};
 /// W disturbances compiled from the same parameters for the same n and horizon.
 pub(crate) struct DisturbanceLanes<'a, const W: usize> {
     lanes: [&'a Disturbance; W],
+    /// Every term is zero outside [from, to] (the union of their windows, which depend on the
+    /// parameters only, not on the seed), so O = 0 there without looking at the terms.
+    from: f64,
+    to: f64,
 }
 
 impl<'a, const W: usize> DisturbanceLanes<'a, W> {
@@ -17,13 +21,29 @@ impl<'a, const W: usize> DisturbanceLanes<'a, W> {
     /// seed may differ).
     pub(crate) fn new(lanes: [&'a Disturbance; W]) -> Self {
         debug_assert!(lanes.iter().all(|d| d.terms.len() == lanes[0].terms.len()));
-        Self { lanes }
+        let (mut from, mut to) = (f64::INFINITY, f64::NEG_INFINITY);
+        for term in lanes.first().map_or(&[][..], |d| &d.terms[..]) {
+            let (on, off) = match term.shape {
+                Shape::Sine { on, off, .. }
+                | Shape::Step { on, off, .. }
+                | Shape::Ramp { on, off, .. }
+                | Shape::Noise { on, off, .. } => (on, off),
+                Shape::Gust { on, len, .. } => (on, on + len),
+            };
+            from = from.min(on);
+            to = to.max(off);
+        }
+        Self { lanes, from, to }
     }
 
     /// O(t) of every lane ([`Disturbance::eval`] lane by lane).
     #[inline]
     pub(crate) fn eval<const N: usize>(&self, t: f64, out: &mut [[f64; W]; N]) {
         *out = [[0.0; W]; N];
+        // Each term's own test (t ≥ on, t ≤ off or t < off) fails outside [from, to].
+        if !(t >= self.from && t <= self.to) {
+            return;
+        }
         let Some(first) = self.lanes.first() else {
             return;
         };

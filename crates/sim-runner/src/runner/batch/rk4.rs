@@ -57,7 +57,22 @@ struct Lanes<const W: usize> {
 impl<const W: usize> Lanes<W> {
     /// Retires the live lanes flagged in `bad` at time `t`: their metrics so far and t.
     /// Returns whether any lane was retired.
+    #[inline(always)]
     fn retire<const N: usize>(&mut self, bad: [bool; W], t: f64, acc: &MetricsLanes<N, W>) -> bool {
+        if !bad.contains(&true) {
+            return false;
+        }
+        self.retire_some(bad, t, acc)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn retire_some<const N: usize>(
+        &mut self,
+        bad: [bool; W],
+        t: f64,
+        acc: &MetricsLanes<N, W>,
+    ) -> bool {
         let mut any = false;
         for l in 0..self.used {
             if bad[l] && self.done[l].is_none() {
