@@ -18,6 +18,7 @@ use std::fs;
 use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Progress callbacks of a sweep (the CLI draws a progress bar with them). Called from worker threads.
 pub trait SweepProgress: Sync {
@@ -123,6 +124,34 @@ impl Journal {
     }
 }
 
+/// Computes one batch and turns each run into its journal line and the record read back.
+fn run_batch<R: SweepRuns>(
+    config: &SweepConfig,
+    run: &R,
+    batch: &[u64],
+    journal_path: &std::path::Path,
+) -> Result<Vec<(u64, String, RunRecord)>, SweepError> {
+    let keys: Vec<RunKey> = batch.iter().map(|&i| config.key(i)).collect();
+    let bodies = run.run_many(&keys);
+    debug_assert_eq!(bodies.len(), keys.len());
+    let mut done = Vec::with_capacity(keys.len());
+    for (key, body) in keys.iter().zip(bodies) {
+        let index = key.index;
+        let point = (!config.params.is_empty())
+            .then(|| super::params::point_values(&config.params, key.point_index));
+        let line = RunRecord::new(key, point, body).to_line();
+        // The summary is made from what the journal holds: the record as parsed back from its
+        // line, exactly what a later read of runs.jsonl gives.
+        let back: RunRecord = serde_json::from_str(&line).map_err(|e| SweepError::Corrupt {
+            path: journal_path.to_path_buf(),
+            line: 0,
+            message: format!("run {index} does not read back: {e}"),
+        })?;
+        done.push((index, line, back));
+    }
+    Ok(done)
+}
+
 /// No progress reporting.
 pub struct NoProgress;
 impl SweepProgress for NoProgress {}
@@ -194,30 +223,32 @@ pub fn run_sweep<R: SweepRuns>(
         .build()
         .map_err(|e| SweepError::ThreadPool(e.to_string()))?;
     let batches = batches(config, &todo, &run);
+    // Workers take the batches in order from a shared counter (not rayon's range splitting),
+    // so the runs in flight are always the oldest ones and few finished runs wait in the
+    // journal's queue.
+    let next = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
     pool.install(|| {
-        batches.par_iter().with_max_len(1).try_for_each(|batch| {
-            let keys: Vec<RunKey> = batch.iter().map(|&i| config.key(i)).collect();
-            let bodies = run.run_many(&keys);
-            debug_assert_eq!(bodies.len(), keys.len());
-            let mut done = Vec::with_capacity(keys.len());
-            for (key, body) in keys.iter().zip(bodies) {
-                let index = key.index;
-                let point = (!config.params.is_empty())
-                    .then(|| super::params::point_values(&config.params, key.point_index));
-                let line = RunRecord::new(key, point, body).to_line();
-                // The summary is made from what the journal holds: the record as parsed back
-                // from its line, exactly what a later read of runs.jsonl gives.
-                let back: RunRecord =
-                    serde_json::from_str(&line).map_err(|e| SweepError::Corrupt {
-                        path: journal_path.clone(),
-                        line: 0,
-                        message: format!("run {index} does not read back: {e}"),
-                    })?;
-                done.push((index, line, back));
-            }
-            let mut j = journal.lock().unwrap_or_else(|p| p.into_inner());
-            j.finished(done, &todo, &journal_path, progress)
-        })
+        (0..config.threads)
+            .into_par_iter()
+            .with_max_len(1)
+            .try_for_each(|_| {
+                loop {
+                    let b = next.fetch_add(1, Ordering::Relaxed);
+                    if b >= batches.len() || failed.load(Ordering::Relaxed) {
+                        return Ok(());
+                    }
+                    let done = run_batch(config, &run, &batches[b], &journal_path);
+                    let written = done.and_then(|done| {
+                        let mut j = journal.lock().unwrap_or_else(|p| p.into_inner());
+                        j.finished(done, &todo, &journal_path, progress)
+                    });
+                    if written.is_err() {
+                        failed.store(true, Ordering::Relaxed);
+                        return written;
+                    }
+                }
+            })
     })?;
     let Journal {
         file: f,
