@@ -198,7 +198,7 @@ fn mixed_specs_split_into_batches() {
 /// Every unit count with a batched kernel, every strategy, a partial batch.
 #[test]
 fn every_batched_unit_count() {
-    for n in [2usize, 4, 6] {
+    for n in [2usize, 4, 6, 8, 12] {
         let masses = format!("[{}]", vec!["95800"; n].join(", "));
         let p = prepare(&scenario(&masses, SINE, "")).expect("prepares");
         for s in StrategyKind::ALL {

@@ -92,7 +92,7 @@ fn by_size_avx2<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatc
 }
 
 /// The unit counts with a batched kernel.
-pub(super) const UNITS: [usize; 4] = [2, 3, 4, 6];
+pub(super) const UNITS: [usize; 6] = [2, 3, 4, 6, 8, 12];
 
 #[inline(always)]
 fn by_size<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
@@ -110,7 +110,7 @@ fn by_size<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> 
             }
         };
     }
-    sizes!(2, 3, 4, 6)
+    sizes!(2, 3, 4, 6, 8, 12)
 }
 
 #[inline(always)]

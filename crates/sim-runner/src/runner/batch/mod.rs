@@ -13,7 +13,8 @@
 //! feeds its own metrics, and stops at the exact step where the scalar run stops if it
 //! diverges. The property tests in `tests/batch.rs` compare every metric's bits.
 //!
-//! What is batched: the continuous loop with RK4 ([`Integrator::Rk4`]), n ∈ {2, 3, 4, 6}, every strategy, every disturbance kind, fault vectors (one ρ per batch), runs without
+//! What is batched: the continuous loop with RK4 ([`Integrator::Rk4`]), n ∈ {2, 3, 4, 6, 8,
+//! 12}, every strategy, every disturbance kind, fault vectors (one ρ per batch), runs without
 //! traces. What is not ([`Unbatched`]): the sampled controller (sensors, actuators), the
 //! dopri5 integrator, other n, CPUs without AVX2; such runs take the scalar path.
 //!
