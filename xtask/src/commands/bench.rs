@@ -19,7 +19,8 @@ pub struct BenchArgs {
     /// Only this bench target (`observer`, `closed_loop`, `synthesis`, `sweep`); default: all.
     #[arg(long, value_name = "NAME")]
     pub bench: Option<String>,
-    /// Compare against the criterion baseline NAME (saved earlier with `--save-baseline NAME`).
+    /// Compare against the criterion baseline NAME (saved earlier with `--save-baseline NAME`);
+    /// benches that have no such baseline are measured and shown without a change.
     #[arg(long, value_name = "NAME")]
     pub baseline: Option<String>,
     /// Save this run as the criterion baseline NAME.
@@ -281,7 +282,9 @@ pub fn main(args: BenchArgs) -> Result<(), CliError> {
             cmd.args(["--warm-up-time", "1", "--measurement-time", "3"]);
         }
         if let Some(b) = &args.baseline {
-            cmd.args(["--baseline", b]);
+            // Lenient: a bench added since the baseline was saved (a new strategy, a new
+            // group) is measured without a comparison instead of aborting the whole run.
+            cmd.args(["--baseline-lenient", b]);
         }
         if let Some(b) = &args.save_baseline {
             cmd.args(["--save-baseline", b]);
