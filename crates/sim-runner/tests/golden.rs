@@ -1,6 +1,9 @@
 //! Nothing silently changes: every scenario of `scenarios/` gives, bit for bit, the report saved
 //! in `tests/data/golden/` before the sampled controller, sensors and actuators were added
 //! (`cargo xtask run scenarios/X.json --out DIR` with the release build of main at 7b4bb82).
+//! `metro-b6`, the one sampled scenario (controller, sensors, actuators), came with that loop:
+//! its report was saved with the release build of main at 0837499, before the sampled loop got
+//! its fixed-size form and before batching, so the sampled loop is guarded too.
 //!
 //! Every leaf of a saved report (every metric of every strategy, per unit, the synthesis, the
 //! scenario echo) must be present in the fresh report with the same value: floats are compared
@@ -167,7 +170,7 @@ fn every_scenario_matches_its_saved_report_bit_for_bit() {
         .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert!(names.len() >= 5, "golden reports: {names:?}");
+    assert!(names.len() >= 6, "golden reports: {names:?}");
     for name in &names {
         let n = check(name);
         // Each report holds the three strategies' metrics, per unit, and the synthesis.
