@@ -18,6 +18,8 @@ mod sampled;
 mod testkit;
 
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
+
 use train_model::{ErrorModel, ModelError, Profile, TrainModel, validate_rho};
 
 use crate::metrics::{Metrics, RecoveryWindow};
@@ -180,6 +182,23 @@ pub fn prepare(scenario: &Scenario) -> Result<Prepared, SimError> {
 pub fn prepare_with_gain(scenario: &Scenario, gain_of: &Prepared) -> Result<Prepared, SimError> {
     scenario.validate()?;
     build(scenario.clone(), Some((&gain_of.synthesis, &gain_of.K)))
+}
+
+impl Prepared {
+    /// The plant model and the controller's ρ̂ of a run: the prepared ones, or, for a ρ
+    /// override (validated by [`Prepared::check_spec`] before any loop starts), the model
+    /// rebuilt with that ρ and the ρ̂ the controller then believes. Shared by every loop, so
+    /// that a ρ override means the same in the continuous, sampled and batched runs.
+    fn plant_for(&self, rho: Option<&[f64]>) -> (Cow<'_, TrainModel>, Vec<f64>) {
+        let s = &self.scenario;
+        match rho {
+            Some(rho) => (
+                Cow::Owned(TrainModel::new(&s.train, &s.track, rho).expect("validated rho")),
+                rho_hat_of(s, rho),
+            ),
+            None => (Cow::Borrowed(&self.model), self.rho_hat.clone()),
+        }
+    }
 }
 
 fn rho_hat_of(scenario: &Scenario, rho: &[f64]) -> Vec<f64> {

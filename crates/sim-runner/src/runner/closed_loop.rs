@@ -115,14 +115,7 @@ impl<'a> Loop<'a> {
     pub(super) fn new(p: &'a Prepared, spec: &RunSpec) -> Self {
         let s = &p.scenario;
         let n = s.n();
-        let (model, rho_hat) = match &spec.rho {
-            Some(rho) => (
-                // Validated by Prepared::run.
-                Cow::Owned(TrainModel::new(&s.train, &s.track, rho).expect("validated rho")),
-                super::rho_hat_of(s, rho),
-            ),
-            None => (Cow::Borrowed(&p.model), p.rho_hat.clone()),
-        };
+        let (model, rho_hat) = p.plant_for(spec.rho.as_deref());
         let horizon = p.steps as f64 * s.sim.dt_s;
         Self {
             n,

@@ -106,13 +106,7 @@ impl<'a> Setup<'a> {
         let s = &p.scenario;
         let n = s.n();
         let nx = 2 * n;
-        let (model, rho_hat) = match &spec.rho {
-            Some(rho) => (
-                Cow::Owned(TrainModel::new(&s.train, &s.track, rho).expect("validated rho")),
-                super::rho_hat_of(s, rho),
-            ),
-            None => (Cow::Borrowed(&p.model), p.rho_hat.clone()),
-        };
+        let (model, rho_hat) = p.plant_for(spec.rho.as_deref());
         Self {
             n,
             dt: s.sim.dt_s,

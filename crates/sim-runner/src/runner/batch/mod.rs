@@ -102,13 +102,7 @@ impl<'a> Batch<'a> {
                 .all(|r| r.strategy == first.strategy && r.rho == first.rho)
         );
         // As the scalar loop's setup (closed_loop::Loop::new).
-        let (model, rho_hat) = match &first.rho {
-            Some(rho) => (
-                Cow::Owned(TrainModel::new(&s.train, &s.track, rho).expect("validated rho")),
-                super::rho_hat_of(s, rho),
-            ),
-            None => (Cow::Borrowed(&p.model), p.rho_hat.clone()),
-        };
+        let (model, rho_hat) = p.plant_for(first.rho.as_deref());
         let horizon = p.steps as f64 * s.sim.dt_s;
         let dists = (0..lanes)
             .map(|l| {
