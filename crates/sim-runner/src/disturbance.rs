@@ -559,13 +559,9 @@ impl Disturbance {
                     if t < on || t > off {
                         continue;
                     }
-                    // Knot j sits at on + (j − 1)·h, so segment s = [j, j+1] with j ≥ 1.
-                    let q = (t - on) / h;
-                    let s = (q.floor() as usize).min(count - 4);
-                    let f = q - s as f64;
+                    let (s, f) = noise_segment(t, on, h, count);
                     for i in 0..self.n {
-                        let k = &knots[i * count + s..i * count + s + 4];
-                        out[i] += term.weight[i] * catmull_rom(k[0], k[1], k[2], k[3], f);
+                        out[i] += term.weight[i] * noise_at(knots, count, i, s, f);
                     }
                 }
                 ref shape => {
@@ -620,6 +616,23 @@ fn scalar(shape: &Shape, t: f64) -> f64 {
         }
         Shape::Noise { .. } => 0.0,
     }
+}
+
+/// The knot segment s and the fraction f ∈ [0, 1] of band-limited noise at time t ≥ `on`:
+/// knot j sits at on + (j − 1)·h, so segment s = [j, j+1] with j ≥ 1. Shared by the scalar and
+/// the lane evaluation, which must give the same bits.
+#[inline]
+fn noise_segment(t: f64, on: f64, h: f64, count: usize) -> (usize, f64) {
+    let q = (t - on) / h;
+    let s = (q.floor() as usize).min(count - 4);
+    (s, q - s as f64)
+}
+
+/// Unit i's noise on segment s at fraction f (its `count` knots stored unit after unit).
+#[inline]
+fn noise_at(knots: &[f64], count: usize, i: usize, s: usize, f: f64) -> f64 {
+    let k = &knots[i * count + s..i * count + s + 4];
+    catmull_rom(k[0], k[1], k[2], k[3], f)
 }
 
 /// Catmull–Rom cubic on [p1, p2] at fraction f ∈ [0, 1] (C¹, interpolating).

@@ -5,7 +5,7 @@
 //! Catmull–Rom calls, the same accumulation order), so lane `l` equals `lanes[l].eval(t)` bit
 //! for bit.
 
-use super::{Disturbance, Shape, catmull_rom, scalar};
+use super::{Disturbance, Shape, noise_at, noise_segment, scalar};
 
 /// W disturbances compiled from the same parameters for the same n and horizon.
 pub(crate) struct DisturbanceLanes<'a, const W: usize> {
@@ -61,12 +61,9 @@ impl<'a, const W: usize> DisturbanceLanes<'a, W> {
                         if t < on || t > off {
                             continue;
                         }
-                        let q = (t - on) / h;
-                        let s = (q.floor() as usize).min(count - 4);
-                        let f = q - s as f64;
+                        let (s, f) = noise_segment(t, on, h, count);
                         for (i, o) in out.iter_mut().enumerate() {
-                            let k = &knots[i * count + s..i * count + s + 4];
-                            o[l] += term.weight[i] * catmull_rom(k[0], k[1], k[2], k[3], f);
+                            o[l] += term.weight[i] * noise_at(knots, count, i, s, f);
                         }
                     }
                     ref shape => {
