@@ -81,18 +81,7 @@ fn same_optimum_as_clarabel_n3_n6() {
 
 #[test]
 fn same_optimum_as_clarabel_robust_n2_eight_vertices() {
-    let m = [9.58e4, 9.56e4];
-    let model = common::model(&m, &[1.0, 1.0]);
-    let Bu = model.error_model(10.0).B.clone();
-    let vertices = robust_vertices(
-        Bu.as_ref(),
-        &[0.6, 0.8],
-        [10.0, 22.0],
-        |v| model.error_model(v).A.clone(),
-        64,
-    )
-    .unwrap();
-    let LB = Mat::from_fn(2, 2, |i, j| if i == j { 3e4 / m[i] } else { 0.0 });
+    let (Bu, LB, vertices) = common::robust_n2();
     let (_, ne) = both(&Bu, &LB, &vertices, "robust n = 2, 8 vertices");
     assert_eq!(ne.verification.gain.max_real_eig.len(), 8);
 }

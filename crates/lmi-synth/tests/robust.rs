@@ -6,19 +6,8 @@ use lmi_synth::*;
 
 #[test]
 fn one_certificate_for_every_vertex_n2() {
-    let m = [9.58e4, 9.56e4];
-    let model = common::model(&m, &[1.0, 1.0]);
-    let Bu = model.error_model(10.0).B.clone();
-    let vertices = robust_vertices(
-        Bu.as_ref(),
-        &[0.6, 0.8],
-        [10.0, 22.0],
-        |v| model.error_model(v).A.clone(),
-        64,
-    )
-    .unwrap();
+    let (Bu, LB, vertices) = common::robust_n2();
     assert_eq!(vertices.len(), 8);
-    let LB = Mat::from_fn(2, 2, |i, j| if i == j { 3e4 / m[i] } else { 0.0 });
     let s = synthesize(
         Bu.as_ref(),
         LB.as_ref(),
@@ -40,7 +29,10 @@ fn one_certificate_for_every_vertex_n2() {
     }
     // A vertex inside the box is covered too (convexity of the certificate in (A, Bρ)).
     let mid = PlantVertex {
-        A: model.error_model(16.0).A.clone(),
+        A: common::model(&[9.58e4, 9.56e4], &[1.0, 1.0])
+            .error_model(16.0)
+            .A
+            .clone(),
         B_rho: Mat::from_fn(4, 2, |i, j| Bu[(i, j)] * [0.8, 0.9][j]),
     };
     let g = verify(&[mid], s.K.to_faer().as_ref()).unwrap();

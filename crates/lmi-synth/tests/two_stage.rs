@@ -79,18 +79,7 @@ fn two_stage_gain_converges_as_margin_shrinks() {
 
 #[test]
 fn two_stage_robust_over_eight_vertices() {
-    let m = [9.58e4, 9.56e4];
-    let model = common::model(&m, &[1.0, 1.0]);
-    let Bu = model.error_model(10.0).B.clone();
-    let vertices = robust_vertices(
-        Bu.as_ref(),
-        &[0.6, 0.8],
-        [10.0, 22.0],
-        |v| model.error_model(v).A.clone(),
-        64,
-    )
-    .unwrap();
-    let LB = Mat::from_fn(2, 2, |i, j| if i == j { 3e4 / m[i] } else { 0.0 });
+    let (Bu, LB, vertices) = common::robust_n2();
     let s = synthesize(Bu.as_ref(), LB.as_ref(), &vertices, &two_stage()).unwrap();
     assert_eq!(s.n_vertices, 8);
     assert!(s.verification.passed);

@@ -87,3 +87,22 @@ pub fn train_case() -> impl Strategy<Value = (Vec<f64>, f64, f64, Vec<f64>, f64)
         )
     })
 }
+
+/// The robust two-unit case: masses (9.58e4, 9.56e4) kg, ρ̂ ∈ [0.6, 1] × [0.8, 1] and
+/// v* ∈ [10, 22] m/s, so 8 vertices (`robust_vertices`, 64 grid points per speed), and
+/// LB = diag(3e4/m_i). Returns (B, LB, vertices).
+pub fn robust_n2() -> (Mat<f64>, Mat<f64>, Vec<PlantVertex>) {
+    let m = [9.58e4, 9.56e4];
+    let model = model(&m, &[1.0, 1.0]);
+    let Bu = model.error_model(10.0).B.clone();
+    let vertices = lmi_synth::robust_vertices(
+        Bu.as_ref(),
+        &[0.6, 0.8],
+        [10.0, 22.0],
+        |v| model.error_model(v).A.clone(),
+        64,
+    )
+    .unwrap();
+    let LB = Mat::from_fn(2, 2, |i, j| if i == j { 3e4 / m[i] } else { 0.0 });
+    (Bu, LB, vertices)
+}
