@@ -190,20 +190,19 @@ impl SweepConfig {
         )
     }
 
+    /// The case of a point and fault vector: [`RunKey::case_index`].
+    pub fn case_index(&self, point_index: u64, rho_index: usize) -> usize {
+        point_index as usize * self.rho.len() + rho_index
+    }
+
     /// The key of run `index` of the whole sweep.
     pub fn key(&self, index: u64) -> RunKey {
-        let ns = self.strategies.len() as u64;
-        let nr = self.rho.len() as u64;
-        let np = self.points();
-        let strategy_index = (index % ns) as usize;
-        let rho_index = ((index / ns) % nr) as usize;
-        let point_index = (index / ns / nr) % np;
-        let seed = index / ns / nr / np;
+        let (seed, point_index, rho_index, strategy_index) = self.coordinates(index);
         RunKey {
             index,
             seed,
             point_index,
-            case_index: (point_index * nr) as usize + rho_index,
+            case_index: self.case_index(point_index, rho_index),
             rho_index,
             rho: self.rho[rho_index].clone(),
             strategy_index,

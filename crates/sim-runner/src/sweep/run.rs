@@ -57,10 +57,9 @@ impl<F: Fn(&RunKey) -> RunRecordBody + Sync> SweepRuns for F {
 /// chunked by its width; batches ordered by their first index.
 fn batches<R: SweepRuns>(config: &SweepConfig, todo: &[u64], run: &R) -> Vec<Vec<u64>> {
     let mut groups: std::collections::BTreeMap<(usize, usize), Vec<u64>> = Default::default();
-    let nr = config.rho.len();
     for &index in todo {
         let (_, point, rho_index, strategy) = config.coordinates(index);
-        let case = point as usize * nr + rho_index;
+        let case = config.case_index(point, rho_index);
         groups.entry((case, strategy)).or_default().push(index);
     }
     let mut out: Vec<Vec<u64>> = Vec::new();
