@@ -17,6 +17,7 @@
 
 pub mod deployment;
 pub(crate) mod lanes;
+pub(crate) mod units;
 
 use serde::{Deserialize, Serialize};
 

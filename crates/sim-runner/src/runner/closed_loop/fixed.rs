@@ -17,6 +17,7 @@ use train_model::model::FixedPlant;
 
 use super::{Loop, all_finite};
 use crate::metrics::MetricsAccumulator;
+use crate::metrics::units::MetricsUnits;
 use crate::trace::{TraceRecorder, TraceSample};
 
 /// Strategy codes for the `S` parameter.
@@ -209,7 +210,7 @@ fn sample<const N: usize, const NX: usize, const D: usize>(
     at: &AtTime<N>,
     y: &[f64; D],
     s: &Signals<N>,
-    acc: &mut MetricsAccumulator,
+    acc: &mut MetricsUnits<N>,
     rec: &mut Option<&mut TraceRecorder>,
 ) -> bool {
     let X = &y[..NX];
@@ -217,7 +218,8 @@ fn sample<const N: usize, const NX: usize, const D: usize>(
     if !check.is_finite() {
         return false;
     }
-    acc.push(t, &X[..N], &X[N..], &s.e, s.power);
+    let (x_err, v_err) = (y[..N].try_into().unwrap(), y[N..NX].try_into().unwrap());
+    acc.push(t, x_err, v_err, &s.e, s.power);
     if let Some(rec) = rec {
         rec.offer(
             &TraceSample {
@@ -304,10 +306,11 @@ fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8>(
     let (h2, h6) = (0.5 * dt, dt / 6.0);
     let mut at0 = k.at(0.0);
     let mut result = None;
+    let mut m = MetricsUnits::<N>::load(acc);
     for step in 0..steps {
         let t = step as f64 * dt;
         let s = k.rhs::<D, S, true>(&at0, &y, &mut k1);
-        if !sample::<N, NX, D>(t, &at0, &y, &s, acc, rec) {
+        if !sample::<N, NX, D>(t, &at0, &y, &s, &mut m, rec) {
             result = Some(t);
             break;
         }
@@ -335,6 +338,7 @@ fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8>(
         }
         at0 = at1;
     }
+    m.store(acc);
     y_out.copy_from_slice(&y);
     Some(result)
 }
