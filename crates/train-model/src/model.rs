@@ -311,28 +311,40 @@ pub struct FixedPlant<'a, const N: usize> {
 impl<const N: usize> FixedPlant<'_, N> {
     /// v̇ for positions `x`, speeds `v`, command `u` and disturbance `o` (ẋ = v), as
     /// [`TrainModel::derivative`].
+    ///
+    /// Written as whole-array steps (coupler forces, then the force sum, then the division by
+    /// the mass) so that they run across units in vector registers; each unit's force still
+    /// sees [`TrainModel::derivative`]'s operations in its order (the coupler force in front of
+    /// the first unit, behind the last and the drag of every unit but the first are the same
+    /// `0.0` terms there), so the bits are the same.
     #[inline(always)]
     pub fn acceleration(&self, x: &[f64; N], v: &[f64; N], u: &[f64; N], o: &[f64; N]) -> [f64; N] {
-        let mut dv = [0.0; N];
-        let mut f_prev = 0.0;
-        let mut drag = self.drag * v[0] * v[0];
+        let couplers = N.saturating_sub(1);
+        // f[i]: the coupler force behind unit i (0 behind the last), f_front[i] = f[i − 1].
+        let mut f = [0.0; N];
+        for i in 0..couplers {
+            f[i] = self.kappa * (x[i] - x[i + 1] - self.spacing);
+        }
+        let mut f_front = [0.0; N];
+        f_front[1..].copy_from_slice(&f[..couplers]);
+        let mut drag = [0.0; N];
+        drag[0] = self.drag * v[0] * v[0];
+        let mut force = [0.0; N];
         for i in 0..N {
-            let f_i = if i + 1 < N {
-                self.kappa * (x[i] - x[i + 1] - self.spacing)
-            } else {
-                0.0
-            };
-            let mut force = self.rho[i] * u[i] - f_i + f_prev
+            force[i] = self.rho[i] * u[i] - f[i] + f_front[i]
                 - self.const_force[i]
                 - self.m_b[i] * v[i]
                 - o[i]
-                - drag;
-            if let Some(track) = self.track {
-                force -= self.masses[i] * track.per_kg(x[i]);
+                - drag[i];
+        }
+        if let Some(track) = self.track {
+            for i in 0..N {
+                force[i] -= self.masses[i] * track.per_kg(x[i]);
             }
-            dv[i] = force * self.inv_m[i];
-            f_prev = f_i;
-            drag = 0.0;
+        }
+        let mut dv = [0.0; N];
+        for i in 0..N {
+            dv[i] = force[i] * self.inv_m[i];
         }
         dv
     }
