@@ -325,9 +325,53 @@ fn hurwitz_if_triangular<const M: usize>(LB: &[[f64; M]; M]) -> Result<(), Obser
 #[derive(Debug, Clone)]
 enum FixedRows<const M: usize, const NX: usize> {
     Dense([[f64; NX]; M]),
-    /// `[sub, diag, super]` of the position block per row, and the speed diagonal.
-    Chain([[f64; 3]; M], [f64; M]),
+    /// `[sub, diag, super]` of the position block per row, the speed diagonal, and the three
+    /// bands as columns ([`ChainColumns`]).
+    Chain([[f64; 3]; M], [f64; M], ChainColumns<M>),
     SpeedDiag([f64; M]),
+}
+
+/// The bands of a [`FixedRows::Chain`] as three columns (`sub[i]` multiplies `x[i − 1]`,
+/// `sup[i]` multiplies `x[i + 1]`), so that a product runs across rows in vector registers.
+///
+/// The first row has no `x[i − 1]` term and the last no `x[i + 1]` term: there the column
+/// holds `−0.0` and multiplies `+0.0`, and adding that `−0.0` leaves every value as it is
+/// (also `−0.0`, ±∞ and NaN), so each row sees exactly the operations of the row form.
+#[derive(Debug, Clone)]
+struct ChainColumns<const M: usize> {
+    sub: [f64; M],
+    diag: [f64; M],
+    sup: [f64; M],
+}
+
+impl<const M: usize> ChainColumns<M> {
+    fn new(band: &[[f64; 3]; M]) -> Self {
+        let mut c = Self {
+            sub: core::array::from_fn(|i| band[i][0]),
+            diag: core::array::from_fn(|i| band[i][1]),
+            sup: core::array::from_fn(|i| band[i][2]),
+        };
+        c.sub[0] = -0.0;
+        c.sup[M - 1] = -0.0;
+        c
+    }
+
+    /// `out[i] += sub[i]·x[i − 1] + diag[i]·x[i] + sup[i]·x[i + 1] + speed[i]·x[M + i]`, left
+    /// to right.
+    #[inline(always)]
+    fn add_mul<const NX: usize>(&self, speed: &[f64; M], out: &mut [f64; M], x: &[f64; NX]) {
+        let mut prev = [0.0; M];
+        prev[1..].copy_from_slice(&x[..M - 1]);
+        let mut next = [0.0; M];
+        next[..M - 1].copy_from_slice(&x[1..M]);
+        for i in 0..M {
+            out[i] = out[i]
+                + self.sub[i] * prev[i]
+                + self.diag[i] * x[i]
+                + self.sup[i] * next[i]
+                + speed[i] * x[M + i];
+        }
+    }
 }
 
 impl<const M: usize, const NX: usize> FixedRows<M, NX> {
@@ -350,7 +394,7 @@ impl<const M: usize, const NX: usize> FixedRows<M, NX> {
         }
         match (in_band, banded) {
             (false, _) => Self::Dense(a),
-            (true, true) => Self::Chain(band, diag),
+            (true, true) => Self::Chain(band, diag, ChainColumns::new(&band)),
             (true, false) => Self::SpeedDiag(diag),
         }
     }
@@ -360,19 +404,7 @@ impl<const M: usize, const NX: usize> FixedRows<M, NX> {
     fn add_mul(&self, out: &mut [f64; M], x: &[f64; NX]) {
         match self {
             Self::Dense(a) => add_rows(out, a, x),
-            Self::Chain(band, diag) => {
-                for i in 0..M {
-                    let mut o = out[i];
-                    if i > 0 {
-                        o += band[i][0] * x[i - 1];
-                    }
-                    o += band[i][1] * x[i];
-                    if i + 1 < M {
-                        o += band[i][2] * x[i + 1];
-                    }
-                    out[i] = o + diag[i] * x[M + i];
-                }
-            }
+            Self::Chain(_, diag, cols) => cols.add_mul(diag, out, x),
             Self::SpeedDiag(diag) => {
                 for i in 0..M {
                     out[i] += diag[i] * x[M + i];

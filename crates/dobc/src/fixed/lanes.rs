@@ -121,7 +121,7 @@ impl<const M: usize, const NX: usize> FixedRows<M, NX> {
     fn add_mul_lanes<const W: usize>(&self, out: &mut [[f64; W]; M], x: &[[f64; W]; NX]) {
         match self {
             Self::Dense(a) => add_rows_lanes(out, a, x),
-            Self::Chain(band, diag) => {
+            Self::Chain(band, diag, _) => {
                 for i in 0..M {
                     let mut o = out[i];
                     if i > 0 {
