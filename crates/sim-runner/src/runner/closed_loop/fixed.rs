@@ -53,6 +53,8 @@ struct Kernel<'l, 'a, const N: usize, const NX: usize> {
     /// K and the velocity rows of A column-major, for long trains (N >= [`COLUMNS_MIN_N`]).
     KT: [[f64; N]; NX],
     a_vT: [[f64; N]; NX],
+    /// The velocity rows of A as a chain ([`VelocityChain`]), when they are one (the train's are).
+    a_v_chain: Option<VelocityChain<N>>,
     inv_rho_hat: [f64; N],
     rho_hat: [f64; N],
     rho: [f64; N],
@@ -81,6 +83,70 @@ fn mul_columns<const N: usize, const NX: usize>(M: &[[f64; N]; NX], x: &[f64; NX
         }
     }
     out
+}
+
+/// The velocity rows of A when their only non-zeros are a_{i,i−1}, a_ii, a_{i,i+1} (positions)
+/// and a_{i,n+i} (speed), as they are for the train (couplers and Davis B term): [A X]_v then
+/// costs four products per row instead of 2n.
+///
+/// The row sums start from 0.0 and take the four terms in increasing j, as the dense row sum
+/// does, and they give its bits: the dense sum adds a term 0·X_j = ±0 for every other j, which
+/// leaves its partial sum unchanged (a sum started from +0.0 is never −0.0 under rounding to
+/// nearest, and x + (±0) = x for every other x) as long as X is finite. A non-finite X at a
+/// stage makes that stage's Ẋ non-finite anyway (Ẋ reads every X_j), so the step ends with a
+/// non-finite y and the divergence time is the same. The first row's x_{i−1} and the last
+/// row's x_{i+1} terms do not exist: their coefficient is −0.0 on a +0.0, a −0.0 that leaves
+/// every value as it is.
+#[derive(Clone, Copy)]
+struct VelocityChain<const N: usize> {
+    sub: [f64; N],
+    diag: [f64; N],
+    sup: [f64; N],
+    speed: [f64; N],
+}
+
+impl<const N: usize> VelocityChain<N> {
+    fn new<const NX: usize>(a_v: &[[f64; NX]; N]) -> Option<Self> {
+        let mut c = Self {
+            sub: [0.0; N],
+            diag: [0.0; N],
+            sup: [0.0; N],
+            speed: [0.0; N],
+        };
+        for (i, row) in a_v.iter().enumerate() {
+            for (j, &a) in row.iter().enumerate() {
+                match j {
+                    _ if j + 1 == i => c.sub[i] = a,
+                    _ if j == i => c.diag[i] = a,
+                    _ if j == i + 1 && j < N => c.sup[i] = a,
+                    _ if j == N + i => c.speed[i] = a,
+                    _ if a != 0.0 => return None,
+                    _ => {}
+                }
+            }
+        }
+        c.sub[0] = -0.0;
+        c.sup[N - 1] = -0.0;
+        Some(c)
+    }
+
+    /// `[A X]_v`, row i = ((((0.0 + sub·x_{i−1}) + diag·x_i) + sup·x_{i+1}) + speed·ṽ_i).
+    #[inline(always)]
+    fn mul<const NX: usize>(&self, X: &[f64; NX]) -> [f64; N] {
+        let mut prev = [0.0; N];
+        prev[1..].copy_from_slice(&X[..N - 1]);
+        let mut next = [0.0; N];
+        next[..N - 1].copy_from_slice(&X[1..N]);
+        let mut out = [0.0; N];
+        for i in 0..N {
+            out[i] = 0.0
+                + self.sub[i] * prev[i]
+                + self.diag[i] * X[i]
+                + self.sup[i] * next[i]
+                + self.speed[i] * X[N + i];
+        }
+        out
+    }
 }
 
 fn transpose<const N: usize, const NX: usize>(a: &[[f64; NX]; N]) -> [[f64; N]; NX] {
@@ -158,13 +224,13 @@ impl<'l, 'a, const N: usize, const NX: usize> Kernel<'l, 'a, N, NX> {
         }
         let (mut d, mut e, mut power) = ([0.0; N], [0.0; N], 0.0);
         if TRUTH || S == ORACLE {
-            let ax_cols = if N >= COLUMNS_MIN_N {
-                mul_columns(&self.a_vT, &X)
-            } else {
-                [0.0; N]
+            let ax_cols = match &self.a_v_chain {
+                Some(c) => c.mul(&X),
+                None if N >= COLUMNS_MIN_N => mul_columns(&self.a_vT, &X),
+                None => [0.0; N],
             };
             for i in 0..N {
-                let ax = if N >= COLUMNS_MIN_N {
+                let ax = if self.a_v_chain.is_some() || N >= COLUMNS_MIN_N {
                     ax_cols[i]
                 } else {
                     let mut ax = 0.0;
@@ -291,6 +357,7 @@ fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8>(
         obs,
         KT: transpose(&K),
         a_vT: transpose(&a_v),
+        a_v_chain: VelocityChain::new(&a_v),
         K,
         a_v,
         inv_rho_hat: arr(&lp.inv_rho_hat),
