@@ -74,12 +74,24 @@ fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
 const COLUMNS_MIN_N: usize = 8;
 
 /// `out[i] = Σ_j M[j][i]·x[j]` for a column-major M, each sum from 0.0 with j increasing.
+///
+/// Four columns per round: with one, LLVM keeps the column loop rolled, and its counter and
+/// branch are a third of the product's instructions at n = 12.
 #[inline(always)]
 fn mul_columns<const N: usize, const NX: usize>(M: &[[f64; N]; NX], x: &[f64; NX]) -> [f64; N] {
     let mut out = [0.0; N];
-    for j in 0..NX {
+    let mut j = 0;
+    while j + 4 <= NX {
+        for c in j..j + 4 {
+            for i in 0..N {
+                out[i] += M[c][i] * x[c];
+            }
+        }
+        j += 4;
+    }
+    for c in j..NX {
         for i in 0..N {
-            out[i] += M[j][i] * x[j];
+            out[i] += M[c][i] * x[c];
         }
     }
     out
@@ -187,19 +199,23 @@ impl<'l, 'a, const N: usize, const NX: usize> Kernel<'l, 'a, N, NX> {
         dy: &mut [f64; D],
     ) -> Signals<N> {
         let r = at.r;
-        let mut X = [0.0; NX];
-        X.copy_from_slice(&y[..NX]);
-        let mut P = [0.0; N];
-        P.copy_from_slice(&y[NX..NX + N]);
+        // The state is read from y and the derivative written into dy in place (copies of
+        // the arrays cost as much as a unit's arithmetic).
+        let X: &[f64; NX] = y[..NX].try_into().unwrap();
+        let P: &[f64; N] = y[NX..NX + N].try_into().unwrap();
+        let (dX, dz) = dy.split_at_mut(NX);
+        let dX: &mut [f64; NX] = dX.try_into().unwrap();
+        let (dP, dzeta) = dz.split_at_mut(N);
+        let dP: &mut [f64; N] = dP.try_into().unwrap();
         let (mut sx, mut sv) = ([0.0; N], [0.0; N]);
         for i in 0..N {
             sx[i] = X[i] + r.x - self.offset[i];
             sv[i] = X[N + i] + r.v;
         }
-        let d_hat = self.obs.d_hat(&P, &X);
+        let d_hat = self.obs.d_hat(P, X);
         let mut u = [0.0; N];
         if N >= COLUMNS_MIN_N {
-            let kx = mul_columns(&self.KT, &X);
+            let kx = mul_columns(&self.KT, X);
             for i in 0..N {
                 u[i] = (at.u_e[i] - d_hat[i]) * self.inv_rho_hat[i] + kx[i];
             }
@@ -213,7 +229,6 @@ impl<'l, 'a, const N: usize, const NX: usize> Kernel<'l, 'a, N, NX> {
             }
         }
         let dv = self.plant.acceleration(&sx, &sv, &u, &at.o);
-        let mut dX = [0.0; NX];
         for i in 0..N {
             dX[i] = sv[i] - r.v;
             dX[N + i] = dv[i] - r.a;
@@ -225,8 +240,8 @@ impl<'l, 'a, const N: usize, const NX: usize> Kernel<'l, 'a, N, NX> {
         let (mut d, mut e, mut power) = ([0.0; N], [0.0; N], 0.0);
         if TRUTH || S == ORACLE {
             let ax_cols = match &self.a_v_chain {
-                Some(c) => c.mul(&X),
-                None if N >= COLUMNS_MIN_N => mul_columns(&self.a_vT, &X),
+                Some(c) => c.mul(X),
+                None if N >= COLUMNS_MIN_N => mul_columns(&self.a_vT, X),
                 None => [0.0; N],
             };
             for i in 0..N {
@@ -244,21 +259,15 @@ impl<'l, 'a, const N: usize, const NX: usize> Kernel<'l, 'a, N, NX> {
                 power += self.rho[i] * u[i] * sv[i];
             }
         }
-        dy[..NX].copy_from_slice(&dX);
-        let mut dP = [0.0; N];
         match S {
-            TDOBC => self.obs.derivative_tdobc(&P, &X, &w_m, &mut dP),
-            ORACLE => self.obs.derivative_oracle(&P, &X, &w_m, &e, &mut dP),
+            TDOBC => self.obs.derivative_tdobc(P, X, &w_m, dP),
+            ORACLE => self.obs.derivative_oracle(P, X, &w_m, &e, dP),
             _ => {
-                let mut zeta = [0.0; N];
-                zeta.copy_from_slice(&y[NX + N..NX + 2 * N]);
-                let mut dzeta = [0.0; N];
-                self.obs
-                    .derivative_causal(&P, &zeta, &X, &w_m, &mut dP, &mut dzeta);
-                dy[NX + N..NX + 2 * N].copy_from_slice(&dzeta);
+                let zeta: &[f64; N] = y[NX + N..NX + 2 * N].try_into().unwrap();
+                let dzeta: &mut [f64; N] = (&mut dzeta[..N]).try_into().unwrap();
+                self.obs.derivative_causal(P, zeta, X, &w_m, dP, dzeta);
             }
         }
-        dy[NX..NX + N].copy_from_slice(&dP);
         Signals {
             d_hat,
             u,
