@@ -43,8 +43,8 @@ struct Signals<const N: usize> {
     power: f64,
 }
 
-/// The run's constants as arrays.
-struct Kernel<'l, 'a, const N: usize, const NX: usize> {
+/// The run's constants as arrays. `AVX`: built by [`rk4_avx`], after the CPU was checked.
+struct Kernel<'l, 'a, const N: usize, const NX: usize, const AVX: bool> {
     lp: &'l Loop<'a>,
     plant: FixedPlant<'l, N>,
     obs: FixedObserver<N, NX>,
@@ -161,6 +161,68 @@ impl<const N: usize> VelocityChain<N> {
     }
 }
 
+/// K X with AVX intrinsics, for the fixed-size loop.
+///
+/// Left to itself, LLVM splits the rows of [`mul_columns`] differently at each RK4 stage
+/// (sometimes one 4-wide and four 2-wide registers for 12 rows, half again as many
+/// instructions); here every stage gets N/4 registers of 4 rows.
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use std::arch::x86_64::*;
+
+    /// Rows up to 4 × this.
+    pub(super) const MAX_REGISTERS: usize = 4;
+
+    /// [`super::mul_columns`] for N a multiple of 4, up to 4·[`MAX_REGISTERS`]: each lane
+    /// holds one row's sum, from 0.0, one rounded multiply and one rounded add per term, j
+    /// increasing (the scalar row's operations, so its bits).
+    #[target_feature(enable = "avx")]
+    #[inline]
+    pub(super) fn mul_columns<const N: usize, const NX: usize>(
+        M: &[[f64; N]; NX],
+        x: &[f64; NX],
+    ) -> [f64; N] {
+        let regs = N / 4;
+        assert!(regs <= MAX_REGISTERS && 4 * regs == N);
+        let mut acc = [_mm256_setzero_pd(); MAX_REGISTERS];
+        // Four columns per round, as in the scalar form.
+        let mut j = 0;
+        while j + 4 <= NX {
+            for c in j..j + 4 {
+                column(&mut acc, &M[c], x[c], regs);
+            }
+            j += 4;
+        }
+        for c in j..NX {
+            column(&mut acc, &M[c], x[c], regs);
+        }
+        let mut out = [0.0; N];
+        for (a, acc) in acc.iter().enumerate().take(regs) {
+            // SAFETY: 4a + 4 <= N, the length of out.
+            unsafe { _mm256_storeu_pd(out.as_mut_ptr().add(4 * a), *acc) };
+        }
+        out
+    }
+
+    /// `acc[a] += m[4a .. 4a + 4]·x_c` for a < regs.
+    #[target_feature(enable = "avx")]
+    #[inline]
+    fn column<const N: usize>(
+        acc: &mut [__m256d; MAX_REGISTERS],
+        m: &[f64; N],
+        xc: f64,
+        regs: usize,
+    ) {
+        assert!(4 * regs <= N);
+        let xb = _mm256_set1_pd(xc);
+        for (a, acc) in acc.iter_mut().enumerate().take(regs) {
+            // SAFETY: 4a + 4 <= 4·regs <= N, the length of m (asserted).
+            let m = unsafe { _mm256_loadu_pd(m.as_ptr().add(4 * a)) };
+            *acc = _mm256_add_pd(*acc, _mm256_mul_pd(m, xb));
+        }
+    }
+}
+
 fn transpose<const N: usize, const NX: usize>(a: &[[f64; NX]; N]) -> [[f64; N]; NX] {
     let mut t = [[0.0; N]; NX];
     for i in 0..N {
@@ -179,7 +241,18 @@ fn rows<const N: usize, const NX: usize>(v: &[f64]) -> [[f64; NX]; N] {
     a
 }
 
-impl<'l, 'a, const N: usize, const NX: usize> Kernel<'l, 'a, N, NX> {
+impl<'l, 'a, const N: usize, const NX: usize, const AVX: bool> Kernel<'l, 'a, N, NX, AVX> {
+    /// K X for long trains: with AVX and whole registers of rows, [`avx::mul_columns`].
+    #[inline(always)]
+    fn kx(&self, X: &[f64; NX]) -> [f64; N] {
+        #[cfg(target_arch = "x86_64")]
+        if AVX && N % 4 == 0 && N <= 4 * avx::MAX_REGISTERS {
+            // SAFETY: AVX kernels are only built by rk4_avx, which runs on AVX CPUs only.
+            return unsafe { avx::mul_columns(&self.KT, X) };
+        }
+        mul_columns(&self.KT, X)
+    }
+
     #[inline(always)]
     fn at(&self, t: f64) -> AtTime<N> {
         let lp = self.lp;
@@ -215,7 +288,7 @@ impl<'l, 'a, const N: usize, const NX: usize> Kernel<'l, 'a, N, NX> {
         let d_hat = self.obs.d_hat(P, X);
         let mut u = [0.0; N];
         if N >= COLUMNS_MIN_N {
-            let kx = mul_columns(&self.KT, X);
+            let kx = self.kx(X);
             for i in 0..N {
                 u[i] = (at.u_e[i] - d_hat[i]) * self.inv_rho_hat[i] + kx[i];
             }
@@ -278,6 +351,21 @@ impl<'l, 'a, const N: usize, const NX: usize> Kernel<'l, 'a, N, NX> {
     }
 }
 
+/// Below this magnitude, a sum of fewer than 10⁸ values cannot overflow, in any order.
+const SMALL: f64 = 1e300;
+
+/// Every |v_j| < [`SMALL`] (so finite, and so is any sum of them: the divergence checks
+/// below, sums of D dependent additions, are only evaluated when this fails, and then give
+/// the slice loop's answer). A reduction of comparisons, which LLVM may reorder.
+#[inline(always)]
+fn all_below<const L: usize>(v: &[f64; L]) -> bool {
+    let mut small = true;
+    for x in v {
+        small &= x.abs() < SMALL;
+    }
+    small
+}
+
 /// [`Loop::sample`] for the signals of a fixed-size evaluation.
 #[inline(always)]
 fn sample<const N: usize, const NX: usize, const D: usize>(
@@ -288,10 +376,13 @@ fn sample<const N: usize, const NX: usize, const D: usize>(
     acc: &mut MetricsUnits<N>,
     rec: &mut Option<&mut TraceRecorder>,
 ) -> bool {
-    let X = &y[..NX];
-    let check: f64 = s.power + s.e.iter().sum::<f64>() + X.iter().sum::<f64>();
-    if !check.is_finite() {
-        return false;
+    let X: &[f64; NX] = y[..NX].try_into().unwrap();
+    let small = all_below(&[s.power]) & all_below(&s.e) & all_below(X);
+    if !small {
+        let check: f64 = s.power + s.e.iter().sum::<f64>() + X.iter().sum::<f64>();
+        if !check.is_finite() {
+            return false;
+        }
     }
     let (x_err, v_err) = (y[..N].try_into().unwrap(), y[N..NX].try_into().unwrap());
     acc.push(t, x_err, v_err, &s.e, s.power);
@@ -330,7 +421,7 @@ pub(super) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8>(
         // SAFETY: the CPU supports AVX (checked just above).
         return unsafe { rk4_avx::<N, NX, D, S>(lp, steps, dt, y_out, acc, rec) };
     }
-    rk4_body::<N, NX, D, S>(lp, steps, dt, y_out, acc, rec)
+    rk4_body::<N, NX, D, S, false>(lp, steps, dt, y_out, acc, rec)
 }
 
 /// [`rk4`] compiled with AVX: its three-operand forms save the register copies that SSE2
@@ -345,11 +436,11 @@ fn rk4_avx<const N: usize, const NX: usize, const D: usize, const S: u8>(
     acc: &mut MetricsAccumulator,
     rec: &mut Option<&mut TraceRecorder>,
 ) -> Option<Option<f64>> {
-    rk4_body::<N, NX, D, S>(lp, steps, dt, y_out, acc, rec)
+    rk4_body::<N, NX, D, S, true>(lp, steps, dt, y_out, acc, rec)
 }
 
 #[inline(always)]
-fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8>(
+fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8, const AVX: bool>(
     lp: &Loop<'_>,
     steps: u64,
     dt: f64,
@@ -361,7 +452,7 @@ fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8>(
     let obs = lp.obs.fixed::<N, NX>()?;
     let plant = lp.model.fixed::<N>()?;
     let (K, a_v) = (rows(lp.K), rows(&lp.a_v_dense));
-    let k = Kernel::<N, NX> {
+    let k = Kernel::<N, NX, AVX> {
         plant,
         obs,
         KT: transpose(&K),
@@ -408,7 +499,7 @@ fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8>(
         for j in 0..D {
             y[j] += h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
         }
-        if !all_finite(&y) {
+        if !all_below(&y) && !all_finite(&y) {
             result = Some(t1);
             break;
         }
