@@ -11,6 +11,8 @@
 //! - [`Drive`], in the plant: the limited command goes through the dead time `delay_s` and the
 //!   lag τ·Ḟ = u(t − delay) − F. The controller and its observer know neither.
 
+pub(crate) mod lanes;
+
 use serde::{Deserialize, Serialize};
 
 use crate::per_unit::PerUnit;
@@ -246,16 +248,27 @@ impl Drive {
             self.f1.copy_from_slice(&u[..n]);
             return;
         }
-        self.head = (self.head + 1) % self.len;
+        // Ring indices by compare and subtract: a division per unit and step was a fifth of
+        // a batched sampled run's instructions.
+        let len = self.len;
+        self.head = if self.head + 1 == len {
+            0
+        } else {
+            self.head + 1
+        };
         let h = self.head;
         self.ring[h * n..(h + 1) * n].copy_from_slice(&u[..n]);
+        let (delay, e_half, e_full) = (&self.delay[..n], &self.e_half[..n], &self.e_full[..n]);
+        let (f0, fh, f1) = (&mut self.f0[..n], &mut self.fh[..n], &mut self.f1[..n]);
         for i in 0..n {
-            let slot = (h + self.len - self.delay[i]) % self.len;
+            // delay[i] < len, so h + len − delay[i] ∈ [h + 1, h + len].
+            let back = h + len - delay[i];
+            let slot = if back >= len { back - len } else { back };
             let c = self.ring[slot * n + i];
-            let f = self.f1[i];
-            self.f0[i] = f;
-            self.fh[i] = c + (f - c) * self.e_half[i];
-            self.f1[i] = c + (f - c) * self.e_full[i];
+            let f = f1[i];
+            f0[i] = f;
+            fh[i] = c + (f - c) * e_half[i];
+            f1[i] = c + (f - c) * e_full[i];
         }
     }
 

@@ -1,7 +1,8 @@
 //! Batched runs (`Prepared::run_batch`, `sim_runner::runner::batch`) against the scalar path
-//! (`Prepared::run`): every metric of every lane equal by `to_bits()`, for every strategy, every
-//! batched kernel this CPU has, partial batches, ρ overrides, a position-dependent track, noise
-//! disturbances, and runs that diverge (each lane at its own step).
+//! (`Prepared::run`): every metric of every lane equal by `to_bits()` (the deployment metrics
+//! too), for every strategy, every batched kernel this CPU has, partial batches, ρ overrides, a
+//! position-dependent track, noise disturbances, the sampled controller with noisy sensors, an
+//! encoder, limits, drive lag and dead time, and runs that diverge (each lane at its own step).
 //!
 //! Short scenarios (30 s profile at dt = 2 ms) keep this lean; release profile.
 
@@ -11,8 +12,9 @@ use proptest::prelude::*;
 use sim_runner::{BatchKernel, Prepared, RunOutcome, RunSpec, Scenario, StrategyKind, prepare};
 
 /// The paper case on a 30 s, 150 m profile with the disturbance window at 10–15 s, and
-/// `disturbance`, `track_extra` spliced in.
-fn scenario(masses: &str, disturbance: &str, track_extra: &str) -> Scenario {
+/// `disturbance`, `track_extra` and the top-level blocks `blocks` (each with a leading comma)
+/// spliced in.
+fn scenario(masses: &str, disturbance: &str, track_extra: &str, blocks: &str) -> Scenario {
     let json = format!(
         r#"{{
         "name": "batch-test",
@@ -24,7 +26,7 @@ fn scenario(masses: &str, disturbance: &str, track_extra: &str) -> Scenario {
         "disturbance": {disturbance},
         "observer": {{ "l_b": 30000, "c": 20000, "delta": 50, "predictor_gain": 20 }},
         "synthesis": {{ "margin": 1e-6, "objective": {{"kind": "two_stage", "decay_rate": 1.0, "h1_min": 1e-3}} }},
-        "sim": {{ "dt_s": 0.002, "integrator": "rk4" }}
+        "sim": {{ "dt_s": 0.002, "integrator": "rk4" }} {blocks}
     }}"#
     );
     serde_json::from_str(&json).expect("test scenario parses")
@@ -42,6 +44,18 @@ const NOISY: &str = r#"{ "kind": "sum", "terms": [
 const HUGE: &str = r#"{ "kind": "paper_sine", "amplitude_n": 1e9, "phase_rad": 0,
     "freq_scale": 10, "t_on_s": 10, "t_off_s": 15 }"#;
 const SEGMENTS: &str = r#", "segments": [ { "start_m": 40, "end_m": 90, "slope_rad": 0.02 } ]"#;
+/// The deployed loop: a 10 ms controller with one sample of delay, noisy quantised speeds and a
+/// biased encoder, traction limits that bind while accelerating, a rate limit, drive lag and
+/// dead time.
+const DEPLOYED: &str = r#", "controller": { "period_s": 0.01, "delay_samples": 1 },
+    "sensors": {
+        "speed": { "kind": "noisy", "noise_std_mps": 0.01, "bias_mps": 0.001, "quantum_mps": 0.0005 },
+        "position": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } },
+    "actuators": { "max_traction_n": 300000, "max_brake_n": 400000, "rate_n_per_s": 3000000,
+        "time_constant_s": 0.1, "delay_s": 0.01 }"#;
+/// A 4 ms controller with noisy speeds and a direct drive (no lag, no dead time).
+const SENSED: &str = r#", "controller": { "period_s": 0.004 },
+    "sensors": { "speed": { "kind": "noisy", "noise_std_mps": 0.02 } }"#;
 
 /// The designs of the property test, prepared once.
 fn designs() -> &'static [Prepared] {
@@ -49,9 +63,12 @@ fn designs() -> &'static [Prepared] {
     D.get_or_init(|| {
         let m = "[95800, 95600, 95800]";
         [
-            scenario(m, SINE, ""),
-            scenario(m, NOISY, SEGMENTS),
-            scenario(m, HUGE, ""),
+            scenario(m, SINE, "", ""),
+            scenario(m, NOISY, SEGMENTS, ""),
+            scenario(m, HUGE, "", ""),
+            scenario(m, NOISY, SEGMENTS, DEPLOYED),
+            scenario(m, SINE, "", SENSED),
+            scenario(m, HUGE, "", DEPLOYED),
         ]
         .iter()
         .map(|s| prepare(s).expect("test design prepares"))
@@ -94,8 +111,21 @@ fn bits(o: &RunOutcome) -> Vec<u64> {
             v.extend([c.min, c.max]);
         }
     }
+    let deployments =
+        std::iter::once(&m.deployment).chain(m.per_unit.iter().map(|u| &u.deployment));
+    for d in deployments.flatten() {
+        v.extend([
+            d.stop_error_m,
+            d.stop_error_end_m.unwrap_or(-1.0),
+            d.saturated_s,
+            d.jerk_mps3.rms,
+            d.jerk_mps3.max,
+            d.effort_rms_n,
+        ]);
+    }
     let mut b: Vec<u64> = v.into_iter().map(f64::to_bits).collect();
     b.push(m.recovery_time_s.is_some() as u64);
+    b.push(m.deployment.is_some() as u64);
     b
 }
 
@@ -136,13 +166,13 @@ fn specs(strategy: StrategyKind, seeds: &[u64], rho: Option<Vec<f64>>) -> Vec<Ru
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 6, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 12, failure_persistence: None, ..ProptestConfig::default() })]
 
     /// Random seeds (1–11 runs: full and partial batches), strategies, designs and
     /// ρ overrides.
     #[test]
     fn batched_equals_scalar(
-        design in 0usize..3,
+        design in 0usize..6,
         strategy in 0usize..4,
         first in 0u64..1_000_000,
         count in 1usize..12,
@@ -154,13 +184,15 @@ proptest! {
     }
 }
 
-/// Every strategy on the diverging design: every run diverges, not all at the same step, and
-/// each lane stops exactly where its scalar run does.
+/// Every strategy on the diverging designs (continuous and sampled): every run diverges, not
+/// all at the same step, and each lane stops exactly where its scalar run does.
 #[test]
 fn diverging_lanes_stop_at_their_own_step() {
-    let p = &designs()[2];
     let seeds: Vec<u64> = (0..9).collect();
-    for s in StrategyKind::ALL {
+    for (p, s) in [2, 5]
+        .into_iter()
+        .flat_map(|d| StrategyKind::ALL.map(|s| (&designs()[d], s)))
+    {
         let scalar = check(p, &specs(s, &seeds, None));
         let times: Vec<f64> = scalar
             .iter()
@@ -195,58 +227,87 @@ fn mixed_specs_split_into_batches() {
     check(p, &all);
 }
 
-/// Every unit count with a batched kernel, every strategy, a partial batch.
+/// Every unit count with a batched kernel, every strategy, a partial batch; the continuous
+/// and the sampled loop.
 #[test]
 fn every_batched_unit_count() {
-    for n in [2usize, 4, 6, 8, 12] {
+    for n in [2usize, 3, 4, 6, 8, 12] {
         let masses = format!("[{}]", vec!["95800"; n].join(", "));
-        let p = prepare(&scenario(&masses, SINE, "")).expect("prepares");
-        for s in StrategyKind::ALL {
-            check(&p, &specs(s, &[3, 14, 15, 92, 65], None));
+        for blocks in ["", DEPLOYED] {
+            let p = prepare(&scenario(&masses, SINE, "", blocks)).expect("prepares");
+            assert_eq!(
+                p.batch_kernel().is_ok(),
+                BatchKernel::detect().is_some(),
+                "n = {n}"
+            );
+            for s in StrategyKind::ALL {
+                check(&p, &specs(s, &[3, 14, 15, 92, 65], None));
+            }
         }
     }
 }
 
+/// The sampled designs' runs use their blocks: the limiter binds on the deployed design, and
+/// the sensor noise makes runs with different seeds differ (so the lanes are really different
+/// runs).
+#[test]
+fn sampled_designs_exercise_their_blocks() {
+    let p = &designs()[3];
+    let out = check(p, &specs(StrategyKind::IdobcCausal, &[1, 2], None));
+    let dep = out[0]
+        .metrics
+        .deployment
+        .as_ref()
+        .expect("deployment metrics");
+    assert!(dep.saturated_s > 0.0, "the traction limit binds");
+    assert_ne!(bits(&out[0]), bits(&out[1]), "seeds give different runs");
+    assert!(out.iter().all(|o| o.diverged_at_s.is_none()));
+}
+
 /// A real sweep (two fault vectors, every strategy, 7 seeds: partial batches) batched on 2
-/// threads and on the scalar path on 1 thread: byte-identical `summary.json`, and the same
-/// journal lines once sorted.
+/// threads and on the scalar path on 1 thread, for the continuous and the sampled loop:
+/// byte-identical `summary.json`, and the same journal lines once sorted.
 #[test]
 fn batched_and_scalar_sweeps_write_the_same_bytes() {
     use sim_runner::sweep::{self, NoProgress, Shard, SweepConfig, run_sweep};
-    let base = designs()[1].clone();
-    let rho = vec![base.scenario().rho(), vec![1.0, 0.7, 0.9]];
-    let prepared = sweep::prepare_fault_vectors(&base, &rho, 2)
-        .unwrap()
-        .unwrap();
-    let strategies = StrategyKind::ALL.to_vec();
-    let mut out = Vec::new();
-    for (batched, threads) in [(true, 2), (false, 1)] {
-        let dir =
-            std::env::temp_dir().join(format!("urt-batch-sweep-{}-{batched}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let config = SweepConfig {
-            scenario: sweep::scenario_id(base.scenario()),
-            seeds: 7,
-            rho: rho.clone(),
-            params: Vec::new(),
-            strategies: sweep::strategy_names(&strategies),
-            shard: Shard::WHOLE,
-            threads,
-            out: dir.clone(),
-        };
-        let run = sweep::simulate(&prepared, &strategies).batched(batched);
-        let done = run_sweep(&config, &run, &NoProgress).unwrap();
-        assert_eq!(done.ran, 56);
-        let summary = std::fs::read(dir.join(sweep::SUMMARY)).unwrap();
-        let mut lines: Vec<String> = std::fs::read_to_string(dir.join(sweep::RUNS))
+    for design in [1, 3] {
+        let base = designs()[design].clone();
+        let rho = vec![base.scenario().rho(), vec![1.0, 0.7, 0.9]];
+        let prepared = sweep::prepare_fault_vectors(&base, &rho, 2)
             .unwrap()
-            .lines()
-            .map(str::to_owned)
-            .collect();
-        lines.sort();
-        out.push((summary, lines));
-        std::fs::remove_dir_all(&dir).unwrap();
+            .unwrap();
+        let strategies = StrategyKind::ALL.to_vec();
+        let mut out = Vec::new();
+        for (batched, threads) in [(true, 2), (false, 1)] {
+            let dir = std::env::temp_dir().join(format!(
+                "urt-batch-sweep-{}-{design}-{batched}",
+                std::process::id()
+            ));
+            let _ = std::fs::remove_dir_all(&dir);
+            let config = SweepConfig {
+                scenario: sweep::scenario_id(base.scenario()),
+                seeds: 7,
+                rho: rho.clone(),
+                params: Vec::new(),
+                strategies: sweep::strategy_names(&strategies),
+                shard: Shard::WHOLE,
+                threads,
+                out: dir.clone(),
+            };
+            let run = sweep::simulate(&prepared, &strategies).batched(batched);
+            let done = run_sweep(&config, &run, &NoProgress).unwrap();
+            assert_eq!(done.ran, 56);
+            let summary = std::fs::read(dir.join(sweep::SUMMARY)).unwrap();
+            let mut lines: Vec<String> = std::fs::read_to_string(dir.join(sweep::RUNS))
+                .unwrap()
+                .lines()
+                .map(str::to_owned)
+                .collect();
+            lines.sort();
+            out.push((summary, lines));
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
+        assert_eq!(out[0].0, out[1].0, "design {design}");
+        assert_eq!(out[0].1, out[1].1, "design {design}");
     }
-    assert_eq!(out[0].0, out[1].0);
-    assert_eq!(out[0].1, out[1].1);
 }

@@ -14,6 +14,8 @@
 //! - `effort_rms_n`: RMS of the force command the drives apply (after limits, lag and dead
 //!   time, before ρ) over the samples; overall, over all units and samples.
 
+pub(crate) mod lanes;
+
 use serde::{Deserialize, Serialize};
 
 /// ATO's usual stopping tolerance at the berth mark \[m\].

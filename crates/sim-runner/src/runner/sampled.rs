@@ -22,15 +22,17 @@
 //! controller). Metrics and traces see every grid point t = j·dt, with the truth d computed
 //! from the plant's acceleration there and d̂ the controller's latest estimate.
 //!
-//! Two loops share the controller ([`Controller`]: everything that happens at a sample) and
+//! Three loops share the controller ([`Controller`]: everything that happens at a sample) and
 //! differ in the grid part: [`fixed`] for n ∈ {2, 3, 4, 6, 8, 12} (unit count known at compile
-//! time, every grid signal in a fixed-size array, the fixed-size plant), and the slice loop
-//! here for any n. Both do the same operations in the same order, so they give the same bits
-//! (the unit tests below compare them).
+//! time, every grid signal in a fixed-size array, the fixed-size plant), the slice loop here
+//! for any n, and [`lanes`], the fixed-size loop for W runs at once (batched runs). All do the
+//! same operations in the same order, so they give the same bits (the unit tests below compare
+//! the first two, `tests/batch.rs` the batched one).
 //!
 //! Work buffers are allocated once per run; the step loop allocates nothing.
 
 mod fixed;
+pub(in crate::runner) mod lanes;
 
 use std::borrow::Cow;
 
@@ -218,10 +220,11 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
     }
 
     /// The sample at the grid point whose true error state is `X`, with the reference `r`
-    /// and feed-forward `u_e` there: measure, estimate, control, limit, delay; starts the
-    /// drive at the first sample. Leaves d̂_k, u_sent and w_m in the fields.
+    /// and feed-forward `u_e` there: measure, estimate, control, limit, delay. Leaves d̂_k,
+    /// u_sent and w_m in the fields. Returns the first command at the first sample, where the
+    /// caller starts the drive (`Drive::start`), None afterwards.
     #[inline(always)]
-    fn sample(&mut self, X: &[f64], r: Reference, u_e: &[f64], offset: &[f64], drive: &mut Drive) {
+    fn sample(&mut self, X: &[f64], r: Reference, u_e: &[f64], offset: &[f64]) -> Option<&[f64]> {
         let n = self.n;
         let nx = 2 * n;
         let (delay, k) = (self.delay, self.k);
@@ -258,7 +261,6 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
                 self.sent_ring[c * n..(c + 1) * n].copy_from_slice(&self.u);
                 self.raw_ring[c * n..(c + 1) * n].copy_from_slice(&self.u_raw);
             }
-            drive.start(&self.u);
         } else {
             self.sent_ring[slot * n..(slot + 1) * n].copy_from_slice(&self.u);
             self.raw_ring[slot * n..(slot + 1) * n].copy_from_slice(&self.u_raw);
@@ -276,6 +278,7 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
             self.w_m[i] = self.rho_hat[i] * seen[old * n + i] - u_e[i];
         }
         self.k += 1;
+        (k == 0).then_some(&self.u[..])
     }
 }
 
@@ -420,7 +423,9 @@ fn run_slice_body(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
         let sample = to_sample == 0;
         if sample {
             to_sample = setup.m;
-            ctl.sample(&X, at0.r, &at0.u_e, &setup.offset, &mut drive);
+            if let Some(u0) = ctl.sample(&X, at0.r, &at0.u_e, &setup.offset) {
+                drive.start(u0);
+            }
         }
         to_sample -= 1;
         let (f0, fh, f1) = if direct {

@@ -9,6 +9,7 @@ use super::kernel::{CAUSAL, Kernel, ORACLE, TDOBC};
 use super::rk4::rk4;
 use super::{Batch, Unbatched};
 use crate::runner::RunOutcome;
+use crate::runner::sampled::lanes as sampled;
 
 /// The batched kernels: lanes per batch and the instruction set they are compiled for.
 ///
@@ -96,6 +97,19 @@ pub(super) const UNITS: [usize; 6] = [2, 3, 4, 6, 8, 12];
 
 #[inline(always)]
 fn by_size<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
+    if b.p.scenario.is_sampled() {
+        // The sampled loop's grid does not depend on the strategy (the observer runs in each
+        // lane's controller), so only n is a compile-time parameter.
+        macro_rules! sampled {
+            ($($n:literal),*) => {
+                match b.n() {
+                    $($n => Ok(sampled::run::<$n, { 2 * $n }, W>(b.p, b.specs, &b.dists)),)*
+                    n => Err(Unbatched::Units(n)),
+                }
+            };
+        }
+        return sampled!(2, 3, 4, 6, 8, 12);
+    }
     macro_rules! sizes {
         ($($n:literal),*) => {
             match (b.n(), b.strategy()) {

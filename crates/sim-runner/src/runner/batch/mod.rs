@@ -13,13 +13,15 @@
 //! feeds its own metrics, and stops at the exact step where the scalar run stops if it
 //! diverges. The property tests in `tests/batch.rs` compare every metric's bits.
 //!
-//! What is batched: the continuous loop with RK4 ([`Integrator::Rk4`]), n ∈ {2, 3, 4, 6, 8,
+//! What is batched: the continuous loop with RK4 ([`Integrator::Rk4`]) and the sampled
+//! controller with its sensors and actuators (`runner/sampled/lanes.rs`: the plant's grid on
+//! lanes, each lane's controller, drive and deployment metrics scalar), n ∈ {2, 3, 4, 6, 8,
 //! 12}, every strategy, every disturbance kind, fault vectors (one ρ per batch), runs without
-//! traces. What is not ([`Unbatched`]): the sampled controller (sensors, actuators), the
-//! dopri5 integrator, other n, CPUs without AVX2; such runs take the scalar path.
+//! traces. What is not ([`Unbatched`]): the dopri5 integrator, other n, CPUs without AVX2;
+//! such runs take the scalar path.
 //!
-//! Module layout: `kernel` (the right-hand side of W lanes), `rk4` (the integrator with its
-//! divergence mask), `dispatch` (CPU features, n and strategy).
+//! Module layout: `kernel` (the continuous right-hand side of W lanes), `rk4` (its integrator
+//! with the divergence mask), `dispatch` (CPU features, n and strategy).
 
 mod dispatch;
 mod kernel;
@@ -32,6 +34,7 @@ use dobc::Observer;
 use train_model::TrainModel;
 
 pub use dispatch::BatchKernel;
+pub(in crate::runner) use rk4::bad_sample;
 
 use super::{Prepared, RunOutcome, RunSpec};
 use crate::disturbance::Disturbance;
@@ -43,8 +46,6 @@ use kernel::Kernel;
 /// Why the runs of a design are not batched (they then take the scalar path).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Unbatched {
-    /// The scenario has a sampled controller, sensors or actuators.
-    Sampled,
     /// The scenario integrates with dopri5.
     Dopri5,
     /// No batched kernel for this number of units.
@@ -58,9 +59,6 @@ pub enum Unbatched {
 impl fmt::Display for Unbatched {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Sampled => f.write_str(
-                "the sampled controller (controller, sensors or actuators block) is not batched",
-            ),
             Self::Dopri5 => f.write_str("the dopri5 integrator is not batched"),
             Self::Units(n) => write!(
                 f,
@@ -79,6 +77,8 @@ pub(super) struct Batch<'a> {
     obs: &'a Observer,
     model: Cow<'a, TrainModel>,
     rho_hat: Vec<f64>,
+    /// The runs (1 ≤ len ≤ lanes).
+    specs: &'a [RunSpec],
     /// One per lane (padding lanes repeat the first run).
     dists: Vec<Disturbance>,
     used: usize,
@@ -93,7 +93,7 @@ fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
 impl<'a> Batch<'a> {
     /// The runs `specs` (1 ≤ len ≤ lanes, one strategy and one ρ override) as a batch of
     /// `lanes` lanes.
-    fn new(p: &'a Prepared, specs: &[RunSpec], lanes: usize) -> Self {
+    fn new(p: &'a Prepared, specs: &'a [RunSpec], lanes: usize) -> Self {
         let s = &p.scenario;
         let first = &specs[0];
         debug_assert!(
@@ -115,6 +115,7 @@ impl<'a> Batch<'a> {
             obs: &p.observers[first.strategy.index()],
             model,
             rho_hat,
+            specs,
             dists,
             used: specs.len(),
         }
@@ -194,9 +195,6 @@ impl Prepared {
 
     fn batchable(&self) -> Result<(), Unbatched> {
         let s = &self.scenario;
-        if s.is_sampled() {
-            return Err(Unbatched::Sampled);
-        }
         if s.sim.integrator != Integrator::Rk4 {
             return Err(Unbatched::Dopri5);
         }

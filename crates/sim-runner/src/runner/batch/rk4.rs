@@ -6,32 +6,33 @@
 //! with the divergence time, and its state is reset to y(0) so that it keeps computing
 //! harmless numbers until the batch ends. The other lanes go on unaffected (lanes never mix).
 
-use super::kernel::{Kernel, Signals};
+use super::kernel::Kernel;
 use crate::metrics::lanes::MetricsLanes;
 use crate::metrics::{MetricsAccumulator, RecoveryWindow};
 use crate::runner::RunOutcome;
 
-/// Per lane: is the sample check of the scalar loop (`power + Σe + ΣX` finite) failed?
+/// Per lane: is the sample check of the scalar loops (`power + Σe + ΣX` finite) failed?
+/// `x` is the error state X (its 2N rows).
 #[inline(always)]
-fn bad_sample<const N: usize, const W: usize, const D: usize>(
-    s: &Signals<N, W>,
-    y: &[[f64; W]; D],
-    nx: usize,
+pub(in crate::runner) fn bad_sample<const N: usize, const W: usize>(
+    e: &[[f64; W]; N],
+    power: &[f64; W],
+    x: &[[f64; W]],
 ) -> [bool; W] {
     // The scalar check sums in this order; only finiteness is read, so the sign of a zero
     // start does not matter.
     let (mut es, mut xs) = ([0.0; W], [0.0; W]);
-    for i in 0..N {
+    for row in e {
         for l in 0..W {
-            es[l] += s.e[i][l];
+            es[l] += row[l];
         }
     }
-    for row in &y[..nx] {
+    for row in x {
         for l in 0..W {
             xs[l] += row[l];
         }
     }
-    std::array::from_fn(|l| !(s.power[l] + es[l] + xs[l]).is_finite())
+    std::array::from_fn(|l| !(power[l] + es[l] + xs[l]).is_finite())
 }
 
 /// Per lane: is the state not finite (the scalar `all_finite`: Σy finite)?
@@ -131,7 +132,7 @@ pub(super) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8, 
     for step in 0..steps {
         let t = step as f64 * dt;
         let s = k.rhs::<D, S, true>(&at0, &y, &mut k1);
-        if lanes.retire(bad_sample(&s, &y, NX), t, &acc) && lanes.live == 0 {
+        if lanes.retire(bad_sample(&s.e, &s.power, &y[..NX]), t, &acc) && lanes.live == 0 {
             break;
         }
         acc.push(t, &y[..N], &y[N..NX], &s.e, &s.power);
@@ -174,7 +175,7 @@ pub(super) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8, 
         let t_n = steps as f64 * dt;
         let at = k.at(t_n);
         let s = k.rhs::<D, S, true>(&at, &y, &mut k1);
-        lanes.retire(bad_sample(&s, &y, NX), t_n, &acc);
+        lanes.retire(bad_sample(&s.e, &s.power, &y[..NX]), t_n, &acc);
         acc.push(t_n, &y[..N], &y[N..NX], &s.e, &s.power);
     }
     (0..used)

@@ -149,7 +149,9 @@ fn run_body<const N: usize, const NX: usize>(
         let sample = to_sample == 0;
         if sample {
             to_sample = setup.m;
-            ctl.sample(&X, at0.r, &at0.u_e, &setup.offset, &mut drive);
+            if let Some(u0) = ctl.sample(&X, at0.r, &at0.u_e, &setup.offset) {
+                drive.start(u0);
+            }
             d_hat = arr(&ctl.d_hat);
             u_sent = arr(&ctl.u_sent);
             w_m = arr(&ctl.w_m);

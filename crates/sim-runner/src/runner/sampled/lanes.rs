@@ -1,0 +1,307 @@
+//! The sampled loop of [`super`] for W runs at once, one per SIMD lane (the batched runs of
+//! `runner/batch`, `docs/performance.md#batched-sampled`).
+//!
+//! The grid part, which costs the most (four plant evaluations per step, the disturbance, the
+//! truth d and e, the metrics), runs on component-major lanes (`X[c][l]` = state `c` of lane
+//! `l`): the reference and the feed-forward once per time for every lane, each matrix entry
+//! applied to all lanes, the disturbance per lane through the scalar code. Everything that
+//! happens at a controller sample stays per lane and scalar: each lane has its own
+//! [`Controller`] (sensors with their own noise streams, observer, law, limiter, delay line),
+//! the very code of the scalar loop. The drives and the deployment metrics, which work at every
+//! grid step, run on lanes too ([`DriveLanes`], [`DeploymentLanes`]). Each lane performs the
+//! operations of [`super::fixed`] in the same order (no fused multiply-add, no reassociation),
+//! which makes it bit-identical to the scalar run (`tests/batch.rs`).
+//!
+//! A lane whose sample turns non-finite stops at the step where the scalar run stops: its
+//! metrics, deployment metrics and saturation flags are taken then. From that step on, and for
+//! the padding lanes of a partial batch from the start, a lane is idle: its state is held at
+//! X = 0 under zero force, and its controller and drive are no longer stepped.
+
+use train_model::Reference;
+use train_model::model::FixedPlant;
+
+use super::{Controller, Setup, arr, outcome};
+use crate::actuators::lanes::DriveLanes;
+use crate::actuators::{ActuatorsParams, Drive};
+use crate::disturbance::Disturbance;
+use crate::disturbance::lanes::DisturbanceLanes;
+use crate::metrics::MetricsAccumulator;
+use crate::metrics::deployment::DeploymentAccumulator;
+use crate::metrics::deployment::lanes::DeploymentLanes;
+use crate::metrics::lanes::MetricsLanes;
+use crate::runner::batch::bad_sample;
+use crate::runner::{Prepared, RunOutcome, RunSpec};
+
+/// Reference and feed-forward at one time (shared by the lanes), O per lane.
+#[derive(Clone, Copy)]
+struct AtTime<const N: usize, const W: usize> {
+    r: Reference,
+    u_e: [f64; N],
+    o: [[f64; W]; N],
+}
+
+/// One plant evaluation of every lane: dX/dt, and the absolute speeds and accelerations.
+struct Eval<const N: usize, const NX: usize, const W: usize> {
+    dX: [[f64; W]; NX],
+    v: [[f64; W]; N],
+    dv: [[f64; W]; N],
+}
+
+/// The plant side with `N` units, `NX = 2N` states, `W` lanes.
+struct Kernel<'a, const N: usize, const NX: usize, const W: usize> {
+    plant: FixedPlant<'a, N>,
+    profile: &'a train_model::Profile,
+    dist: DisturbanceLanes<'a, W>,
+    accel: bool,
+    offset: [f64; N],
+    a_v: [[f64; NX]; N],
+    rho: [f64; N],
+    masses: [f64; N],
+}
+
+impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
+    #[inline(always)]
+    fn at(&self, t: f64) -> AtTime<N, W> {
+        let r = self.profile.sample(t);
+        let u_e = self.plant.feedforward(r.v, r.a, self.accel);
+        let mut o = [[0.0; W]; N];
+        self.dist.eval(t, &mut o);
+        AtTime { r, u_e, o }
+    }
+
+    /// dX/dt of every lane under the forces `f` (the scalar `Kernel::rhs` of `fixed`).
+    #[inline(always)]
+    fn rhs(&self, at: &AtTime<N, W>, X: &[[f64; W]; NX], f: &[[f64; W]; N]) -> Eval<N, NX, W> {
+        let r = at.r;
+        let (mut x, mut v) = ([[0.0; W]; N], [[0.0; W]; N]);
+        for i in 0..N {
+            for l in 0..W {
+                x[i][l] = X[i][l] + r.x - self.offset[i];
+                v[i][l] = X[N + i][l] + r.v;
+            }
+        }
+        let dv = self.plant.acceleration_lanes(&x, &v, f, &at.o);
+        let mut dX = [[0.0; W]; NX];
+        for i in 0..N {
+            for l in 0..W {
+                dX[i][l] = v[i][l] - r.v;
+                dX[N + i][l] = dv[i][l] - r.a;
+            }
+        }
+        Eval { dX, v, dv }
+    }
+}
+
+/// One run's controller, and what it leaves when it stops.
+struct Lane<'a, const N: usize, const NX: usize> {
+    ctl: Controller<'a, N, NX>,
+    /// The metrics, deployment metrics and time at which the run diverged.
+    diverged: Option<(MetricsAccumulator, DeploymentAccumulator, f64)>,
+    x_last: [f64; N],
+}
+
+/// Lane `l` of the first K component-major rows.
+#[inline(always)]
+fn column<const K: usize, const W: usize>(rows: &[[f64; W]], l: usize) -> [f64; K] {
+    std::array::from_fn(|c| rows[c][l])
+}
+
+#[inline(always)]
+fn set_column<const K: usize, const W: usize>(rows: &mut [[f64; W]; K], l: usize, v: &[f64]) {
+    for c in 0..K {
+        rows[c][l] = v[c];
+    }
+}
+
+#[inline(always)]
+fn axpy<const NX: usize, const W: usize>(
+    x: &[[f64; W]; NX],
+    h: f64,
+    k: &[[f64; W]; NX],
+) -> [[f64; W]; NX] {
+    let mut out = [[0.0; W]; NX];
+    for c in 0..NX {
+        for l in 0..W {
+            out[c][l] = x[c][l] + h * k[c][l];
+        }
+    }
+    out
+}
+
+/// Runs `specs` (1 ≤ len ≤ W, one strategy and one ρ override) with the sampled controller,
+/// `N` units, `NX = 2N`; `dists` holds one disturbance per lane. Outcome k equals the scalar
+/// sampled run of `specs[k]` bit for bit.
+#[inline(always)]
+pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
+    p: &Prepared,
+    specs: &[RunSpec],
+    dists: &[Disturbance],
+) -> Vec<RunOutcome> {
+    debug_assert_eq!(NX, 2 * N);
+    debug_assert!(!specs.is_empty() && specs.len() <= W && dists.len() == W);
+    // Every spec of a batch has the same strategy and ρ override, so one setup serves all.
+    let setup = Setup::new(p, &specs[0]);
+    let s = &p.scenario;
+    let (dt, steps) = (setup.dt, setup.steps);
+    let plant = setup.model.fixed::<N>().expect("N is the run's unit count");
+    let mut a_v = [[0.0; NX]; N];
+    for (i, row) in a_v.iter_mut().enumerate() {
+        row.copy_from_slice(&setup.a_v[i * NX..(i + 1) * NX]);
+    }
+    let kernel = Kernel::<N, NX, W> {
+        plant,
+        profile: &p.profile,
+        dist: DisturbanceLanes::new(std::array::from_fn(|l| &dists[l])),
+        accel: s.sim.feedforward_accel,
+        offset: arr(&setup.offset),
+        a_v,
+        rho: arr(&setup.rho),
+        masses: arr(&setup.masses),
+    };
+    let default_actuators = ActuatorsParams::default();
+    let act = s.actuators.as_ref().unwrap_or(&default_actuators);
+    let mut lanes: Vec<Lane<'_, N, NX>> = specs
+        .iter()
+        .map(|spec| Lane {
+            ctl: Controller::<N, NX>::new(p, spec, &setup, act),
+            diverged: None,
+            x_last: [0.0; N],
+        })
+        .collect();
+    let drive = Drive::new(act, N, dt);
+    let direct = drive.is_direct();
+    let mut drives = DriveLanes::<N, W>::new(&drive).expect("N is the run's unit count");
+    let mut dep = DeploymentLanes::<N, W>::new(p.profile.duration(), dt);
+    // Lanes that still run (padding lanes never do).
+    let mut live: [bool; W] = std::array::from_fn(|l| l < specs.len());
+    let mut live_count = specs.len();
+
+    let mut acc = MetricsLanes::<N, W>::new(p.recovery);
+    let mut at0 = kernel.at(0.0);
+    let mut X = [[0.0; W]; NX];
+    // The controllers' held signals.
+    let (mut d_hat, mut u_sent, mut w_m) = ([[0.0; W]; N], [[0.0; W]; N], [[0.0; W]; N]);
+    let mut sat = [[false; W]; N];
+    let (h2, h6) = (0.5 * dt, dt / 6.0);
+    let mut to_sample = 0u64;
+    for j in 0..=steps {
+        let t = j as f64 * dt;
+        let sample = to_sample == 0;
+        if sample {
+            to_sample = setup.m;
+            for (l, lane) in lanes.iter_mut().enumerate() {
+                if !live[l] {
+                    continue;
+                }
+                let ctl = &mut lane.ctl;
+                let X_l: [f64; NX] = column(&X, l);
+                if let Some(u0) = ctl.sample(&X_l, at0.r, &at0.u_e, &setup.offset) {
+                    drives.start(l, u0);
+                }
+                set_column(&mut d_hat, l, &ctl.d_hat);
+                set_column(&mut u_sent, l, &ctl.u_sent);
+                set_column(&mut w_m, l, &ctl.w_m);
+                for i in 0..N {
+                    sat[i][l] = ctl.sat[i];
+                }
+            }
+        }
+        to_sample -= 1;
+        let (mut f0, mut fh, mut f1) = if direct {
+            (u_sent, u_sent, u_sent)
+        } else {
+            drives.step(&u_sent);
+            let (a, b, c) = drives.forces();
+            (*a, *b, *c)
+        };
+        if !direct && live_count < W {
+            for l in (0..W).filter(|&l| !live[l]) {
+                for rows in [&mut f0, &mut fh, &mut f1] {
+                    set_column(rows, l, &[0.0; N]);
+                }
+            }
+        }
+        let k1 = kernel.rhs(&at0, &X, &f0);
+        // The truth at t: d = M·(dṽ/dt − [A X]_v) − w_m, e = d̂ − d.
+        let mut e = [[0.0; W]; N];
+        let mut power = [0.0; W];
+        for i in 0..N {
+            let mut ax = [0.0; W];
+            for c in 0..NX {
+                for l in 0..W {
+                    ax[l] += kernel.a_v[i][c] * X[c][l];
+                }
+            }
+            for l in 0..W {
+                let d = kernel.masses[i] * (k1.dX[N + i][l] - ax[l]) - w_m[i][l];
+                e[i][l] = d_hat[i][l] - d;
+                power[l] += kernel.rho[i] * f0[i][l] * k1.v[i][l];
+            }
+        }
+        if sample {
+            for (l, lane) in lanes.iter_mut().enumerate() {
+                if !live[l] {
+                    continue;
+                }
+                let ctl = &mut lane.ctl;
+                let e_l: [f64; N] = column(&e, l);
+                let e_l = setup.oracle.then_some(&e_l[..]);
+                ctl.obs.step(ctl.period, &ctl.X_m, &ctl.w_m, e_l);
+            }
+        }
+        let bad = bad_sample(&e, &power, &X);
+        for l in 0..specs.len() {
+            if bad[l] && live[l] {
+                // The scalar loop stops before this sample is recorded.
+                lanes[l].diverged = Some((acc.lane(l), dep.lane(l), t));
+                live[l] = false;
+                live_count -= 1;
+                for rows in [&mut d_hat, &mut u_sent, &mut w_m, &mut f0, &mut fh, &mut f1] {
+                    set_column(rows, l, &[0.0; N]);
+                }
+            }
+        }
+        if live_count == 0 {
+            break;
+        }
+        acc.push(t, &X[..N], &X[N..], &e, &power);
+        dep.push(t, &X[..N], &k1.dv, &f0, &sat);
+        if j == steps {
+            for (l, lane) in lanes.iter_mut().enumerate() {
+                lane.x_last = column(&X, l);
+            }
+            break;
+        }
+        let at_h = kernel.at(t + h2);
+        let t1 = (j + 1) as f64 * dt;
+        let at1 = kernel.at(t1);
+        let k1 = k1.dX;
+        let k2 = kernel.rhs(&at_h, &axpy(&X, h2, &k1), &fh).dX;
+        let k3 = kernel.rhs(&at_h, &axpy(&X, h2, &k2), &fh).dX;
+        let k4 = kernel.rhs(&at1, &axpy(&X, dt, &k3), &f1).dX;
+        for c in 0..NX {
+            for l in 0..W {
+                X[c][l] += h6 * (k1[c][l] + 2.0 * (k2[c][l] + k3[c][l]) + k4[c][l]);
+            }
+        }
+        if live_count < W {
+            for l in 0..W {
+                if !live[l] {
+                    set_column(&mut X, l, &[0.0; NX]);
+                }
+            }
+        }
+        at0 = at1;
+    }
+    lanes
+        .into_iter()
+        .enumerate()
+        .map(|(l, lane)| {
+            let (m, d, diverged_at_s) = match lane.diverged {
+                Some((m, d, t)) => (m, d, Some(t)),
+                None => (acc.lane(l), dep.lane(l), None),
+            };
+            outcome(m, &d, &lane.ctl.sat, &lane.x_last, diverged_at_s)
+        })
+        .collect()
+}
