@@ -246,13 +246,17 @@ fn before(name: &str) -> PathBuf {
         .join(name)
 }
 
-/// The three sweeps whose outputs were saved before `--set/--grid` existed (thread count 1, so
-/// runs.jsonl is in index order). If a change to the simulator or its metrics changes them on
-/// purpose, regenerate with the commands below and say so in the commit.
-const BEFORE: [(&str, &[&str]); 3] = [
-    ("plain", &["--seeds", "2"]),
+/// The sweeps whose outputs were saved before a change, each with its scenario file: three on
+/// the paper case before `--set/--grid` existed, and one on the sampled controller
+/// (`metro-b6`: sensors, limits, drive lag and dead time; two fault vectors, 5 seeds, so
+/// batches are partial) saved at b953dfd, when sampled runs were not batched yet. Thread count 1,
+/// so runs.jsonl is in index order. If a change to the simulator or its metrics changes them
+/// on purpose, regenerate with the commands below and say so in the commit.
+const BEFORE: [(&str, &str, &[&str]); 4] = [
+    ("plain", "paper.json", &["--seeds", "2"]),
     (
         "rho",
+        "paper.json",
         &[
             "--seeds",
             "2",
@@ -264,6 +268,7 @@ const BEFORE: [(&str, &[&str]); 3] = [
     ),
     (
         "shard",
+        "paper.json",
         &[
             "--seeds",
             "2",
@@ -275,12 +280,24 @@ const BEFORE: [(&str, &[&str]); 3] = [
             "1/2",
         ],
     ),
+    (
+        "sampled",
+        "metro-b6.json",
+        &[
+            "--seeds",
+            "5",
+            "--rho",
+            "1,0.7,1;1,1,1",
+            "--strategies",
+            "tdobc,idobc_causal,idobc_robust",
+        ],
+    ),
 ];
 
 #[test]
 fn sweeps_without_the_new_options_write_the_bytes_they_wrote_before() {
-    let p = paper_path();
-    for (name, extra) in BEFORE {
+    for (name, file, extra) in BEFORE {
+        let p = paper_path().with_file_name(file);
         let dir = temp_path(&format!("before-{name}"));
         let mut args = vec![
             "sweep",
@@ -291,7 +308,11 @@ fn sweeps_without_the_new_options_write_the_bytes_they_wrote_before() {
             dir.to_str().unwrap(),
         ];
         args.extend(extra);
-        ok(&args);
+        let log = ok(&args);
+        // Every case of these sweeps is batched now (it was not when "sampled" was saved).
+        if sim_runner::BatchKernel::detect().is_some() {
+            assert!(!log.contains("scalar path"), "{name}: {log}");
+        }
         for f in ["manifest.json", "runs.jsonl", "summary.json"] {
             assert!(
                 fs::read(dir.join(f)).unwrap() == fs::read(before(name).join(f)).unwrap(),
