@@ -1,8 +1,10 @@
-//! A sweep of 200 seeds × 3 strategies (`StrategyKind::PAPER`) on the paper case
-//! (`scenarios/paper.json`, 150 s at dt = 1 ms, RK4) through the real [`run_sweep`] (journal
-//! and summary included), side by side: batched runs (the default) on 1 and 2 threads, and the
-//! scalar path (`--no-batch`) on 1 thread. Targets (issue 11): batched at least 2.5× faster than
-//! `--no-batch` on one thread (aim 4×), and 2 threads at least 1.8× faster than 1.
+//! A sweep of 200 seeds × 3 strategies (`StrategyKind::PAPER`) through the real [`run_sweep`]
+//! (journal and summary included), side by side: batched runs (the default) on 1 and 2
+//! threads, and the scalar path (`--no-batch`) on 1 thread. Two scenarios: the paper case
+//! (`scenarios/paper.json`, 150 s at dt = 1 ms, RK4; group `sweep_paper_200x3`) and the sampled
+//! controller with sensors and actuators (`scenarios/metro-b6.json`, 120 s at dt = 1 ms, a
+//! 20 ms controller; group `sweep_metro_b6_200x3`). Targets (issue 11): batched at least 2.5×
+//! faster than `--no-batch` on one thread (aim 4×), and 2 threads at least 1.8× faster than 1.
 //!
 //! Each iteration is a whole sweep (600 runs) into a fresh temporary directory, so the group
 //! uses flat sampling with the minimum of 10 samples of one sweep each.
@@ -14,11 +16,19 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 fn bench_sweep(c: &mut Criterion) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/paper.json");
-    let scenario = Scenario::load(&path).expect("scenarios/paper.json");
-    let prepared = vec![prepare(&scenario).expect("the paper case prepares")];
+    sweep_of(c, "paper.json", "sweep_paper_200x3");
+    sweep_of(c, "metro-b6.json", "sweep_metro_b6_200x3");
+}
+
+/// The three sweeps of `scenarios/<file>` in the group `name`.
+fn sweep_of(c: &mut Criterion, file: &str, name: &str) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios")
+        .join(file);
+    let scenario = Scenario::load(&path).expect("the scenario loads");
+    let prepared = vec![prepare(&scenario).expect("the scenario prepares")];
     let strategies = StrategyKind::PAPER.to_vec();
-    let mut group = c.benchmark_group("sweep_paper_200x3");
+    let mut group = c.benchmark_group(name);
     group.sampling_mode(SamplingMode::Flat);
     group.sample_size(10);
     group.warm_up_time(Duration::from_millis(1));
@@ -38,8 +48,10 @@ fn bench_sweep(c: &mut Criterion) {
                     let mut total = Duration::ZERO;
                     for _ in 0..iters {
                         counter += 1;
-                        let out = std::env::temp_dir()
-                            .join(format!("urt-bench-sweep-{}-{counter}", std::process::id()));
+                        let out = std::env::temp_dir().join(format!(
+                            "urt-bench-sweep-{}-{name}-{counter}",
+                            std::process::id()
+                        ));
                         let _ = std::fs::remove_dir_all(&out);
                         let config = SweepConfig {
                             scenario: sweep::scenario_id(&scenario),
