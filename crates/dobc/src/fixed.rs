@@ -192,6 +192,13 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
     /// The part of `Ṗ` common to every strategy, after the diagonal term.
     #[inline(always)]
     fn linear_tail(&self, P: &[f64; M], X: &[f64; NX], w_m: &[f64; M], dP: &mut [f64; M]) {
+        self.off_diagonal(P, w_m, dP);
+        self.neg_G.add_mul(dP, X);
+    }
+
+    /// The off-diagonal part of `−L·B (P + w_m)`, if any.
+    #[inline(always)]
+    fn off_diagonal(&self, P: &[f64; M], w_m: &[f64; M], dP: &mut [f64; M]) {
         if let Some(off) = &self.neg_LB_off {
             let mut pw = [0.0; M];
             for i in 0..M {
@@ -199,7 +206,6 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
             }
             add_rows(dP, off, &pw);
         }
-        self.neg_G.add_mul(dP, X);
     }
 
     /// `Ṗ` without the switching term (TDOBC, eq. 13 with `c = 0`).
@@ -270,8 +276,10 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
         for i in 0..M {
             dzeta[i] = ell * dzeta[i] + (P[i] + w_m[i]);
         }
-        self.H.add_mul(dzeta, X);
-        self.linear_tail(P, X, w_m, dP);
+        // linear_tail, with the product H X (into ζ̇, which linear_tail does not touch) taken
+        // together with −G X: both read the same X.
+        self.off_diagonal(P, w_m, dP);
+        self.H.add_mul_pair(dzeta, &self.neg_G, dP, X);
     }
 
     /// The predictor residual `r = B⁺X − ζ` (`ê = −ℓr`).
@@ -360,10 +368,30 @@ impl<const M: usize> ChainColumns<M> {
     /// to right.
     #[inline(always)]
     fn add_mul<const NX: usize>(&self, speed: &[f64; M], out: &mut [f64; M], x: &[f64; NX]) {
+        let (prev, next) = Self::shifted(x);
+        self.add_mul_shifted(speed, out, x, &prev, &next);
+    }
+
+    /// `(x[i − 1], x[i + 1])` for each row, `+0.0` where the row has none.
+    #[inline(always)]
+    fn shifted<const NX: usize>(x: &[f64; NX]) -> ([f64; M], [f64; M]) {
         let mut prev = [0.0; M];
         prev[1..].copy_from_slice(&x[..M - 1]);
         let mut next = [0.0; M];
         next[..M - 1].copy_from_slice(&x[1..M]);
+        (prev, next)
+    }
+
+    /// [`add_mul`](Self::add_mul) given [`shifted`](Self::shifted)`(x)`.
+    #[inline(always)]
+    fn add_mul_shifted<const NX: usize>(
+        &self,
+        speed: &[f64; M],
+        out: &mut [f64; M],
+        x: &[f64; NX],
+        prev: &[f64; M],
+        next: &[f64; M],
+    ) {
         for i in 0..M {
             out[i] = out[i]
                 + self.sub[i] * prev[i]
@@ -375,6 +403,20 @@ impl<const M: usize> ChainColumns<M> {
 }
 
 impl<const M: usize, const NX: usize> FixedRows<M, NX> {
+    /// `out += self·x` and `out2 += other·x`, each as [`add_mul`](Self::add_mul); two chains
+    /// share the shifted copies of x.
+    #[inline(always)]
+    fn add_mul_pair(&self, out: &mut [f64; M], other: &Self, out2: &mut [f64; M], x: &[f64; NX]) {
+        if let (Self::Chain(_, d1, c1), Self::Chain(_, d2, c2)) = (self, other) {
+            let (prev, next) = ChainColumns::<M>::shifted(x);
+            c1.add_mul_shifted(d1, out, x, &prev, &next);
+            c2.add_mul_shifted(d2, out2, x, &prev, &next);
+        } else {
+            self.add_mul(out, x);
+            other.add_mul(out2, x);
+        }
+    }
+
     fn new(a: [[f64; NX]; M]) -> Self {
         if NX != 2 * M {
             return Self::Dense(a);
