@@ -321,10 +321,15 @@ impl<const N: usize> FixedPlant<'_, N> {
     pub fn acceleration(&self, x: &[f64; N], v: &[f64; N], u: &[f64; N], o: &[f64; N]) -> [f64; N] {
         let couplers = N.saturating_sub(1);
         // f[i]: the coupler force behind unit i (0 behind the last), f_front[i] = f[i − 1].
+        // Computed for every unit (the last one on its own position, then overwritten with
+        // 0.0), so that each register of units does the same operations.
+        let mut next = *x;
+        next[..couplers].copy_from_slice(&x[1..]);
         let mut f = [0.0; N];
-        for i in 0..couplers {
-            f[i] = self.kappa * (x[i] - x[i + 1] - self.spacing);
+        for i in 0..N {
+            f[i] = self.kappa * (x[i] - next[i] - self.spacing);
         }
+        f[N - 1] = 0.0;
         let mut f_front = [0.0; N];
         f_front[1..].copy_from_slice(&f[..couplers]);
         let mut drag = [0.0; N];

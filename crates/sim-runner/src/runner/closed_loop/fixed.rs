@@ -185,13 +185,14 @@ mod avx {
         let regs = N / 4;
         assert!(regs <= MAX_REGISTERS && 4 * regs == N);
         let mut acc = [_mm256_setzero_pd(); MAX_REGISTERS];
-        // Four columns per round, as in the scalar form.
+        // Eight columns per round (the loop counter and branch are then a fifth of what one
+        // column per round costs).
         let mut j = 0;
-        while j + 4 <= NX {
-            for c in j..j + 4 {
+        while j + 8 <= NX {
+            for c in j..j + 8 {
                 column(&mut acc, &M[c], x[c], regs);
             }
-            j += 4;
+            j += 8;
         }
         for c in j..NX {
             column(&mut acc, &M[c], x[c], regs);
