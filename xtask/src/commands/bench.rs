@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 /// Arguments of `bench`.
 #[derive(clap::Args, Debug)]
 pub struct BenchArgs {
-    /// Only this bench target (`observer`, `closed_loop`, `synthesis`, `sweep`); default: all.
+    /// Only this bench target (`observer`, `closed_loop`, `scaling`, `synthesis`, `sweep`); default: all.
     #[arg(long, value_name = "NAME")]
     pub bench: Option<String>,
     /// Compare against the criterion baseline NAME (saved earlier with `--save-baseline NAME`);
