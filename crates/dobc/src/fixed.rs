@@ -267,19 +267,24 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
         dP: &mut [f64; M],
         dzeta: &mut [f64; M],
     ) {
-        // dζ holds r = B⁺X − ζ first (ê = −ℓr), then becomes ζ̇.
-        *dzeta = self.residual(zeta, X);
+        // r = B⁺X − ζ (ê = −ℓr). Ṗ and ζ̇ are formed in local arrays and stored once.
+        let r = self.residual(zeta, X);
         let (c, ell) = (self.g.c, self.g.ell);
+        let mut pw = [0.0; M];
         for i in 0..M {
-            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]) - c * sat(-dzeta[i] * ell_inv_delta[i]);
+            pw[i] = P[i] + w_m[i];
         }
+        let (mut p, mut z) = ([0.0; M], [0.0; M]);
         for i in 0..M {
-            dzeta[i] = ell * dzeta[i] + (P[i] + w_m[i]);
+            p[i] = self.neg_LB_diag[i] * pw[i] - c * sat(-r[i] * ell_inv_delta[i]);
+            z[i] = ell * r[i] + pw[i];
         }
         // linear_tail, with the product H X (into ζ̇, which linear_tail does not touch) taken
         // together with −G X: both read the same X.
-        self.off_diagonal(P, w_m, dP);
-        self.H.add_mul_pair(dzeta, &self.neg_G, dP, X);
+        self.off_diagonal(P, w_m, &mut p);
+        self.H.add_mul_pair(&mut z, &self.neg_G, &mut p, X);
+        *dP = p;
+        *dzeta = z;
     }
 
     /// The predictor residual `r = B⁺X − ζ` (`ê = −ℓr`).
