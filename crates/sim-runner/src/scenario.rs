@@ -483,10 +483,10 @@ impl Scenario {
         if let Some(l) = sy.lambda {
             positive("synthesis.lambda", l)?;
         }
-        if let Some(v) = sy.v_star_mps {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(invalid("synthesis.v_star_mps", v, "a finite speed >= 0"));
-            }
+        if let Some(v) = sy.v_star_mps
+            && !(v.is_finite() && v >= 0.0)
+        {
+            return Err(invalid("synthesis.v_star_mps", v, "a finite speed >= 0"));
         }
         if let Some(K) = &sy.K {
             check_gain(K, n)?;

@@ -122,7 +122,7 @@ impl TraceRecorder {
     /// final sample in.
     #[inline]
     pub fn offer(&mut self, s: &TraceSample<'_>, last: bool) {
-        let keep = self.count % self.stride == 0 || last;
+        let keep = self.count.is_multiple_of(self.stride) || last;
         self.count += 1;
         if !keep {
             return;

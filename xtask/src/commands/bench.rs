@@ -306,13 +306,13 @@ pub fn main(args: BenchArgs) -> Result<(), CliError> {
             criterion.display()
         )));
     }
-    if let Some(b) = &args.baseline {
-        if rows.iter().all(|r| r.baseline_median_s.is_none()) {
-            return Err(CliError::Input(format!(
-                "baseline {b:?}: no bench under {} has it (save it first with --save-baseline {b})",
-                criterion.display()
-            )));
-        }
+    if let Some(b) = &args.baseline
+        && rows.iter().all(|r| r.baseline_median_s.is_none())
+    {
+        return Err(CliError::Input(format!(
+            "baseline {b:?}: no bench under {} has it (save it first with --save-baseline {b})",
+            criterion.display()
+        )));
     }
     let summary = BenchSummary {
         machine: machine(),

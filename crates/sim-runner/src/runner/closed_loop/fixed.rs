@@ -247,7 +247,7 @@ impl<'l, 'a, const N: usize, const NX: usize, const AVX: bool> Kernel<'l, 'a, N,
     #[inline(always)]
     fn kx(&self, X: &[f64; NX]) -> [f64; N] {
         #[cfg(target_arch = "x86_64")]
-        if AVX && N % 4 == 0 && N <= 4 * avx::MAX_REGISTERS {
+        if AVX && N.is_multiple_of(4) && N <= 4 * avx::MAX_REGISTERS {
             // SAFETY: AVX kernels are only built by rk4_avx, which runs on AVX CPUs only.
             return unsafe { avx::mul_columns(&self.KT, X) };
         }
