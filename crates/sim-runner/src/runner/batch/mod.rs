@@ -20,11 +20,13 @@
 //! traces. What is not ([`Unbatched`]): the dopri5 integrator, other n, CPUs without AVX2;
 //! such runs take the scalar path.
 //!
-//! Module layout: `kernel` (the continuous right-hand side of W lanes), `rk4` (its integrator
-//! with the divergence mask), `dispatch` (CPU features, n and strategy).
+//! Module layout: `plant` (the plant side of W lanes, shared with the sampled loop), `kernel`
+//! (the continuous right-hand side of W lanes), `rk4` (its integrator with the divergence
+//! mask), `dispatch` (CPU features, n and strategy).
 
 mod dispatch;
 mod kernel;
+mod plant;
 mod rk4;
 
 use std::borrow::Cow;
@@ -34,6 +36,7 @@ use dobc::Observer;
 use train_model::TrainModel;
 
 pub use dispatch::BatchKernel;
+pub(in crate::runner) use plant::PlantLanes;
 pub(in crate::runner) use rk4::bad_sample;
 
 use super::{Prepared, RunOutcome, RunSpec};
@@ -169,18 +172,20 @@ impl<'a> Batch<'a> {
         let offset: Vec<f64> = (0..n).map(|i| i as f64 * model.spacing()).collect();
         let inv_rho_hat: Vec<f64> = self.rho_hat.iter().map(|r| 1.0 / r).collect();
         Some(Kernel {
-            profile: &p.profile,
-            accel: p.scenario.sim.feedforward_accel,
-            dist: DisturbanceLanes::new(std::array::from_fn(|l| &self.dists[l])),
-            plant: model.fixed::<N>()?,
+            plant: PlantLanes {
+                profile: &p.profile,
+                accel: p.scenario.sim.feedforward_accel,
+                dist: DisturbanceLanes::new(std::array::from_fn(|l| &self.dists[l])),
+                plant: model.fixed::<N>()?,
+                offset: arr(&offset),
+                a_v: rows(&|i, j| p.error_model.A[(n + i, j)]),
+                rho: arr(model.rho()),
+                masses: arr(model.masses()),
+            },
             obs: self.obs.fixed::<N, NX>()?,
             K: rows(&|i, j| p.K[i * NX + j]),
-            a_v: rows(&|i, j| p.error_model.A[(n + i, j)]),
             inv_rho_hat: arr(&inv_rho_hat),
             rho_hat: arr(&self.rho_hat),
-            rho: arr(model.rho()),
-            masses: arr(model.masses()),
-            offset: arr(&offset),
         })
     }
 }

@@ -128,7 +128,7 @@ pub(super) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8, 
         live: used,
         used,
     };
-    let mut at0 = k.at(0.0);
+    let mut at0 = k.plant.at(0.0);
     for step in 0..steps {
         let t = step as f64 * dt;
         let s = k.rhs::<D, S, true>(&at0, &y, &mut k1);
@@ -136,7 +136,7 @@ pub(super) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8, 
             break;
         }
         acc.push(t, &y[..N], &y[N..NX], &s.e, &s.power);
-        let at_half = k.at(t + h2);
+        let at_half = k.plant.at(t + h2);
         for j in 0..D {
             for l in 0..W {
                 tmp[j][l] = y[j][l] + h2 * k1[j][l];
@@ -155,7 +155,7 @@ pub(super) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8, 
             }
         }
         let t1 = (step + 1) as f64 * dt;
-        let at1 = k.at(t1);
+        let at1 = k.plant.at(t1);
         k.rhs::<D, S, false>(&at1, &tmp, &mut k4);
         for j in 0..D {
             for l in 0..W {
@@ -173,7 +173,7 @@ pub(super) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8, 
     if lanes.live > 0 {
         // The last sample, at t_N (the scalar loop's `finish`).
         let t_n = steps as f64 * dt;
-        let at = k.at(t_n);
+        let at = k.plant.at(t_n);
         let s = k.rhs::<D, S, true>(&at, &y, &mut k1);
         lanes.retire(bad_sample(&s.e, &s.power, &y[..NX]), t_n, &acc);
         acc.push(t_n, &y[..N], &y[N..NX], &s.e, &s.power);

@@ -4,7 +4,8 @@
 //! The grid part, which costs the most (four plant evaluations per step, the disturbance, the
 //! truth d and e, the metrics), runs on component-major lanes (`X[c][l]` = state `c` of lane
 //! `l`): the reference and the feed-forward once per time for every lane, each matrix entry
-//! applied to all lanes, the disturbance per lane through the scalar code. Everything that
+//! applied to all lanes, the disturbance per lane through the scalar code (the batched
+//! continuous loop's [`PlantLanes`]). Everything that
 //! happens at a controller sample stays per lane and scalar: each lane has its own
 //! [`Controller`] (sensors with their own noise streams, observer, law, limiter, delay line),
 //! the very code of the scalar loop. The drives and the deployment metrics, which work at every
@@ -17,9 +18,6 @@
 //! the padding lanes of a partial batch from the start, a lane is idle: its state is held at
 //! X = 0 under zero force, and its controller and drive are no longer stepped.
 
-use train_model::Reference;
-use train_model::model::FixedPlant;
-
 use super::{Controller, Setup, arr, outcome};
 use crate::actuators::lanes::DriveLanes;
 use crate::actuators::{ActuatorsParams, Drive};
@@ -29,68 +27,8 @@ use crate::metrics::MetricsAccumulator;
 use crate::metrics::deployment::DeploymentAccumulator;
 use crate::metrics::deployment::lanes::DeploymentLanes;
 use crate::metrics::lanes::MetricsLanes;
-use crate::runner::batch::bad_sample;
+use crate::runner::batch::{PlantLanes, bad_sample};
 use crate::runner::{Prepared, RunOutcome, RunSpec};
-
-/// Reference and feed-forward at one time (shared by the lanes), O per lane.
-#[derive(Clone, Copy)]
-struct AtTime<const N: usize, const W: usize> {
-    r: Reference,
-    u_e: [f64; N],
-    o: [[f64; W]; N],
-}
-
-/// One plant evaluation of every lane: dX/dt, and the absolute speeds and accelerations.
-struct Eval<const N: usize, const NX: usize, const W: usize> {
-    dX: [[f64; W]; NX],
-    v: [[f64; W]; N],
-    dv: [[f64; W]; N],
-}
-
-/// The plant side with `N` units, `NX = 2N` states, `W` lanes.
-struct Kernel<'a, const N: usize, const NX: usize, const W: usize> {
-    plant: FixedPlant<'a, N>,
-    profile: &'a train_model::Profile,
-    dist: DisturbanceLanes<'a, W>,
-    accel: bool,
-    offset: [f64; N],
-    a_v: [[f64; NX]; N],
-    rho: [f64; N],
-    masses: [f64; N],
-}
-
-impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
-    #[inline(always)]
-    fn at(&self, t: f64) -> AtTime<N, W> {
-        let r = self.profile.sample(t);
-        let u_e = self.plant.feedforward(r.v, r.a, self.accel);
-        let mut o = [[0.0; W]; N];
-        self.dist.eval(t, &mut o);
-        AtTime { r, u_e, o }
-    }
-
-    /// dX/dt of every lane under the forces `f` (the scalar `Kernel::rhs` of `fixed`).
-    #[inline(always)]
-    fn rhs(&self, at: &AtTime<N, W>, X: &[[f64; W]; NX], f: &[[f64; W]; N]) -> Eval<N, NX, W> {
-        let r = at.r;
-        let (mut x, mut v) = ([[0.0; W]; N], [[0.0; W]; N]);
-        for i in 0..N {
-            for l in 0..W {
-                x[i][l] = X[i][l] + r.x - self.offset[i];
-                v[i][l] = X[N + i][l] + r.v;
-            }
-        }
-        let dv = self.plant.acceleration_lanes(&x, &v, f, &at.o);
-        let mut dX = [[0.0; W]; NX];
-        for i in 0..N {
-            for l in 0..W {
-                dX[i][l] = v[i][l] - r.v;
-                dX[N + i][l] = dv[i][l] - r.a;
-            }
-        }
-        Eval { dX, v, dv }
-    }
-}
 
 /// One run's controller, and what it leaves when it stops.
 struct Lane<'a, const N: usize, const NX: usize> {
@@ -143,16 +81,16 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
     let setup = Setup::new(p, &specs[0]);
     let s = &p.scenario;
     let (dt, steps) = (setup.dt, setup.steps);
-    let plant = setup.model.fixed::<N>().expect("N is the run's unit count");
+    let fixed = setup.model.fixed::<N>().expect("N is the run's unit count");
     let mut a_v = [[0.0; NX]; N];
     for (i, row) in a_v.iter_mut().enumerate() {
         row.copy_from_slice(&setup.a_v[i * NX..(i + 1) * NX]);
     }
-    let kernel = Kernel::<N, NX, W> {
-        plant,
+    let plant = PlantLanes::<N, NX, W> {
         profile: &p.profile,
-        dist: DisturbanceLanes::new(std::array::from_fn(|l| &dists[l])),
         accel: s.sim.feedforward_accel,
+        dist: DisturbanceLanes::new(std::array::from_fn(|l| &dists[l])),
+        plant: fixed,
         offset: arr(&setup.offset),
         a_v,
         rho: arr(&setup.rho),
@@ -177,7 +115,7 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
     let mut live_count = specs.len();
 
     let mut acc = MetricsLanes::<N, W>::new(p.recovery);
-    let mut at0 = kernel.at(0.0);
+    let mut at0 = plant.at(0.0);
     let mut X = [[0.0; W]; NX];
     // The controllers' held signals.
     let (mut d_hat, mut u_sent, mut w_m) = ([[0.0; W]; N], [[0.0; W]; N], [[0.0; W]; N]);
@@ -221,23 +159,8 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
                 }
             }
         }
-        let k1 = kernel.rhs(&at0, &X, &f0);
-        // The truth at t: d = M·(dṽ/dt − [A X]_v) − w_m, e = d̂ − d.
-        let mut e = [[0.0; W]; N];
-        let mut power = [0.0; W];
-        for i in 0..N {
-            let mut ax = [0.0; W];
-            for c in 0..NX {
-                for l in 0..W {
-                    ax[l] += kernel.a_v[i][c] * X[c][l];
-                }
-            }
-            for l in 0..W {
-                let d = kernel.masses[i] * (k1.dX[N + i][l] - ax[l]) - w_m[i][l];
-                e[i][l] = d_hat[i][l] - d;
-                power[l] += kernel.rho[i] * f0[i][l] * k1.v[i][l];
-            }
-        }
+        let k1 = plant.eval(&at0, &X, &f0);
+        let (e, power) = plant.truth(&X, &k1, &f0, &w_m, &d_hat);
         if sample {
             for (l, lane) in lanes.iter_mut().enumerate() {
                 if !live[l] {
@@ -272,13 +195,13 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
             }
             break;
         }
-        let at_h = kernel.at(t + h2);
+        let at_h = plant.at(t + h2);
         let t1 = (j + 1) as f64 * dt;
-        let at1 = kernel.at(t1);
+        let at1 = plant.at(t1);
         let k1 = k1.dX;
-        let k2 = kernel.rhs(&at_h, &axpy(&X, h2, &k1), &fh).dX;
-        let k3 = kernel.rhs(&at_h, &axpy(&X, h2, &k2), &fh).dX;
-        let k4 = kernel.rhs(&at1, &axpy(&X, dt, &k3), &f1).dX;
+        let k2 = plant.eval(&at_h, &axpy(&X, h2, &k1), &fh).dX;
+        let k3 = plant.eval(&at_h, &axpy(&X, h2, &k2), &fh).dX;
+        let k4 = plant.eval(&at1, &axpy(&X, dt, &k3), &f1).dX;
         for c in 0..NX {
             for l in 0..W {
                 X[c][l] += h6 * (k1[c][l] + 2.0 * (k2[c][l] + k3[c][l]) + k4[c][l]);

@@ -1,0 +1,111 @@
+//! The plant side of W runs at once, shared by the batched continuous loop (`kernel`) and the
+//! batched sampled loop (`runner/sampled/lanes.rs`): the reference, the feed-forward u_e (once
+//! for every lane), each lane's disturbance O(t), the error-state derivative Ẋ under given
+//! forces and the truth d, e and power, component-major (`X[j][l]` = state `j` of lane `l`).
+//!
+//! Each lane performs the scalar loops' operations in their order (no fused multiply-add, no
+//! reassociation), so every lane is bit-identical to a scalar run.
+
+use train_model::model::FixedPlant;
+use train_model::{Profile, Reference};
+
+use crate::disturbance::lanes::DisturbanceLanes;
+
+/// Per-time inputs: the reference and u_e (shared by the lanes) and O (per lane).
+#[derive(Clone, Copy)]
+pub(in crate::runner) struct AtTime<const N: usize, const W: usize> {
+    pub(in crate::runner) r: Reference,
+    pub(in crate::runner) u_e: [f64; N],
+    pub(in crate::runner) o: [[f64; W]; N],
+}
+
+/// One plant evaluation of every lane: Ẋ, and the absolute speeds and accelerations behind it.
+pub(in crate::runner) struct PlantEval<const N: usize, const NX: usize, const W: usize> {
+    pub(in crate::runner) dX: [[f64; W]; NX],
+    pub(in crate::runner) v: [[f64; W]; N],
+    pub(in crate::runner) dv: [[f64; W]; N],
+}
+
+/// The plant of `N` units (`NX = 2N` states) seen by W lanes.
+pub(in crate::runner) struct PlantLanes<'a, const N: usize, const NX: usize, const W: usize> {
+    pub(in crate::runner) profile: &'a Profile,
+    /// Whether u_e includes the reference acceleration (`sim.feedforward_accel`).
+    pub(in crate::runner) accel: bool,
+    pub(in crate::runner) dist: DisturbanceLanes<'a, W>,
+    pub(in crate::runner) plant: FixedPlant<'a, N>,
+    /// (i−1)·S.
+    pub(in crate::runner) offset: [f64; N],
+    /// The velocity rows of A, for [A X]_v in the truth.
+    pub(in crate::runner) a_v: [[f64; NX]; N],
+    pub(in crate::runner) rho: [f64; N],
+    pub(in crate::runner) masses: [f64; N],
+}
+
+impl<const N: usize, const NX: usize, const W: usize> PlantLanes<'_, N, NX, W> {
+    /// Reference, u_e and O at t.
+    #[inline(always)]
+    pub(in crate::runner) fn at(&self, t: f64) -> AtTime<N, W> {
+        let r = self.profile.sample(t);
+        let u_e = self.plant.feedforward(r.v, r.a, self.accel);
+        let mut o = [[0.0; W]; N];
+        self.dist.eval(t, &mut o);
+        AtTime { r, u_e, o }
+    }
+
+    /// Ẋ of every lane at X under the forces `f` (the commands u of the continuous loop, the
+    /// drive's forces of the sampled one).
+    #[inline(always)]
+    pub(in crate::runner) fn eval(
+        &self,
+        at: &AtTime<N, W>,
+        X: &[[f64; W]; NX],
+        f: &[[f64; W]; N],
+    ) -> PlantEval<N, NX, W> {
+        let r = at.r;
+        let (mut x, mut v) = ([[0.0; W]; N], [[0.0; W]; N]);
+        for i in 0..N {
+            for l in 0..W {
+                x[i][l] = X[i][l] + r.x - self.offset[i];
+                v[i][l] = X[N + i][l] + r.v;
+            }
+        }
+        let dv = self.plant.acceleration_lanes(&x, &v, f, &at.o);
+        let mut dX = [[0.0; W]; NX];
+        for i in 0..N {
+            for l in 0..W {
+                dX[i][l] = v[i][l] - r.v;
+                dX[N + i][l] = dv[i][l] - r.a;
+            }
+        }
+        PlantEval { dX, v, dv }
+    }
+
+    /// The truth at X, given its evaluation `ev` under the forces `f`, the observer's w_m and
+    /// d̂: d = M·(dṽ/dt − [A X]_v) − w_m, e = d̂ − d, and the traction power Σ ρ_i f_i v_i.
+    /// Returns e and the power.
+    #[inline(always)]
+    pub(in crate::runner) fn truth(
+        &self,
+        X: &[[f64; W]; NX],
+        ev: &PlantEval<N, NX, W>,
+        f: &[[f64; W]; N],
+        w_m: &[[f64; W]; N],
+        d_hat: &[[f64; W]; N],
+    ) -> ([[f64; W]; N], [f64; W]) {
+        let (mut e, mut power) = ([[0.0; W]; N], [0.0; W]);
+        for i in 0..N {
+            let mut ax = [0.0; W];
+            for j in 0..NX {
+                for l in 0..W {
+                    ax[l] += self.a_v[i][j] * X[j][l];
+                }
+            }
+            for l in 0..W {
+                let d = self.masses[i] * (ev.dX[N + i][l] - ax[l]) - w_m[i][l];
+                e[i][l] = d_hat[i][l] - d;
+                power[l] += self.rho[i] * f[i][l] * ev.v[i][l];
+            }
+        }
+        (e, power)
+    }
+}
