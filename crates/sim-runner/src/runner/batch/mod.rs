@@ -84,7 +84,6 @@ pub(super) struct Batch<'a> {
     specs: &'a [RunSpec],
     /// One per lane (padding lanes repeat the first run).
     dists: Vec<Disturbance>,
-    used: usize,
 }
 
 fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
@@ -120,7 +119,6 @@ impl<'a> Batch<'a> {
             rho_hat,
             specs,
             dists,
-            used: specs.len(),
         }
     }
 
@@ -145,7 +143,7 @@ impl<'a> Batch<'a> {
     }
 
     fn used(&self) -> usize {
-        self.used
+        self.specs.len()
     }
 
     /// y(0) as the scalar loop's: X(0) = 0 and the observer's initial state.
