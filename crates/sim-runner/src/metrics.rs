@@ -114,6 +114,14 @@ pub struct RecoveryWindow {
     pub band: f64,
 }
 
+impl RecoveryWindow {
+    /// Whether the sample at `t` lies in the window [t_on, t_end].
+    #[inline(always)]
+    pub fn contains(&self, t: f64) -> bool {
+        t >= self.t_on && t <= self.t_end
+    }
+}
+
 /// Per-unit running sums and extrema (array of structs: one bounds check per unit and sample).
 #[derive(Clone, Copy, Debug)]
 struct UnitAcc {
@@ -217,8 +225,7 @@ impl MetricsAccumulator {
         }
         self.last = Some((t, p));
         if let Some(w) = self.recovery
-            && t >= w.t_on
-            && t <= w.t_end
+            && w.contains(t)
         {
             self.track_recovery(t, w.band, x_err);
         }

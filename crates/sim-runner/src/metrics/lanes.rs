@@ -116,8 +116,7 @@ impl<const N: usize, const W: usize> MetricsLanes<N, W> {
         }
         self.last = Some((t, p));
         if let Some(w) = self.recovery
-            && t >= w.t_on
-            && t <= w.t_end
+            && w.contains(t)
         {
             self.track_recovery(t, w.band, x_err);
         }

@@ -133,8 +133,7 @@ impl<const N: usize> MetricsUnits<N> {
         }
         self.last = Some((t, p));
         if let Some(w) = self.recovery
-            && t >= w.t_on
-            && t <= w.t_end
+            && w.contains(t)
         {
             self.track_recovery(t, w.band, x_err);
         }
