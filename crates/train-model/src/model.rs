@@ -1,5 +1,7 @@
 //! The nonlinear multiple point-mass plant (docs/model.md#plant, paper eq. 6) and its feed-forward (docs/model.md#feedforward).
 
+#[cfg(target_arch = "x86_64")]
+mod avx;
 mod lanes;
 
 use crate::error::ModelError;
