@@ -4,6 +4,8 @@
 //! It is built from precomputed matrices given as arrays ([`FixedMatrices`]), either exported
 //! from a checked [`Observer`](crate::Observer) (`std`) or computed offline.
 
+#[cfg(target_arch = "x86_64")]
+mod avx;
 mod lanes;
 
 use crate::strategy::Gains;
@@ -100,6 +102,9 @@ pub struct FixedObserver<const M: usize, const NX: usize> {
     neg_G: FixedRows<M, NX>,
     H: FixedRows<M, NX>,
     Bplus: FixedRows<M, NX>,
+    /// The AVX methods apply (`avx::blockable`).
+    #[cfg(target_arch = "x86_64")]
+    blocked: bool,
 }
 
 impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
@@ -151,7 +156,8 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
                 *v = -*v;
             }
         }
-        Ok(Self {
+        #[allow(unused_mut)]
+        let mut obs = Self {
             strategy,
             g,
             L: FixedRows::new(mats.L),
@@ -160,12 +166,30 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
             neg_G: FixedRows::new(neg_G),
             H: FixedRows::new(mats.H),
             Bplus: FixedRows::new(mats.Bplus),
-        })
+            #[cfg(target_arch = "x86_64")]
+            blocked: false,
+        };
+        #[cfg(target_arch = "x86_64")]
+        {
+            obs.blocked = obs.blockable();
+        }
+        Ok(obs)
     }
 
     /// The strategy of the observer.
     pub fn strategy(&self) -> Strategy {
         self.strategy
+    }
+
+    /// Whether the `*_avx` methods (x86-64) run in AVX registers rather than call the
+    /// portable methods: for a chain plant (`NX = 2M`, positions then speeds) with `M` a
+    /// multiple of 4 up to 16, a diagonal `L·B`, and every matrix banded as the train's.
+    /// Always false on other architectures.
+    pub fn avx_applies(&self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        return self.blocked;
+        #[cfg(not(target_arch = "x86_64"))]
+        return false;
     }
 
     /// `P(0) = −L X(0)` (so `d̂(0) = 0`) and `ζ(0) = B⁺X(0)` (`X̂(0) = X(0)`), as
