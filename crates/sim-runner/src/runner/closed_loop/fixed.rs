@@ -43,6 +43,16 @@ struct Signals<const N: usize> {
     power: f64,
 }
 
+impl<const N: usize> Signals<N> {
+    const ZERO: Self = Self {
+        d_hat: [0.0; N],
+        u: [0.0; N],
+        d: [0.0; N],
+        e: [0.0; N],
+        power: 0.0,
+    };
+}
+
 /// The run's constants as arrays. `AVX`: built by [`rk4_avx`], after the CPU was checked.
 struct Kernel<'l, 'a, const N: usize, const NX: usize, const AVX: bool> {
     lp: &'l Loop<'a>,
@@ -161,68 +171,8 @@ impl<const N: usize> VelocityChain<N> {
     }
 }
 
-/// K X with AVX intrinsics, for the fixed-size loop.
-///
-/// Left to itself, LLVM splits the rows of [`mul_columns`] differently at each RK4 stage
-/// (sometimes one 4-wide and four 2-wide registers for 12 rows, half again as many
-/// instructions); here every stage gets N/4 registers of 4 rows.
 #[cfg(target_arch = "x86_64")]
-mod avx {
-    use std::arch::x86_64::*;
-
-    /// Rows up to 4 × this.
-    pub(super) const MAX_REGISTERS: usize = 4;
-
-    /// [`super::mul_columns`] for N a multiple of 4, up to 4·[`MAX_REGISTERS`]: each lane
-    /// holds one row's sum, from 0.0, one rounded multiply and one rounded add per term, j
-    /// increasing (the scalar row's operations, so its bits).
-    #[target_feature(enable = "avx")]
-    #[inline]
-    pub(super) fn mul_columns<const N: usize, const NX: usize>(
-        M: &[[f64; N]; NX],
-        x: &[f64; NX],
-    ) -> [f64; N] {
-        let regs = N / 4;
-        assert!(regs <= MAX_REGISTERS && 4 * regs == N);
-        let mut acc = [_mm256_setzero_pd(); MAX_REGISTERS];
-        // Eight columns per round (the loop counter and branch are then a fifth of what one
-        // column per round costs).
-        let mut j = 0;
-        while j + 8 <= NX {
-            for c in j..j + 8 {
-                column(&mut acc, &M[c], x[c], regs);
-            }
-            j += 8;
-        }
-        for c in j..NX {
-            column(&mut acc, &M[c], x[c], regs);
-        }
-        let mut out = [0.0; N];
-        for (a, acc) in acc.iter().enumerate().take(regs) {
-            // SAFETY: 4a + 4 <= N, the length of out.
-            unsafe { _mm256_storeu_pd(out.as_mut_ptr().add(4 * a), *acc) };
-        }
-        out
-    }
-
-    /// `acc[a] += m[4a .. 4a + 4]·x_c` for a < regs.
-    #[target_feature(enable = "avx")]
-    #[inline]
-    fn column<const N: usize>(
-        acc: &mut [__m256d; MAX_REGISTERS],
-        m: &[f64; N],
-        xc: f64,
-        regs: usize,
-    ) {
-        assert!(4 * regs <= N);
-        let xb = _mm256_set1_pd(xc);
-        for (a, acc) in acc.iter_mut().enumerate().take(regs) {
-            // SAFETY: 4a + 4 <= 4·regs <= N, the length of m (asserted).
-            let m = unsafe { _mm256_loadu_pd(m.as_ptr().add(4 * a)) };
-            *acc = _mm256_add_pd(*acc, _mm256_mul_pd(m, xb));
-        }
-    }
-}
+mod avx;
 
 fn transpose<const N: usize, const NX: usize>(a: &[[f64; NX]; N]) -> [[f64; N]; NX] {
     let mut t = [[0.0; N]; NX];
@@ -243,17 +193,6 @@ fn rows<const N: usize, const NX: usize>(v: &[f64]) -> [[f64; NX]; N] {
 }
 
 impl<'l, 'a, const N: usize, const NX: usize, const AVX: bool> Kernel<'l, 'a, N, NX, AVX> {
-    /// K X for long trains: with AVX and whole registers of rows, [`avx::mul_columns`].
-    #[inline(always)]
-    fn kx(&self, X: &[f64; NX]) -> [f64; N] {
-        #[cfg(target_arch = "x86_64")]
-        if AVX && N.is_multiple_of(4) && N <= 4 * avx::MAX_REGISTERS {
-            // SAFETY: AVX kernels are only built by rk4_avx, which runs on AVX CPUs only.
-            return unsafe { avx::mul_columns(&self.KT, X) };
-        }
-        mul_columns(&self.KT, X)
-    }
-
     #[inline(always)]
     fn at(&self, t: f64) -> AtTime<N> {
         let lp = self.lp;
@@ -264,14 +203,21 @@ impl<'l, 'a, const N: usize, const NX: usize, const AVX: bool> Kernel<'l, 'a, N,
         AtTime { r, u_e, o }
     }
 
-    /// dy/dt; `TRUTH`: also d, e and power (samples, and every stage for the oracle).
+    /// dy/dt; `TRUTH` (samples): also the signals of the sample, into `sig` (left as it is
+    /// otherwise). d and e are formed at every stage for the oracle, which needs e.
     #[inline(always)]
     fn rhs<const D: usize, const S: u8, const TRUTH: bool>(
         &self,
         at: &AtTime<N>,
         y: &[f64; D],
         dy: &mut [f64; D],
-    ) -> Signals<N> {
+        sig: &mut Signals<N>,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if AVX && avx::BLOCKS.contains(&N) {
+            // SAFETY: AVX kernels are only built by rk4_avx, which runs on AVX CPUs only.
+            return unsafe { self.rhs_avx::<D, S, TRUTH>(at, y, dy, sig) };
+        }
         let r = at.r;
         // The state is read from y and the derivative written into dy in place (copies of
         // the arrays cost as much as a unit's arithmetic).
@@ -289,7 +235,7 @@ impl<'l, 'a, const N: usize, const NX: usize, const AVX: bool> Kernel<'l, 'a, N,
         let d_hat = self.obs.d_hat(P, X);
         let mut u = [0.0; N];
         if N >= COLUMNS_MIN_N {
-            let kx = self.kx(X);
+            let kx = mul_columns(&self.KT, X);
             for i in 0..N {
                 u[i] = (at.u_e[i] - d_hat[i]) * self.inv_rho_hat[i] + kx[i];
             }
@@ -313,25 +259,7 @@ impl<'l, 'a, const N: usize, const NX: usize, const AVX: bool> Kernel<'l, 'a, N,
         }
         let (mut d, mut e, mut power) = ([0.0; N], [0.0; N], 0.0);
         if TRUTH || S == ORACLE {
-            let ax_cols = match &self.a_v_chain {
-                Some(c) => c.mul(X),
-                None if N >= COLUMNS_MIN_N => mul_columns(&self.a_vT, X),
-                None => [0.0; N],
-            };
-            for i in 0..N {
-                let ax = if self.a_v_chain.is_some() || N >= COLUMNS_MIN_N {
-                    ax_cols[i]
-                } else {
-                    let mut ax = 0.0;
-                    for j in 0..NX {
-                        ax += self.a_v[i][j] * X[j];
-                    }
-                    ax
-                };
-                d[i] = self.masses[i] * (dX[N + i] - ax) - w_m[i];
-                e[i] = d_hat[i] - d[i];
-                power += self.rho[i] * u[i] * sv[i];
-            }
+            (d, e, power) = self.truth(X, dX, &w_m, &d_hat, &u, &sv);
         }
         match S {
             TDOBC => self.obs.derivative_tdobc(P, X, &w_m, dP),
@@ -342,13 +270,50 @@ impl<'l, 'a, const N: usize, const NX: usize, const AVX: bool> Kernel<'l, 'a, N,
                 self.obs.derivative_causal(P, zeta, X, &w_m, dP, dzeta);
             }
         }
-        Signals {
-            d_hat,
-            u,
-            d,
-            e,
-            power,
+        if TRUTH {
+            *sig = Signals {
+                d_hat,
+                u,
+                d,
+                e,
+                power,
+            };
         }
+    }
+
+    /// The true d, e = d̂ − d and the traction power, from X, its derivative and the signals
+    /// of the evaluation.
+    #[inline(always)]
+    fn truth(
+        &self,
+        X: &[f64; NX],
+        dX: &[f64; NX],
+        w_m: &[f64; N],
+        d_hat: &[f64; N],
+        u: &[f64; N],
+        sv: &[f64; N],
+    ) -> ([f64; N], [f64; N], f64) {
+        let (mut d, mut e, mut power) = ([0.0; N], [0.0; N], 0.0);
+        let ax_cols = match &self.a_v_chain {
+            Some(c) => c.mul(X),
+            None if N >= COLUMNS_MIN_N => mul_columns(&self.a_vT, X),
+            None => [0.0; N],
+        };
+        for i in 0..N {
+            let ax = if self.a_v_chain.is_some() || N >= COLUMNS_MIN_N {
+                ax_cols[i]
+            } else {
+                let mut ax = 0.0;
+                for j in 0..NX {
+                    ax += self.a_v[i][j] * X[j];
+                }
+                ax
+            };
+            d[i] = self.masses[i] * (dX[N + i] - ax) - w_m[i];
+            e[i] = d_hat[i] - d[i];
+            power += self.rho[i] * u[i] * sv[i];
+        }
+        (d, e, power)
     }
 }
 
@@ -475,9 +440,10 @@ fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8, const 
     let mut at0 = k.at(0.0);
     let mut result = None;
     let mut m = MetricsUnits::<N>::load(acc);
+    let mut s = Signals::ZERO;
     for step in 0..steps {
         let t = step as f64 * dt;
-        let s = k.rhs::<D, S, true>(&at0, &y, &mut k1);
+        k.rhs::<D, S, true>(&at0, &y, &mut k1, &mut s);
         if !sample::<N, NX, D>(t, &at0, &y, &s, &mut m, rec) {
             result = Some(t);
             break;
@@ -486,17 +452,17 @@ fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8, const 
         for j in 0..D {
             tmp[j] = y[j] + h2 * k1[j];
         }
-        k.rhs::<D, S, false>(&at_half, &tmp, &mut k2);
+        k.rhs::<D, S, false>(&at_half, &tmp, &mut k2, &mut s);
         for j in 0..D {
             tmp[j] = y[j] + h2 * k2[j];
         }
-        k.rhs::<D, S, false>(&at_half, &tmp, &mut k3);
+        k.rhs::<D, S, false>(&at_half, &tmp, &mut k3, &mut s);
         for j in 0..D {
             tmp[j] = y[j] + dt * k3[j];
         }
         let t1 = (step + 1) as f64 * dt;
         let at1 = k.at(t1);
-        k.rhs::<D, S, false>(&at1, &tmp, &mut k4);
+        k.rhs::<D, S, false>(&at1, &tmp, &mut k4, &mut s);
         for j in 0..D {
             y[j] += h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
         }
