@@ -11,7 +11,12 @@
 //! the order that makes them `f64::clamp` (NaN and signed zeros included).
 //!
 //! Every function is `unsafe` for one reason only, that the CPU must support AVX; inside,
-//! the intrinsics are called without a block of their own.
+//! the intrinsics are called without a block of their own. The functions are
+//! `#[inline(always)]` and carry no `#[target_feature]` of their own (the two attributes do
+//! not combine on stable Rust, and with `#[target_feature]` alone LLVM kept them out of line
+//! in the n = 12 loop): call them from a function compiled with AVX
+//! (`#[target_feature(enable = "avx")]`), into which they and the intrinsics inline. From
+//! other code they still give the same results, with each intrinsic a call.
 #![allow(unsafe_op_in_unsafe_fn)]
 
 use core::arch::x86_64::*;
@@ -140,7 +145,8 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
     /// it calls `d_hat`.
     ///
     /// # Safety
-    /// The CPU must support AVX (`is_x86_feature_detected!("avx")`).
+    /// The CPU must support AVX (`is_x86_feature_detected!("avx")`). Call it from a function
+    /// compiled with AVX, so that it inlines (module documentation).
     #[inline(always)]
     pub unsafe fn d_hat_avx(&self, P: &[f64; M], X: &[f64; NX]) -> [f64; M] {
         if !self.blocked {

@@ -11,7 +11,12 @@
 //! identity for every value.
 //!
 //! Every function is `unsafe` for one reason only, that the CPU must support AVX; inside,
-//! the intrinsics are called without a block of their own.
+//! the intrinsics are called without a block of their own. The functions are
+//! `#[inline(always)]` and carry no `#[target_feature]` of their own (the two attributes do
+//! not combine on stable Rust, and with `#[target_feature]` alone LLVM kept them out of line
+//! in the n = 12 loop): call them from a function compiled with AVX
+//! (`#[target_feature(enable = "avx")]`), into which they and the intrinsics inline. From
+//! other code they still give the same results, with each intrinsic a call.
 #![allow(unsafe_op_in_unsafe_fn)]
 
 use core::arch::x86_64::*;
@@ -46,7 +51,8 @@ impl<const N: usize> FixedPlant<'_, N> {
     /// when `N` is a multiple of 4 up to 16; for any other `N` it calls `acceleration`.
     ///
     /// # Safety
-    /// The CPU must support AVX (`is_x86_feature_detected!("avx")`).
+    /// The CPU must support AVX (`is_x86_feature_detected!("avx")`). Call it from a function
+    /// compiled with AVX, so that it inlines (module documentation).
     #[inline(always)]
     pub unsafe fn acceleration_avx(
         &self,
