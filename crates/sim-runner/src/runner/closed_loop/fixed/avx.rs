@@ -5,15 +5,15 @@
 //! Left to the auto-vectoriser, the whole-array steps of [`Kernel::rhs`] come out as a mix of
 //! 4-, 2- and 1-wide operations with shuffles and stack copies between them, because the
 //! couplers and the observer's bands read each unit's neighbour, one element over (at
-//! n = 12, a third of the instructions of a run). Here every step is one operation per
+//! n = 12, writing the steps out here took a fifth of the instructions of a run away). Here every step is one operation per
 //! register: the plant and the observer through their own AVX forms
 //! (`FixedPlant::acceleration_avx`, `FixedObserver::*_avx`), K X through
 //! [`mul_columns`], and the rest below. Each unit sees the operations of [`Kernel::rhs`] in
 //! its order (no fused multiply-add, no reassociation), so the bits are the same.
 //!
 //! [`Kernel::rhs_avx`] is a function of its own, not inlined into the RK4 loop: the loop
-//! with four inlined evaluations needs more registers than there are and spills (measured:
-//! 4 % more instructions than with the calls).
+//! with four inlined evaluations needs more registers than there are and spills (measured at
+//! n = 12: 4 % more instructions than with calls).
 
 use std::arch::x86_64::*;
 
