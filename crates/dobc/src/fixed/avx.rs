@@ -24,7 +24,7 @@ use core::arch::x86_64::*;
 use super::{FixedObserver, FixedRows};
 
 /// Channels up to 4 × this.
-pub(super) const MAX_REGS: usize = 4;
+pub(super) const MAX_REGS: usize = 12;
 
 type Regs = [__m256d; MAX_REGS];
 

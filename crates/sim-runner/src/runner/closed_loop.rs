@@ -341,7 +341,7 @@ fn rk4_any(
             }
         };
     }
-    let fast = fixed!(2, 3, 4, 6, 8, 12);
+    let fast = fixed!(2, 3, 4, 6, 8, 12, 24, 48);
     match fast {
         Some(Some(t)) => Some(t),
         Some(None) => finish(lp, steps, dt, y, acc, rec),
@@ -463,12 +463,14 @@ mod tests {
     }
 
     /// Long trains: the fast paths give the plain slice loop's outcome bit for bit, for every
-    /// strategy, with the scenario's draw and with a seed and a ρ override; n = 20 is not a
-    /// whole number of vector registers (5 registers of 4 rows with AVX, then no tail;
-    /// `kx.rs` tests every block and tail shape). A short run through the disturbance onset.
+    /// strategy, with the scenario's draw and with a seed and a ρ override; n = 8, 12, 24, 48
+    /// take the fixed-size loop (with AVX, its right-hand side in registers; 48 is two blocks
+    /// of rows in its K X), n = 20 the slice loop's vectorised K X, not a whole number of
+    /// vector registers (5 registers of 4 rows with AVX, then no tail; `kx.rs` tests every
+    /// block and tail shape). A short run through the disturbance onset.
     #[test]
     fn long_train_fast_paths_are_the_plain_slice_loop_bit_for_bit() {
-        for n in [8, 12, 20] {
+        for n in [8, 12, 20, 24, 48] {
             let p = scaled(n, 1.0, 65.0, 500.0, serde_json::json!({}));
             let mut rho = vec![0.9; n];
             rho[n / 2] = 0.7;

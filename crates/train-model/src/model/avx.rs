@@ -24,7 +24,7 @@ use core::arch::x86_64::*;
 use super::FixedPlant;
 
 /// Units up to 4 × this.
-const MAX_REGS: usize = 4;
+const MAX_REGS: usize = 12;
 
 /// Units `4r .. 4r + 4` of `a`.
 #[inline(always)]

@@ -20,10 +20,10 @@ use std::arch::x86_64::*;
 use super::{AtTime, Kernel, ORACLE, Signals, TDOBC};
 
 /// Rows up to 4 × this.
-pub(super) const MAX_REGISTERS: usize = 4;
+pub(super) const MAX_REGISTERS: usize = 12;
 
 /// The unit counts of the fixed-size loop that take [`Kernel::rhs_avx`].
-pub(super) const BLOCKS: [usize; 2] = [8, 12];
+pub(super) const BLOCKS: [usize; 4] = [8, 12, 24, 48];
 
 /// Elements `at .. at + 4` of `a`.
 #[target_feature(enable = "avx")]
@@ -46,7 +46,10 @@ fn store<const L: usize>(a: &mut [f64; L], at: usize, v: __m256d) {
 ///
 /// Left to itself, LLVM splits the rows of `mul_columns` differently at each RK4 stage
 /// (sometimes one 4-wide and four 2-wide registers for 12 rows, half again as many
-/// instructions); here every stage gets N/4 registers of 4 rows.
+/// instructions); here every stage gets N/4 registers of 4 rows, in blocks of at most
+/// [`ROW_BLOCK`] registers that stay in registers over all columns (with all 12 registers of
+/// n = 48 at once, the sums went through the stack and the product waited on store-to-load
+/// latency).
 #[target_feature(enable = "avx")]
 #[inline]
 pub(super) fn mul_columns<const N: usize, const NX: usize>(
@@ -55,33 +58,71 @@ pub(super) fn mul_columns<const N: usize, const NX: usize>(
 ) -> [f64; N] {
     let regs = N / 4;
     assert!(regs <= MAX_REGISTERS && 4 * regs == N);
-    let mut acc = [_mm256_setzero_pd(); MAX_REGISTERS];
+    let mut out = [0.0; N];
+    // The block sizes as constants, so that every loop over registers unrolls.
+    match regs {
+        1 => rows::<N, NX, 1>(M, x, 0, &mut out),
+        2 => rows::<N, NX, 2>(M, x, 0, &mut out),
+        3 => rows::<N, NX, 3>(M, x, 0, &mut out),
+        4 => rows::<N, NX, 4>(M, x, 0, &mut out),
+        5 => rows::<N, NX, 5>(M, x, 0, &mut out),
+        _ => {
+            let mut first = 0;
+            while first + ROW_BLOCK <= regs {
+                rows::<N, NX, ROW_BLOCK>(M, x, first, &mut out);
+                first += ROW_BLOCK;
+            }
+            for r in first..regs {
+                rows::<N, NX, 1>(M, x, r, &mut out);
+            }
+        }
+    }
+    out
+}
+
+/// Registers of rows that [`mul_columns`] sums together: six sums, a broadcast and a product
+/// fit in the 16 AVX registers.
+const ROW_BLOCK: usize = 6;
+
+/// Rows `4·first .. 4·(first + B)` of `M x` into `out`.
+#[target_feature(enable = "avx")]
+#[inline]
+fn rows<const N: usize, const NX: usize, const B: usize>(
+    M: &[[f64; N]; NX],
+    x: &[f64; NX],
+    first: usize,
+    out: &mut [f64; N],
+) {
+    let mut acc = [_mm256_setzero_pd(); B];
     // Eight columns per round (the loop counter and branch are then a fifth of what one
     // column per round costs).
     let mut j = 0;
     while j + 8 <= NX {
         for c in j..j + 8 {
-            column(&mut acc, &M[c], x[c], regs);
+            column(&mut acc, &M[c], x[c], first);
         }
         j += 8;
     }
     for c in j..NX {
-        column(&mut acc, &M[c], x[c], regs);
+        column(&mut acc, &M[c], x[c], first);
     }
-    let mut out = [0.0; N];
-    for (a, acc) in acc.iter().enumerate().take(regs) {
-        store(&mut out, 4 * a, *acc);
+    for (a, acc) in acc.iter().enumerate() {
+        store(out, 4 * (first + a), *acc);
     }
-    out
 }
 
-/// `acc[a] += m[4a .. 4a + 4]·x_c` for a < regs.
+/// `acc[a] += m[4(first + a) ..][..4]·x_c` for every a.
 #[target_feature(enable = "avx")]
 #[inline]
-fn column<const N: usize>(acc: &mut [__m256d; MAX_REGISTERS], m: &[f64; N], xc: f64, regs: usize) {
+fn column<const N: usize, const B: usize>(
+    acc: &mut [__m256d; B],
+    m: &[f64; N],
+    xc: f64,
+    first: usize,
+) {
     let xb = _mm256_set1_pd(xc);
-    for (a, acc) in acc.iter_mut().enumerate().take(regs) {
-        *acc = _mm256_add_pd(*acc, _mm256_mul_pd(load(m, 4 * a), xb));
+    for (a, acc) in acc.iter_mut().enumerate() {
+        *acc = _mm256_add_pd(*acc, _mm256_mul_pd(load(m, 4 * (first + a)), xb));
     }
 }
 
