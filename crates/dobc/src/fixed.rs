@@ -183,7 +183,7 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
 
     /// Whether the `*_avx` methods (x86-64) run in AVX registers rather than call the
     /// portable methods: for a chain plant (`NX = 2M`, positions then speeds) with `M` a
-    /// multiple of 4 up to 16, a diagonal `L·B`, and every matrix banded as the train's.
+    /// multiple of 4 up to 48, a diagonal `L·B`, and every matrix banded as the train's.
     /// Always false on other architectures.
     pub fn avx_applies(&self) -> bool {
         #[cfg(target_arch = "x86_64")]

@@ -1,5 +1,5 @@
 //! The AVX forms of the [`FixedObserver`] methods (`*_avx`) against the portable methods, bit
-//! for bit: for every strategy, on train-like chain plants of 4, 8, 12 and 16 channels (the
+//! for bit: for every strategy, on train-like chain plants of 4, 8, 12, 16, 24 and 48 channels (the
 //! AVX forms apply), with an `L` that has a position band (so that `L` is a chain too), and
 //! where they fall back (3 and 6 channels, a dense `L`). Inputs include NaN, ±∞, ±0 and
 //! values on the switching term's kinks, where `sat` must behave as `f64::clamp`.
@@ -144,6 +144,8 @@ fn avx_forms_are_the_portable_methods_bit_for_bit() {
     assert!(check::<8, 16>(&train(8)));
     assert!(check::<12, 24>(&train(12)));
     assert!(check::<16, 32>(&train(16)));
+    assert!(check::<24, 48>(&train(24)));
+    assert!(check::<48, 96>(&train(48)));
     assert!(check::<8, 16>(&banded_L(8)));
     assert!(check::<12, 24>(&banded_L(12)));
     // Fallbacks: not a whole number of registers, and a dense L.

@@ -1,6 +1,6 @@
 //! The [`FixedObserver`] methods in explicit AVX registers, four channels per register, for
-//! chain plants (`NX = 2M`, the train) with `M` a multiple of 4 up to 16: what a fixed-size
-//! simulation loop of a long train (n = 8, 12) calls from its AVX build.
+//! chain plants (`NX = 2M`, the train) with `M` a multiple of 4 up to 48: what a fixed-size
+//! simulation loop of a long train (n = 8, 12, 24, 48) calls from its AVX build.
 //!
 //! Left to the auto-vectoriser, the band products come out as a mix of 4-, 2- and 1-wide
 //! operations with shuffles and stack copies between them (a band reads each channel's
@@ -126,7 +126,7 @@ unsafe fn sat(x: __m256d) -> __m256d {
 }
 
 impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
-    /// Whether the AVX forms apply: `NX = 2M`, `M` a multiple of 4 up to 16, `L·B`
+    /// Whether the AVX forms apply: `NX = 2M`, `M` a multiple of 4 up to 48, `L·B`
     /// diagonal and every matrix a chain or a speed diagonal.
     pub(super) fn blockable(&self) -> bool {
         let banded = |r: &FixedRows<M, NX>| !matches!(r, FixedRows::Dense(_));
@@ -141,7 +141,7 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
     }
 
     /// [`d_hat`](Self::d_hat), bit for bit, four channels per AVX register when the observer
-    /// has that form (chain plant, `M` a multiple of 4 up to 16, diagonal `L·B`); otherwise
+    /// has that form (chain plant, `M` a multiple of 4 up to 48, diagonal `L·B`); otherwise
     /// it calls `d_hat`.
     ///
     /// # Safety

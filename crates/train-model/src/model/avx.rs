@@ -1,6 +1,6 @@
 //! [`FixedPlant::acceleration`] in explicit AVX registers, four units per register, for a
-//! unit count that is a multiple of 4 (up to 16): the form the fixed-size simulation loop of a
-//! long train (n = 8, 12) calls from its AVX build.
+//! unit count that is a multiple of 4 (up to 48): the form the fixed-size simulation loop of a
+//! long train (n = 8, 12, 24, 48) calls from its AVX build.
 //!
 //! Left to the auto-vectoriser, the whole-array steps of `acceleration` come out as a mix of
 //! 4-, 2- and 1-wide operations with shuffles between them (the coupler force needs each
@@ -48,7 +48,7 @@ unsafe fn predecessor(lo: __m256d, cur: __m256d) -> __m256d {
 
 impl<const N: usize> FixedPlant<'_, N> {
     /// [`acceleration`](Self::acceleration) (bit for bit), with four units per AVX register
-    /// when `N` is a multiple of 4 up to 16; for any other `N` it calls `acceleration`.
+    /// when `N` is a multiple of 4 up to 48; for any other `N` it calls `acceleration`.
     ///
     /// # Safety
     /// The CPU must support AVX (`is_x86_feature_detected!("avx")`). Call it from a function
@@ -184,7 +184,8 @@ mod tests {
     }
 
     /// `acceleration_avx` is `acceleration` bit for bit: in registers for n = 4, 8, 12, 16,
-    /// through the fallback for n = 3 and 6; with a constant and with a segmented track.
+    /// 24, 48, through the fallback for n = 3 and 6; with a constant and with a segmented
+    /// track.
     #[test]
     fn acceleration_avx_is_acceleration_bit_for_bit() {
         if !std::arch::is_x86_feature_detected!("avx") {
@@ -197,5 +198,7 @@ mod tests {
         check::<8>();
         check::<12>();
         check::<16>();
+        check::<24>();
+        check::<48>();
     }
 }
