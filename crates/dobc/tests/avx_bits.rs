@@ -25,16 +25,6 @@ fn strategies() -> [Strategy; 3] {
     ]
 }
 
-/// A deterministic pseudo-random value in (−1, 1).
-fn noise(k: usize, i: usize) -> f64 {
-    let mut x = (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (i as u64 + 1).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    x ^= x >> 31;
-    x = x.wrapping_mul(0x94D0_49BB_1331_11EB);
-    x ^= x >> 29;
-    (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-}
-
 /// Sample `k`, element `i`, scaled by `s`; every seventh sample puts special values in.
 fn value(k: usize, i: usize, s: f64) -> f64 {
     const SPECIAL: [f64; 8] = [
@@ -50,7 +40,7 @@ fn value(k: usize, i: usize, s: f64) -> f64 {
     if k % 7 == 3 && (i + k) % 3 == 0 {
         SPECIAL[(i + k) % SPECIAL.len()]
     } else {
-        s * noise(k, i)
+        s * common::noise(k, i)
     }
 }
 

@@ -33,23 +33,13 @@ fn strategies() -> [Strategy; 4] {
     ]
 }
 
-/// A deterministic pseudo-random sequence in (−1, 1) (no rand dependency).
-fn noise(k: usize, i: usize) -> f64 {
-    let mut x = (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (i as u64 + 1).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    x ^= x >> 31;
-    x = x.wrapping_mul(0x94D0_49BB_1331_11EB);
-    x ^= x >> 29;
-    (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-}
-
 fn run(L: &Mat<f64>) {
     let (A, B, _) = common::chain_plant(M);
     for s in strategies() {
         let obs = Observer::new(A.as_ref(), B.as_ref(), L.as_ref(), s).unwrap();
         let mats = obs.fixed_matrices::<M, NX>().unwrap();
         let fixed = FixedObserver::new(s, &mats).unwrap();
-        let X0: [f64; NX] = std::array::from_fn(|i| 0.02 * noise(0, i));
+        let X0: [f64; NX] = std::array::from_fn(|i| 0.02 * common::noise(0, i));
         let mut std_obs = DiscreteObserver::new(obs, &X0);
         let mut core_obs = FixedDiscreteObserver::new(fixed, &X0);
         assert_eq!(std_obs.d_hat(), core_obs.d_hat());
@@ -57,10 +47,11 @@ fn run(L: &Mat<f64>) {
         for k in 1..2000 {
             // Slow motion plus noise, large enough to cross the sat kinks both ways.
             let t = k as f64 * dt;
-            let X: [f64; NX] =
-                std::array::from_fn(|i| 0.01 * (0.3 * t + i as f64).sin() + 1e-3 * noise(k, i));
+            let X: [f64; NX] = std::array::from_fn(|i| {
+                0.01 * (0.3 * t + i as f64).sin() + 1e-3 * common::noise(k, i)
+            });
             let w: [f64; M] = std::array::from_fn(|i| 5e3 * (0.1 * t * (i + 1) as f64).cos());
-            let e: [f64; M] = std::array::from_fn(|i| 80.0 * noise(k, i + NX));
+            let e: [f64; M] = std::array::from_fn(|i| 80.0 * common::noise(k, i + NX));
             let e_true = matches!(s, Strategy::IdobcOracle { .. }).then_some(e);
             let a = std_obs.estimate(&X).to_vec();
             let b = core_obs.estimate(&X);

@@ -80,3 +80,13 @@ pub fn chain_plant(n: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
     let L = Mat::from_fn(n, 2 * n, |i, j| if j == i + n { 3e4 } else { 0.0 });
     (A, B, L)
 }
+
+/// A deterministic pseudo-random sequence in (−1, 1) (no rand dependency).
+pub fn noise(k: usize, i: usize) -> f64 {
+    let mut x = (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (i as u64 + 1).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x ^= x >> 31;
+    x = x.wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^= x >> 29;
+    (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+}
