@@ -10,21 +10,6 @@ mod common;
 use dobc::{FixedObserver, Observer, Strategy};
 use faer::Mat;
 
-fn strategies() -> [Strategy; 3] {
-    [
-        Strategy::Tdobc,
-        Strategy::IdobcOracle {
-            c: 2e4,
-            delta: 50.0,
-        },
-        Strategy::IdobcCausal {
-            c: 2e4,
-            delta: 50.0,
-            ell: 20.0,
-        },
-    ]
-}
-
 /// Sample `k`, element `i`, scaled by `s`; every seventh sample puts special values in.
 fn value(k: usize, i: usize, s: f64) -> f64 {
     const SPECIAL: [f64; 8] = [
@@ -62,7 +47,7 @@ fn bits<const M: usize>(a: &[f64; M]) -> [u64; M] {
 fn check<const M: usize, const NX: usize>(L: &Mat<f64>) -> bool {
     let (A, B, _) = common::chain_plant(M);
     let mut applied = false;
-    for s in strategies() {
+    for s in common::strategies() {
         let obs = Observer::new(A.as_ref(), B.as_ref(), L.as_ref(), s).unwrap();
         let f: FixedObserver<M, NX> = obs.fixed().unwrap();
         applied = f.avx_applies();

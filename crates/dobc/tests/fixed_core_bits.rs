@@ -11,31 +11,9 @@ use faer::Mat;
 const M: usize = 3;
 const NX: usize = 6;
 
-fn strategies() -> [Strategy; 4] {
-    [
-        Strategy::Tdobc,
-        Strategy::IdobcOracle {
-            c: 2e4,
-            delta: 50.0,
-        },
-        Strategy::IdobcCausal {
-            c: 2e4,
-            delta: 50.0,
-            ell: 20.0,
-        },
-        Strategy::IdobcRobust {
-            c: 2e4,
-            delta: 50.0,
-            ell: 20.0,
-            noise_gain: 3.0,
-            noise_tau_s: 0.5,
-        },
-    ]
-}
-
 fn run(L: &Mat<f64>) {
     let (A, B, _) = common::chain_plant(M);
-    for s in strategies() {
+    for s in common::strategies() {
         let obs = Observer::new(A.as_ref(), B.as_ref(), L.as_ref(), s).unwrap();
         let mats = obs.fixed_matrices::<M, NX>().unwrap();
         let fixed = FixedObserver::new(s, &mats).unwrap();
@@ -107,7 +85,7 @@ fn core_steps_bit_identical_to_std_with_a_dense_gain() {
 #[test]
 fn from_plant_matches_std_products() {
     let (A, B, L) = common::chain_plant(M);
-    let obs = Observer::new(A.as_ref(), B.as_ref(), L.as_ref(), strategies()[2]).unwrap();
+    let obs = Observer::new(A.as_ref(), B.as_ref(), L.as_ref(), common::strategies()[2]).unwrap();
     let exact = obs.fixed_matrices::<M, NX>().unwrap();
     let arr = |X: &Mat<f64>| -> Vec<Vec<f64>> {
         (0..X.nrows())

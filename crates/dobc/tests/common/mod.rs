@@ -1,6 +1,7 @@
 //! Shared helpers of the integration tests: a plain RK4 and random-free matrix builders.
 #![allow(dead_code)]
 
+use dobc::Strategy;
 use faer::Mat;
 
 /// One classical RK4 step of `ẏ = f(t, y)` in place; `s` is scratch of length `5·y.len()`.
@@ -89,4 +90,27 @@ pub fn noise(k: usize, i: usize) -> f64 {
     x = x.wrapping_mul(0x94D0_49BB_1331_11EB);
     x ^= x >> 29;
     (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+}
+
+/// Every strategy, with the train-like parameters of the bit-identity tests.
+pub fn strategies() -> [Strategy; 4] {
+    [
+        Strategy::Tdobc,
+        Strategy::IdobcOracle {
+            c: 2e4,
+            delta: 50.0,
+        },
+        Strategy::IdobcCausal {
+            c: 2e4,
+            delta: 50.0,
+            ell: 20.0,
+        },
+        Strategy::IdobcRobust {
+            c: 2e4,
+            delta: 50.0,
+            ell: 20.0,
+            noise_gain: 3.0,
+            noise_tau_s: 0.5,
+        },
+    ]
 }
