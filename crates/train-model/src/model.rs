@@ -370,36 +370,47 @@ impl<const N: usize> FixedPlant<'_, N> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use crate::TrainModel;
     use crate::params::{TrackParams, TrackSegment, TrainParams};
 
-    /// The fixed-size plant gives the same bits as the slice methods, with a constant and
-    /// with a segmented track.
-    #[test]
-    fn fixed_plant_is_bit_identical() {
-        let train: TrainParams = serde_json::from_str(
-            r#"{"masses_kg": [95800, 95600, 95800], "davis_a": 2.031, "davis_b": 0.0622,
-            "davis_c": 0.00187, "coupler_stiffness": 80000, "spacing_m": 46.6}"#,
-        )
+    /// A train of `n` units (masses alternating 95.8 t and 95.6 t, the paper's three for
+    /// n = 3; its Davis coefficients; ρ = (1, 0.8, 0.6) repeated) on a track with a curve, a
+    /// slope and a tunnel, and with a steeper segment at 100–200 m when `segmented` (the
+    /// additional resistance then depends on position). For the tests of `model` and
+    /// `model::avx`.
+    pub(crate) fn model(n: usize, segmented: bool) -> TrainModel {
+        let masses: Vec<f64> = (0..n).map(|i| 95800.0 - 200.0 * (i % 2) as f64).collect();
+        let train: TrainParams = serde_json::from_value(serde_json::json!({
+            "masses_kg": masses, "davis_a": 2.031, "davis_b": 0.0622, "davis_c": 0.00187,
+            "coupler_stiffness": 80000, "spacing_m": 46.6
+        }))
         .unwrap();
         let mut track: TrackParams = serde_json::from_str(
             r#"{"curve_length_m": 1000, "curve_angle_rad": 2.0943951,
             "slope_rad": 0.0087266, "tunnel_length_m": 5000}"#,
         )
         .unwrap();
+        if segmented {
+            track.segments = vec![TrackSegment {
+                start_m: 100.0,
+                end_m: 200.0,
+                curve_angle_rad: None,
+                curve_length_m: None,
+                slope_rad: Some(0.02),
+                tunnel_length_m: None,
+            }];
+        }
+        let rho: Vec<f64> = (0..n).map(|i| [1.0, 0.8, 0.6][i % 3]).collect();
+        TrainModel::new(&train, &track, &rho).unwrap()
+    }
+
+    /// The fixed-size plant gives the same bits as the slice methods, with a constant and
+    /// with a segmented track.
+    #[test]
+    fn fixed_plant_is_bit_identical() {
         for segmented in [false, true] {
-            if segmented {
-                track.segments = vec![TrackSegment {
-                    start_m: 100.0,
-                    end_m: 200.0,
-                    curve_angle_rad: None,
-                    curve_length_m: None,
-                    slope_rad: Some(0.02),
-                    tunnel_length_m: None,
-                }];
-            }
-            let model = TrainModel::new(&train, &track, &[1.0, 0.8, 0.6]).unwrap();
+            let model = model(3, segmented);
             let f = model.fixed::<3>().unwrap();
             assert!(model.fixed::<2>().is_none());
             for k in 0..30 {

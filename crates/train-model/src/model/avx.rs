@@ -113,34 +113,7 @@ impl<const N: usize> FixedPlant<'_, N> {
 
 #[cfg(test)]
 mod tests {
-    use crate::TrainModel;
-    use crate::params::{TrackParams, TrackSegment, TrainParams};
-
-    fn model(n: usize, segmented: bool) -> TrainModel {
-        let masses: Vec<f64> = (0..n).map(|i| 95800.0 - 200.0 * (i % 2) as f64).collect();
-        let train: TrainParams = serde_json::from_value(serde_json::json!({
-            "masses_kg": masses, "davis_a": 2.031, "davis_b": 0.0622, "davis_c": 0.00187,
-            "coupler_stiffness": 80000, "spacing_m": 46.6
-        }))
-        .unwrap();
-        let mut track: TrackParams = serde_json::from_str(
-            r#"{"curve_length_m": 1000, "curve_angle_rad": 2.0943951,
-            "slope_rad": 0.0087266, "tunnel_length_m": 5000}"#,
-        )
-        .unwrap();
-        if segmented {
-            track.segments = vec![TrackSegment {
-                start_m: 100.0,
-                end_m: 200.0,
-                curve_angle_rad: None,
-                curve_length_m: None,
-                slope_rad: Some(0.02),
-                tunnel_length_m: None,
-            }];
-        }
-        let rho: Vec<f64> = (0..n).map(|i| [1.0, 0.8, 0.6][i % 3]).collect();
-        TrainModel::new(&train, &track, &rho).unwrap()
-    }
+    use crate::model::tests::model;
 
     /// Bits, with every NaN as one value (Rust leaves a NaN result's sign and payload open).
     fn bits<const N: usize>(a: &[f64; N]) -> [u64; N] {
