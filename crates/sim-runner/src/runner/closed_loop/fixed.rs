@@ -214,7 +214,7 @@ impl<'l, 'a, const N: usize, const NX: usize, const AVX: bool> Kernel<'l, 'a, N,
         sig: &mut Signals<N>,
     ) {
         #[cfg(target_arch = "x86_64")]
-        if AVX && avx::BLOCKS.contains(&N) {
+        if AVX && avx::blocked(N) {
             // SAFETY: AVX kernels are only built by rk4_avx, which runs on AVX CPUs only.
             return unsafe { self.rhs_avx::<D, S, TRUTH>(at, y, dy, sig) };
         }

@@ -1,6 +1,6 @@
 //! The right-hand side of the fixed-size loop in explicit AVX registers, four units per
 //! register, for the long trains whose unit count is a whole number of registers
-//! ([`BLOCKS`]).
+//! ([`blocked`]).
 //!
 //! Left to the auto-vectoriser, the whole-array steps of [`Kernel::rhs`] come out as a mix of
 //! 4-, 2- and 1-wide operations with shuffles and stack copies between them, because the
@@ -22,8 +22,11 @@ use super::{AtTime, Kernel, ORACLE, Signals, TDOBC};
 /// Rows up to 4 × this.
 pub(super) const MAX_REGISTERS: usize = 12;
 
-/// The unit counts of the fixed-size loop that take [`Kernel::rhs_avx`].
-pub(super) const BLOCKS: [usize; 4] = [8, 12, 24, 48];
+/// Whether the fixed-size loop for `n` units takes [`Kernel::rhs_avx`]: a long train
+/// (K X by columns) of whole registers (of the loop's sizes: 8, 12, 24, 48).
+pub(super) const fn blocked(n: usize) -> bool {
+    n >= super::COLUMNS_MIN_N && n.is_multiple_of(4) && n / 4 <= MAX_REGISTERS
+}
 
 /// Elements `at .. at + 4` of `a`.
 #[target_feature(enable = "avx")]
@@ -127,7 +130,7 @@ fn column<const N: usize, const B: usize>(
 }
 
 impl<const N: usize, const NX: usize, const AVX: bool> Kernel<'_, '_, N, NX, AVX> {
-    /// [`Kernel::rhs`] for N in [`BLOCKS`], bit for bit.
+    /// [`Kernel::rhs`] for [`blocked`] N, bit for bit.
     #[target_feature(enable = "avx")]
     #[inline(never)]
     pub(super) fn rhs_avx<const D: usize, const S: u8, const TRUTH: bool>(
