@@ -7,6 +7,9 @@
 //! - [`DiscreteObserver`] (`std`): sampled form (one RK4 step per sample, zero-order hold).
 //! - [`FixedObserver`] and [`FixedDiscreteObserver`] (always, also `no_std`): the same
 //!   observer with compile-time sizes, built from precomputed arrays ([`FixedMatrices`]).
+//! - [`DriveCoefficients`], [`FixedDriveModel`] (also `no_std`) and [`DriveModel`] (`std`):
+//!   the controller's model of its drive (dead time, then a lag), whose force F̂ is the
+//!   observer's input when the drive lags (`docs/observer.md`, section 9).
 //! - [`lyapunov`] and [`iss_bound`] (`std`): Theorem 1 with the `c√n` correction
 //!   (`docs/observer.md`, section "Theorem 1").
 //!
@@ -14,6 +17,7 @@
 
 #[cfg(feature = "std")]
 mod discrete;
+mod drive;
 mod error;
 mod fixed;
 mod fixed_discrete;
@@ -30,6 +34,9 @@ mod validate;
 
 #[cfg(feature = "std")]
 pub use discrete::DiscreteObserver;
+#[cfg(feature = "std")]
+pub use drive::DriveModel;
+pub use drive::{DriveCoefficients, FixedDriveModel};
 pub use error::ObserverError;
 pub use fixed::{FixedMatrices, FixedObserver};
 pub use fixed_discrete::FixedDiscreteObserver;
