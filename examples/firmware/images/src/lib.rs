@@ -1,0 +1,58 @@
+//! The images that give the flash figures: each builds one observer of the reference plant from
+//! its arrays and runs the closed loop (estimate, compensate, step, advance the plant) for
+//! [`STEPS`] samples, printing nothing: no `core::fmt`, so the image holds what dobc, the float
+//! routines and the runtime take. The smallest, `img-causal-m1`, is the smallest useful image
+//! of docs/embedding.md.
+//!
+//! The result goes out through the exit status alone (semihosting): 255 when the observer did
+//! not settle on the disturbance, otherwise `ceil(stack / 64)` (1..=254), where `stack` is the
+//! whole program's stack in bytes (from the initial stack pointer down to the deepest word
+//! written, by painting).
+#![no_std]
+#![allow(non_snake_case)]
+
+use dobc::FixedDiscreteObserver;
+use dobc_fw_board as board;
+use dobc_fw_reference::{DT, Kind, Plant, SETTLED_TOL, STEPS};
+
+/// Bytes of stack per unit of the exit status.
+pub const STACK_UNIT: usize = 64;
+
+/// Runs the loop and exits (see the crate's documentation).
+pub fn image<const M: usize, const NX: usize>(plant: &Plant<M, NX>, kind: Kind) -> ! {
+    let lo = board::stack_floor();
+    let sp = board::paint_below_sp(lo);
+    let settled = closed_loop(plant, kind);
+    // Everything above the painted range is in use (this frame, the runtime's start), and
+    // below it down to the deepest word the loop wrote.
+    let stack = board::stack_top() - (sp - board::stack_used(lo, sp));
+    if !settled {
+        board::exit(255);
+    }
+    board::exit(stack.div_ceil(STACK_UNIT).clamp(1, 254) as u8)
+}
+
+#[inline(never)]
+fn closed_loop<const M: usize, const NX: usize>(plant: &Plant<M, NX>, kind: Kind) -> bool {
+    let Ok(obs) = plant.observer(kind) else {
+        return false;
+    };
+    let mut X = [0.0; NX];
+    let mut ob = FixedDiscreteObserver::new(obs, &X);
+    let mut err = 0.0f64;
+    for k in 0..STEPS {
+        let d_hat = ob.estimate(&X);
+        let d = plant.d(k, STEPS);
+        let (mut w, mut u) = ([0.0; M], [0.0; M]);
+        for i in 0..M {
+            w[i] = -d_hat[i];
+            u[i] = w[i] + d[i];
+            if k >= STEPS - STEPS / 10 {
+                err = err.max((d_hat[i] - d[i]).abs());
+            }
+        }
+        ob.step(DT, &X, &w, None);
+        plant.rk4(&mut X, &u, DT);
+    }
+    err < SETTLED_TOL
+}
