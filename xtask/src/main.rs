@@ -48,6 +48,8 @@ enum Command {
     Model(commands::model::ModelArgs),
     /// Run the criterion benches (benches/) and print every median.
     Bench(commands::bench::BenchArgs),
+    /// Build and run dobc's firmware on Cortex-M4F, Cortex-M7, RV32IMAC (QEMU) and wasm32 (node); compare the bits with the host's.
+    Embedded(commands::embedded::EmbeddedArgs),
 }
 
 /// clap's error as one line: its text up to the first blank line, folded.
@@ -83,6 +85,7 @@ fn main() -> ExitCode {
         Command::SweepReport(a) => commands::sweep_report::main(a),
         Command::Model(a) => commands::model::main(a),
         Command::Bench(a) => commands::bench::main(a),
+        Command::Embedded(a) => commands::embedded::main(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod embedded;
 pub mod merge;
 pub mod model;
 pub mod paper;

@@ -1,0 +1,112 @@
+//! `cargo xtask embedded` for real: the firmware of examples/firmware built for Cortex-M4F,
+//! Cortex-M7, RV32IMAC and wasm32 and run under QEMU and node; every f64 estimate must have the
+//! host's bits, for every strategy and both sizes, and each bare-metal target must give
+//! instruction counts, flash and stack figures.
+//!
+//! Needs what scripts/embedded/install.sh installs. Without it the test prints "skipped: …" and
+//! passes, except under CI=true, where a target that does not run fails the test.
+
+mod common;
+use common::*;
+use serde_json::Value;
+
+const TARGETS: [&str; 4] = ["cortex-m4f", "cortex-m7", "riscv32imac", "wasm32"];
+const STRATEGIES: [&str; 3] = ["tdobc", "causal", "robust"];
+
+fn under_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| v == "true")
+}
+
+#[test]
+fn every_target_runs_and_matches_the_host_bit_for_bit() {
+    let out = run(&["embedded", "--json"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if out.status.code() == Some(2) && stderr.contains("scripts/embedded/install.sh") {
+        let why = stderr.trim();
+        assert!(
+            !under_ci(),
+            "CI=true and the embedded targets cannot run: {why}"
+        );
+        println!("skipped: {why}");
+        return;
+    }
+    assert!(
+        out.status.success(),
+        "cargo xtask embedded failed ({}):\n{stderr}",
+        out.status
+    );
+    let report: Value = serde_json::from_slice(&out.stdout).expect("--json prints JSON");
+    let rows = report["targets"].as_array().expect("targets");
+    for target in TARGETS {
+        for m in [1, 4] {
+            for strategy in STRATEGIES {
+                let row = rows
+                    .iter()
+                    .find(|r| {
+                        r["target"] == target
+                            && r["float"] == "f64"
+                            && r["m"] == m
+                            && r["strategy"] == strategy
+                    })
+                    .unwrap_or_else(|| panic!("no f64 row for {target} m={m} {strategy}"));
+                let what = format!("{target} f64 m={m} {strategy}: {row}");
+                assert_eq!(row["bits_match_host"], true, "{what}");
+                assert_eq!(row["max_rel_err_vs_f64"], 0.0, "{what}");
+                assert_eq!(row["settled"], true, "{what}");
+                assert!(row["flash_bytes"].as_u64().unwrap() > 0, "{what}");
+                if target != "wasm32" {
+                    let insns = row["instructions_per_step"].as_u64().unwrap();
+                    let [lo, hi] = [0, 1].map(|i| row["instructions_min_max"][i].as_u64().unwrap());
+                    assert!(lo > 0 && lo <= insns && insns <= hi, "{what}");
+                    assert!(row["stack_bytes"].as_u64().unwrap() > 0, "{what}");
+                    assert!(row["image_stack_bytes"].as_u64().unwrap() > 0, "{what}");
+                }
+            }
+        }
+    }
+    // The M7 does f64 in hardware and the M4F in software: the counts must show it (the
+    // M4F's causal m = 4 step is tens of times the M7's).
+    let insns = |target: &str| {
+        rows.iter()
+            .find(|r| {
+                r["target"] == target
+                    && r["float"] == "f64"
+                    && r["m"] == 4
+                    && r["strategy"] == "causal"
+            })
+            .and_then(|r| r["instructions_per_step"].as_u64())
+            .unwrap()
+    };
+    assert!(
+        insns("cortex-m4f") > 10 * insns("cortex-m7"),
+        "M4F {} against M7 {}",
+        insns("cortex-m4f"),
+        insns("cortex-m7")
+    );
+    assert!(report["min_image_flash_bytes"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn an_unknown_target_is_an_input_error() {
+    let out = run(&["embedded", "--target", "cortex-m0"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("--target \"cortex-m0\"") && stderr.contains("cortex-m4f, cortex-m7"),
+        "{stderr}"
+    );
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn a_missing_toolchain_names_the_install_script() {
+    let out = xtask()
+        .args(["embedded", "--route", "rustup"])
+        .env("PATH", "/nonexistent")
+        .output()
+        .expect("spawn xtask");
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("scripts/embedded/install.sh"), "{stderr}");
+    assert!(out.stdout.is_empty());
+}
