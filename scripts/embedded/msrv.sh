@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Builds the crates that declare rust-version 1.85 with Rust 1.85 itself: Debian's rustc-web
+# and cargo-web 1.85.0+dfsg3-1~deb12u3, unpacked by scripts/embedded/install.sh under
+# $MSRV_DIR (default /opt/urt-dobc/rust-1.85).
+#
+#   - dobc without std, for the host and for thumbv7em-none-eabihf (core from the 1.85 library
+#     source, -Zbuild-std=core with RUSTC_BOOTSTRAP=1: the unpacked Rust has only the host's
+#     standard library), then dobc with std (faer) for the host;
+#   - train-model and lmi-synth for the host (`cargo check`: every error a newer language or
+#     library feature would give shows there; code generation adds nothing to that check).
+#
+# The crates are read from the workspace; their dependencies at the versions of Cargo.lock
+# (--locked). Builds go to target/msrv. Exit 2 when Rust 1.85 is not unpacked.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+MSRV_DIR="${MSRV_DIR:-/opt/urt-dobc/rust-1.85}"
+if ! [ -x "$MSRV_DIR/bin/cargo" ] || ! "$MSRV_DIR/bin/rustc" -V 2>/dev/null | grep -q '^rustc 1\.85\.'; then
+    echo "msrv.sh: error: Rust 1.85 not found in $MSRV_DIR; run scripts/embedded/install.sh as root (Debian 12)" >&2
+    exit 2
+fi
+export RUSTC="$MSRV_DIR/bin/rustc" RUSTDOC="$MSRV_DIR/bin/rustdoc"
+CARGO="$MSRV_DIR/bin/cargo"
+export CARGO_TARGET_DIR="$PWD/target/msrv"
+unset RUSTFLAGS CARGO_ENCODED_RUSTFLAGS RUSTUP_TOOLCHAIN
+echo "msrv.sh: $("$RUSTC" -V), $("$CARGO" -V)"
+
+# The rust-version each crate declares: this script checks the 1.85 ones.
+for krate in dobc train-model lmi-synth; do
+    v=$("$CARGO" metadata --format-version 1 --no-deps --locked 2>/dev/null \
+        | python3 -c "import json,sys; print(next(p.get('rust_version') or '' for p in json.load(sys.stdin)['packages'] if p['name'] == '$krate'))")
+    echo "msrv.sh: $krate declares rust-version ${v:-(none)}"
+done
+
+step() {
+    local t0=$SECONDS
+    echo "== $*"
+    "$@"
+    echo "   $((SECONDS - t0)) s"
+}
+step "$CARGO" build --locked -p dobc --no-default-features
+RUSTC_BOOTSTRAP=1 step "$CARGO" build --locked -p dobc --no-default-features \
+    --target thumbv7em-none-eabihf -Zbuild-std=core
+step "$CARGO" check --locked -p dobc -p train-model -p lmi-synth
+echo "msrv.sh: dobc (no_std: host and thumbv7em; std: host), train-model and lmi-synth build with $("$RUSTC" -V)"
