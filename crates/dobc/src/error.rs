@@ -46,6 +46,36 @@ pub enum ObserverError {
         /// The entry.
         value: f64,
     },
+    /// A matrix entry, finite in `f64`, overflows the float type of a
+    /// [`FixedObserver`](crate::FixedObserver) (`f32`: beyond about `±3.4e38`).
+    #[error("matrix {name} has the entry {value:e} at ({row}, {col}), out of the range of {float}")]
+    EntryNotRepresentable {
+        /// Which matrix.
+        name: &'static str,
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry.
+        col: usize,
+        /// The entry (`f64`).
+        value: f64,
+        /// The observer's float type (`"f32"`).
+        float: &'static str,
+    },
+    /// A strategy parameter gives a gain (`c`, `1/δ`, `ℓ`, `ℓ/δ`, `g·ℓ`, `τ`) that is finite
+    /// and nonzero in `f64` but overflows or rounds to zero in the float type of a
+    /// [`FixedObserver`](crate::FixedObserver).
+    #[error(
+        "parameter {name} = {value:e} gives a gain out of the range of {float} (it must stay finite and nonzero there)"
+    )]
+    ParameterNotRepresentable {
+        /// Which parameter (`"c"`, `"delta"`, `"ell"`, `"ell/delta"`, `"noise_gain·ell"`,
+        /// `"noise_tau_s"`).
+        name: &'static str,
+        /// Its value (`f64`).
+        value: f64,
+        /// The observer's float type (`"f32"`).
+        float: &'static str,
+    },
     /// A scalar parameter is out of its range.
     #[error("parameter {name} = {value} is invalid: expected {expected}")]
     InvalidParameter {

@@ -3,17 +3,21 @@
 //!
 //! It is built from precomputed matrices given as arrays ([`FixedMatrices`]), either exported
 //! from a checked [`Observer`](crate::Observer) (`std`) or computed offline.
+//!
+//! It computes in `f64` (the default) or `f32` ([`Real`]): the `f32` observer is made from the
+//! same `f64` matrices, each entry rounded once, and performs the same operations in the same
+//! order in `f32` (`docs/embedding.md`, section "f32 or f64").
 
 #[cfg(target_arch = "x86_64")]
 mod avx;
 mod lanes;
 
 use crate::strategy::Gains;
-use crate::{ObserverError, Strategy};
+use crate::{ObserverError, Real, Strategy};
 
 #[inline(always)]
-pub(crate) fn sat(x: f64) -> f64 {
-    x.clamp(-1.0, 1.0)
+pub(crate) fn sat<T: Real>(x: T) -> T {
+    x.clamp(-T::ONE, T::ONE)
 }
 
 /// The matrices a [`FixedObserver`] is made of, for a plant `Ẋ = A X + B w + B d` with `M`
@@ -91,23 +95,27 @@ impl<const M: usize, const NX: usize> FixedMatrices<M, NX> {
 ///
 /// Available without the `std` feature. For a sampled controller, wrap it in a
 /// [`FixedDiscreteObserver`](crate::FixedDiscreteObserver).
+///
+/// `T` is the float type it computes in: `f64` (the default; [`new`](Self::new)) or `f32`
+/// for a single-precision FPU ([`from_f64`](Self::from_f64)); see `docs/embedding.md`,
+/// section "f32 or f64", for its error against `f64`. The AVX forms are `f64` only.
 #[derive(Debug, Clone)]
-pub struct FixedObserver<const M: usize, const NX: usize> {
+pub struct FixedObserver<const M: usize, const NX: usize, T: Real = f64> {
     strategy: Strategy,
-    pub(crate) g: Gains,
-    L: FixedRows<M, NX>,
-    neg_LB_diag: [f64; M],
+    pub(crate) g: Gains<T>,
+    L: FixedRows<M, NX, T>,
+    neg_LB_diag: [T; M],
     /// None when `L·B` is diagonal (the train): the loop is skipped, not run over zeros.
-    neg_LB_off: Option<[[f64; M]; M]>,
-    neg_G: FixedRows<M, NX>,
-    H: FixedRows<M, NX>,
-    Bplus: FixedRows<M, NX>,
+    neg_LB_off: Option<[[T; M]; M]>,
+    neg_G: FixedRows<M, NX, T>,
+    H: FixedRows<M, NX, T>,
+    Bplus: FixedRows<M, NX, T>,
     /// The AVX methods apply (`avx::blockable`).
     #[cfg(target_arch = "x86_64")]
     blocked: bool,
 }
 
-impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
+impl<const M: usize, const NX: usize> FixedObserver<M, NX, f64> {
     /// Builds the observer from precomputed matrices, with the checks that need nothing but
     /// arithmetic: the strategy's parameters (as [`Observer::new`](crate::Observer::new)),
     /// finite entries, and `−L·B` Hurwitz when `L·B` is triangular (its eigenvalues are then
@@ -130,27 +138,74 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
     /// assert!(FixedObserver::new(bad, &mats).is_err());
     /// ```
     pub fn new(strategy: Strategy, mats: &FixedMatrices<M, NX>) -> Result<Self, ObserverError> {
+        Self::from_f64(strategy, mats)
+    }
+
+    /// Whether the `*_avx` methods (x86-64) run in AVX registers rather than call the
+    /// portable methods: for a chain plant (`NX = 2M`, positions then speeds) with `M` a
+    /// multiple of 4 up to 48, a diagonal `L·B`, and every matrix banded as the train's.
+    /// Always false on other architectures.
+    pub fn avx_applies(&self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        return self.blocked;
+        #[cfg(not(target_arch = "x86_64"))]
+        return false;
+    }
+}
+
+impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
+    /// The observer in the float type `T` from the `f64` matrices: each entry and each of
+    /// the strategy's gains (`c`, `1/δ`, `ℓ`, `ℓ/δ`, …, formed in `f64` as by
+    /// [`new`](FixedObserver::new)) is rounded once to `T`; the checks of `new` run on the
+    /// `f64` matrices, then on the rounded ones (an entry or gain that overflows `T`, or a
+    /// nonzero gain that rounds to zero, is refused). For `T = f64` this is `new`.
+    ///
+    /// ```
+    /// use dobc::{FixedDiscreteObserver, FixedMatrices, FixedObserver, Strategy};
+    /// let A = [[0.0, 1.0], [-2.0, -0.5]];
+    /// let B = [[0.0], [1.0]];
+    /// let L = [[0.0, 30.0]];
+    /// let mats = FixedMatrices::from_plant(&A, &B, &L, &[[0.0, 1.0]]);
+    /// let s = Strategy::IdobcCausal { c: 0.2, delta: 0.05, ell: 20.0 };
+    /// let obs = FixedObserver::<1, 2, f32>::from_f64(s, &mats).unwrap();
+    /// let mut ob = FixedDiscreteObserver::new(obs, &[0.0f32, 0.0]);
+    /// let d_hat: [f32; 1] = ob.step(1e-3, &[0.0, 0.01], &[0.0], None);
+    /// assert!(d_hat[0] > 0.0);
+    /// // f32 cannot hold 1/δ here.
+    /// let tiny = Strategy::IdobcCausal { c: 0.2, delta: 1e-50, ell: 20.0 };
+    /// assert!(FixedObserver::<1, 2, f32>::from_f64(tiny, &mats).is_err());
+    /// ```
+    pub fn from_f64(
+        strategy: Strategy,
+        mats: &FixedMatrices<M, NX>,
+    ) -> Result<Self, ObserverError> {
         let g = Gains::new(strategy)?;
         finite("L", &mats.L)?;
         finite("LB", &mats.LB)?;
         finite("G", &mats.G)?;
         finite("H", &mats.H)?;
         finite("Bplus", &mats.Bplus)?;
-        hurwitz_if_triangular(&mats.LB)?;
-        let mut neg_LB_diag = [0.0; M];
-        let mut off = [[0.0; M]; M];
+        let g = g.to::<T>(strategy)?;
+        let L = rounded::<T, M, NX>("L", &mats.L)?;
+        let LB = rounded::<T, M, M>("LB", &mats.LB)?;
+        let G = rounded::<T, M, NX>("G", &mats.G)?;
+        let H = rounded::<T, M, NX>("H", &mats.H)?;
+        let Bplus = rounded::<T, M, NX>("Bplus", &mats.Bplus)?;
+        hurwitz_if_triangular(&LB)?;
+        let mut neg_LB_diag = [T::ZERO; M];
+        let mut off = [[T::ZERO; M]; M];
         let mut has_off = false;
         for i in 0..M {
             for j in 0..M {
                 if i == j {
-                    neg_LB_diag[i] = -mats.LB[i][i];
-                } else if mats.LB[i][j] != 0.0 {
-                    off[i][j] = -mats.LB[i][j];
+                    neg_LB_diag[i] = -LB[i][i];
+                } else if LB[i][j] != T::ZERO {
+                    off[i][j] = -LB[i][j];
                     has_off = true;
                 }
             }
         }
-        let mut neg_G = mats.G;
+        let mut neg_G = G;
         for row in neg_G.iter_mut() {
             for v in row.iter_mut() {
                 *v = -*v;
@@ -160,12 +215,12 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
         let mut obs = Self {
             strategy,
             g,
-            L: FixedRows::new(mats.L),
+            L: FixedRows::new(L),
             neg_LB_diag,
             neg_LB_off: has_off.then_some(off),
             neg_G: FixedRows::new(neg_G),
-            H: FixedRows::new(mats.H),
-            Bplus: FixedRows::new(mats.Bplus),
+            H: FixedRows::new(H),
+            Bplus: FixedRows::new(Bplus),
             #[cfg(target_arch = "x86_64")]
             blocked: false,
         };
@@ -181,33 +236,22 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
         self.strategy
     }
 
-    /// Whether the `*_avx` methods (x86-64) run in AVX registers rather than call the
-    /// portable methods: for a chain plant (`NX = 2M`, positions then speeds) with `M` a
-    /// multiple of 4 up to 48, a diagonal `L·B`, and every matrix banded as the train's.
-    /// Always false on other architectures.
-    pub fn avx_applies(&self) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        return self.blocked;
-        #[cfg(not(target_arch = "x86_64"))]
-        return false;
-    }
-
     /// `P(0) = −L X(0)` (so `d̂(0) = 0`) and `ζ(0) = B⁺X(0)` (`X̂(0) = X(0)`), as
     /// [`Observer::init`](crate::Observer::init).
-    pub fn init(&self, X0: &[f64; NX]) -> ([f64; M], [f64; M]) {
-        let mut P = [0.0; M];
+    pub fn init(&self, X0: &[T; NX]) -> ([T; M], [T; M]) {
+        let mut P = [T::ZERO; M];
         self.L.add_mul(&mut P, X0);
         for p in P.iter_mut() {
             *p = -*p;
         }
-        let mut zeta = [0.0; M];
+        let mut zeta = [T::ZERO; M];
         self.Bplus.add_mul(&mut zeta, X0);
         (P, zeta)
     }
 
     /// `d̂ = P + L X` ([`Observer::d_hat`](crate::Observer::d_hat)).
     #[inline(always)]
-    pub fn d_hat(&self, P: &[f64; M], X: &[f64; NX]) -> [f64; M] {
+    pub fn d_hat(&self, P: &[T; M], X: &[T; NX]) -> [T; M] {
         let mut d = *P;
         self.L.add_mul(&mut d, X);
         d
@@ -215,16 +259,16 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
 
     /// The part of `Ṗ` common to every strategy, after the diagonal term.
     #[inline(always)]
-    fn linear_tail(&self, P: &[f64; M], X: &[f64; NX], w_m: &[f64; M], dP: &mut [f64; M]) {
+    fn linear_tail(&self, P: &[T; M], X: &[T; NX], w_m: &[T; M], dP: &mut [T; M]) {
         self.off_diagonal(P, w_m, dP);
         self.neg_G.add_mul(dP, X);
     }
 
     /// The off-diagonal part of `−L·B (P + w_m)`, if any.
     #[inline(always)]
-    fn off_diagonal(&self, P: &[f64; M], w_m: &[f64; M], dP: &mut [f64; M]) {
+    fn off_diagonal(&self, P: &[T; M], w_m: &[T; M], dP: &mut [T; M]) {
         if let Some(off) = &self.neg_LB_off {
-            let mut pw = [0.0; M];
+            let mut pw = [T::ZERO; M];
             for i in 0..M {
                 pw[i] = P[i] + w_m[i];
             }
@@ -234,7 +278,7 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
 
     /// `Ṗ` without the switching term (TDOBC, eq. 13 with `c = 0`).
     #[inline(always)]
-    pub fn derivative_tdobc(&self, P: &[f64; M], X: &[f64; NX], w_m: &[f64; M], dP: &mut [f64; M]) {
+    pub fn derivative_tdobc(&self, P: &[T; M], X: &[T; NX], w_m: &[T; M], dP: &mut [T; M]) {
         for i in 0..M {
             dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]);
         }
@@ -245,13 +289,13 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
     #[inline(always)]
     pub fn derivative_oracle(
         &self,
-        P: &[f64; M],
-        X: &[f64; NX],
-        w_m: &[f64; M],
-        e_true: &[f64; M],
-        dP: &mut [f64; M],
+        P: &[T; M],
+        X: &[T; NX],
+        w_m: &[T; M],
+        e_true: &[T; M],
+        dP: &mut [T; M],
     ) {
-        if self.g.c == 0.0 {
+        if self.g.c == T::ZERO {
             return self.derivative_tdobc(P, X, w_m, dP);
         }
         let (c, k) = (self.g.c, self.g.inv_delta);
@@ -265,12 +309,12 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
     #[inline(always)]
     pub fn derivative_causal(
         &self,
-        P: &[f64; M],
-        zeta: &[f64; M],
-        X: &[f64; NX],
-        w_m: &[f64; M],
-        dP: &mut [f64; M],
-        dzeta: &mut [f64; M],
+        P: &[T; M],
+        zeta: &[T; M],
+        X: &[T; NX],
+        w_m: &[T; M],
+        dP: &mut [T; M],
+        dzeta: &mut [T; M],
     ) {
         let k = [self.g.ell_inv_delta; M];
         self.derivative_robust(P, zeta, X, w_m, &k, dP, dzeta);
@@ -283,22 +327,22 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
     #[inline(always)]
     pub fn derivative_robust(
         &self,
-        P: &[f64; M],
-        zeta: &[f64; M],
-        X: &[f64; NX],
-        w_m: &[f64; M],
-        ell_inv_delta: &[f64; M],
-        dP: &mut [f64; M],
-        dzeta: &mut [f64; M],
+        P: &[T; M],
+        zeta: &[T; M],
+        X: &[T; NX],
+        w_m: &[T; M],
+        ell_inv_delta: &[T; M],
+        dP: &mut [T; M],
+        dzeta: &mut [T; M],
     ) {
         // r = B⁺X − ζ (ê = −ℓr). Ṗ and ζ̇ are formed in local arrays and stored once.
         let r = self.residual(zeta, X);
         let (c, ell) = (self.g.c, self.g.ell);
-        let mut pw = [0.0; M];
+        let mut pw = [T::ZERO; M];
         for i in 0..M {
             pw[i] = P[i] + w_m[i];
         }
-        let (mut p, mut z) = ([0.0; M], [0.0; M]);
+        let (mut p, mut z) = ([T::ZERO; M], [T::ZERO; M]);
         for i in 0..M {
             p[i] = self.neg_LB_diag[i] * pw[i] - c * sat(-r[i] * ell_inv_delta[i]);
             z[i] = ell * r[i] + pw[i];
@@ -313,8 +357,8 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
 
     /// The predictor residual `r = B⁺X − ζ` (`ê = −ℓr`).
     #[inline(always)]
-    pub fn residual(&self, zeta: &[f64; M], X: &[f64; NX]) -> [f64; M] {
-        let mut r = [0.0; M];
+    pub fn residual(&self, zeta: &[T; M], X: &[T; NX]) -> [T; M] {
+        let mut r = [T::ZERO; M];
         for i in 0..M {
             r[i] = -zeta[i];
         }
@@ -342,14 +386,40 @@ fn finite<const R: usize, const C: usize>(
     Ok(())
 }
 
+/// `a` (finite) with each entry rounded to `T`; refused if one overflows.
+fn rounded<T: Real, const R: usize, const C: usize>(
+    name: &'static str,
+    a: &[[f64; C]; R],
+) -> Result<[[T; C]; R], ObserverError> {
+    let mut out = [[T::ZERO; C]; R];
+    for (row, (o, r)) in out.iter_mut().zip(a).enumerate() {
+        for (col, (o, &value)) in o.iter_mut().zip(r).enumerate() {
+            *o = T::from_f64(value);
+            if !o.is_finite() {
+                return Err(ObserverError::EntryNotRepresentable {
+                    name,
+                    row,
+                    col,
+                    value,
+                    float: T::NAME,
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// A triangular `L·B` has its diagonal as eigenvalues: each must be `> 0`.
-fn hurwitz_if_triangular<const M: usize>(LB: &[[f64; M]; M]) -> Result<(), ObserverError> {
-    let lower = (0..M).all(|i| (i + 1..M).all(|j| LB[i][j] == 0.0));
-    let upper = (0..M).all(|i| (0..i).all(|j| LB[i][j] == 0.0));
+fn hurwitz_if_triangular<T: Real, const M: usize>(LB: &[[T; M]; M]) -> Result<(), ObserverError> {
+    let lower = (0..M).all(|i| (i + 1..M).all(|j| LB[i][j] == T::ZERO));
+    let upper = (0..M).all(|i| (0..i).all(|j| LB[i][j] == T::ZERO));
     if !(lower || upper) {
         return Ok(());
     }
-    match (0..M).map(|i| LB[i][i]).find(|&d| d.is_nan() || d <= 0.0) {
+    match (0..M)
+        .map(|i| LB[i][i].to_f64())
+        .find(|&d| d.is_nan() || d <= 0.0)
+    {
         Some(re) => Err(ObserverError::NotHurwitz { re, im: 0.0 }),
         None => Ok(()),
     }
@@ -360,12 +430,12 @@ fn hurwitz_if_triangular<const M: usize>(LB: &[[f64; M]; M]) -> Result<(), Obser
 /// diagonal speed block, or the speed diagonal alone; those are stored as such, so that the
 /// product skips the zeros. Every form sums a row in increasing column order.
 #[derive(Debug, Clone)]
-enum FixedRows<const M: usize, const NX: usize> {
-    Dense([[f64; NX]; M]),
+enum FixedRows<const M: usize, const NX: usize, T: Real = f64> {
+    Dense([[T; NX]; M]),
     /// `[sub, diag, super]` of the position block per row, the speed diagonal, and the three
     /// bands as columns ([`ChainColumns`]).
-    Chain([[f64; 3]; M], [f64; M], ChainColumns<M>),
-    SpeedDiag([f64; M]),
+    Chain([[T; 3]; M], [T; M], ChainColumns<M, T>),
+    SpeedDiag([T; M]),
 }
 
 /// The bands of a [`FixedRows::Chain`] as three columns (`sub[i]` multiplies `x[i − 1]`,
@@ -375,38 +445,38 @@ enum FixedRows<const M: usize, const NX: usize> {
 /// holds `−0.0` and multiplies `+0.0`, and adding that `−0.0` leaves every value as it is
 /// (also `−0.0`, ±∞ and NaN), so each row sees exactly the operations of the row form.
 #[derive(Debug, Clone)]
-struct ChainColumns<const M: usize> {
-    sub: [f64; M],
-    diag: [f64; M],
-    sup: [f64; M],
+struct ChainColumns<const M: usize, T: Real = f64> {
+    sub: [T; M],
+    diag: [T; M],
+    sup: [T; M],
 }
 
-impl<const M: usize> ChainColumns<M> {
-    fn new(band: &[[f64; 3]; M]) -> Self {
+impl<const M: usize, T: Real> ChainColumns<M, T> {
+    fn new(band: &[[T; 3]; M]) -> Self {
         let mut c = Self {
             sub: core::array::from_fn(|i| band[i][0]),
             diag: core::array::from_fn(|i| band[i][1]),
             sup: core::array::from_fn(|i| band[i][2]),
         };
-        c.sub[0] = -0.0;
-        c.sup[M - 1] = -0.0;
+        c.sub[0] = -T::ZERO;
+        c.sup[M - 1] = -T::ZERO;
         c
     }
 
     /// `out[i] += sub[i]·x[i − 1] + diag[i]·x[i] + sup[i]·x[i + 1] + speed[i]·x[M + i]`, left
     /// to right.
     #[inline(always)]
-    fn add_mul<const NX: usize>(&self, speed: &[f64; M], out: &mut [f64; M], x: &[f64; NX]) {
+    fn add_mul<const NX: usize>(&self, speed: &[T; M], out: &mut [T; M], x: &[T; NX]) {
         let (prev, next) = Self::shifted(x);
         self.add_mul_shifted(speed, out, x, &prev, &next);
     }
 
     /// `(x[i − 1], x[i + 1])` for each row, `+0.0` where the row has none.
     #[inline(always)]
-    fn shifted<const NX: usize>(x: &[f64; NX]) -> ([f64; M], [f64; M]) {
-        let mut prev = [0.0; M];
+    fn shifted<const NX: usize>(x: &[T; NX]) -> ([T; M], [T; M]) {
+        let mut prev = [T::ZERO; M];
         prev[1..].copy_from_slice(&x[..M - 1]);
-        let mut next = [0.0; M];
+        let mut next = [T::ZERO; M];
         next[..M - 1].copy_from_slice(&x[1..M]);
         (prev, next)
     }
@@ -415,11 +485,11 @@ impl<const M: usize> ChainColumns<M> {
     #[inline(always)]
     fn add_mul_shifted<const NX: usize>(
         &self,
-        speed: &[f64; M],
-        out: &mut [f64; M],
-        x: &[f64; NX],
-        prev: &[f64; M],
-        next: &[f64; M],
+        speed: &[T; M],
+        out: &mut [T; M],
+        x: &[T; NX],
+        prev: &[T; M],
+        next: &[T; M],
     ) {
         for i in 0..M {
             out[i] = out[i]
@@ -431,13 +501,13 @@ impl<const M: usize> ChainColumns<M> {
     }
 }
 
-impl<const M: usize, const NX: usize> FixedRows<M, NX> {
+impl<const M: usize, const NX: usize, T: Real> FixedRows<M, NX, T> {
     /// `out += self·x` and `out2 += other·x`, each as [`add_mul`](Self::add_mul); two chains
     /// share the shifted copies of x.
     #[inline(always)]
-    fn add_mul_pair(&self, out: &mut [f64; M], other: &Self, out2: &mut [f64; M], x: &[f64; NX]) {
+    fn add_mul_pair(&self, out: &mut [T; M], other: &Self, out2: &mut [T; M], x: &[T; NX]) {
         if let (Self::Chain(_, d1, c1), Self::Chain(_, d2, c2)) = (self, other) {
-            let (prev, next) = ChainColumns::<M>::shifted(x);
+            let (prev, next) = ChainColumns::<M, T>::shifted(x);
             c1.add_mul_shifted(d1, out, x, &prev, &next);
             c2.add_mul_shifted(d2, out2, x, &prev, &next);
         } else {
@@ -446,19 +516,20 @@ impl<const M: usize, const NX: usize> FixedRows<M, NX> {
         }
     }
 
-    fn new(a: [[f64; NX]; M]) -> Self {
+    fn new(a: [[T; NX]; M]) -> Self {
         if NX != 2 * M {
             return Self::Dense(a);
         }
-        let (mut band, mut diag, mut in_band, mut banded) = ([[0.0; 3]; M], [0.0; M], true, false);
+        let (mut band, mut diag, mut in_band, mut banded) =
+            ([[T::ZERO; 3]; M], [T::ZERO; M], true, false);
         for (i, row) in a.iter().enumerate() {
             for (j, &v) in row.iter().enumerate() {
                 if j == M + i {
                     diag[i] = v;
                 } else if j < M && j + 1 >= i && j <= i + 1 {
                     band[i][j + 1 - i] = v;
-                    banded |= v != 0.0;
-                } else if v != 0.0 {
+                    banded |= v != T::ZERO;
+                } else if v != T::ZERO {
                     in_band = false;
                 }
             }
@@ -472,7 +543,7 @@ impl<const M: usize, const NX: usize> FixedRows<M, NX> {
 
     /// `out[i] += Σ_j A[i][j]·x[j]`, j increasing (the order of the sparse kernels).
     #[inline(always)]
-    fn add_mul(&self, out: &mut [f64; M], x: &[f64; NX]) {
+    fn add_mul(&self, out: &mut [T; M], x: &[T; NX]) {
         match self {
             Self::Dense(a) => add_rows(out, a, x),
             Self::Chain(_, diag, cols) => cols.add_mul(diag, out, x),
@@ -487,7 +558,11 @@ impl<const M: usize, const NX: usize> FixedRows<M, NX> {
 
 /// `out[i] += Σ_j M[i][j]·x[j]`, j increasing (the order of the sparse kernels).
 #[inline(always)]
-fn add_rows<const R: usize, const C: usize>(out: &mut [f64; R], M: &[[f64; C]; R], x: &[f64; C]) {
+fn add_rows<T: Real, const R: usize, const C: usize>(
+    out: &mut [T; R],
+    M: &[[T; C]; R],
+    x: &[T; C],
+) {
     for i in 0..R {
         let mut o = out[i];
         for j in 0..C {

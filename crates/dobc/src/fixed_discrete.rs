@@ -1,7 +1,7 @@
 //! The sampled form of the fixed-size observer (available without `std`).
 
 use crate::strategy::measure_noise;
-use crate::{FixedObserver, Strategy};
+use crate::{FixedObserver, Real, Strategy};
 
 /// Sampled [`FixedObserver`]: one classical RK4 step of the observer ODE per sample with the
 /// measurement `X`, the modeled input `w_m` and (oracle only) `e_true` held over the step, as
@@ -11,37 +11,39 @@ use crate::{FixedObserver, Strategy};
 /// [`Observer::fixed_matrices`](crate::Observer::fixed_matrices). See
 /// `docs/observer.md`, section "The discrete form".
 ///
-/// Everything is in fixed-size arrays: no allocation, `no_std`.
+/// Everything is in fixed-size arrays: no allocation, `no_std`. `T` is the observer's float
+/// type (`f64` by default, or `f32`: [`FixedObserver::from_f64`]); every signal and `dt` are
+/// in it.
 ///
 /// Typical loop at sample `k`: measure `X_k`, read `d̂_k = `[`estimate`](Self::estimate)`(X_k)`,
 /// compute the control and `w_m,k`, then [`step`](Self::step)`(dt, X_k, w_m,k, e)`.
 #[derive(Debug, Clone)]
-pub struct FixedDiscreteObserver<const M: usize, const NX: usize> {
-    observer: FixedObserver<M, NX>,
-    P: [f64; M],
+pub struct FixedDiscreteObserver<const M: usize, const NX: usize, T: Real = f64> {
+    observer: FixedObserver<M, NX, T>,
+    P: [T; M],
     /// `ζ = B⁺X̂` (causal strategy only; zeros otherwise are never read).
-    zeta: [f64; M],
-    d_hat: [f64; M],
+    zeta: [T; M],
+    d_hat: [T; M],
     /// Robust strategy: the noise measurement (last residual, running mean of `|Δr|`,
     /// samples seen) and the resulting `ℓ/δ_i`.
-    r_prev: [f64; M],
-    mad: [f64; M],
+    r_prev: [T; M],
+    mad: [T; M],
     count: u64,
-    ell_inv_delta: [f64; M],
+    ell_inv_delta: [T; M],
 }
 
 /// The derivative of the state `(P, ζ)` for the observer's strategy.
 #[inline(always)]
-fn derivative<const M: usize, const NX: usize>(
-    obs: &FixedObserver<M, NX>,
-    P: &[f64; M],
-    zeta: &[f64; M],
-    X: &[f64; NX],
-    w_m: &[f64; M],
-    e_true: Option<&[f64; M]>,
-    ell_inv_delta: &[f64; M],
-    dP: &mut [f64; M],
-    dzeta: &mut [f64; M],
+fn derivative<const M: usize, const NX: usize, T: Real>(
+    obs: &FixedObserver<M, NX, T>,
+    P: &[T; M],
+    zeta: &[T; M],
+    X: &[T; NX],
+    w_m: &[T; M],
+    e_true: Option<&[T; M]>,
+    ell_inv_delta: &[T; M],
+    dP: &mut [T; M],
+    dzeta: &mut [T; M],
 ) {
     match (obs.strategy(), e_true) {
         (Strategy::IdobcOracle { .. }, Some(e)) => obs.derivative_oracle(P, X, w_m, e, dP),
@@ -53,28 +55,28 @@ fn derivative<const M: usize, const NX: usize>(
     }
 }
 
-impl<const M: usize, const NX: usize> FixedDiscreteObserver<M, NX> {
+impl<const M: usize, const NX: usize, T: Real> FixedDiscreteObserver<M, NX, T> {
     /// Takes ownership of `observer` and initializes its state from `X0` (`d̂ = 0`).
-    pub fn new(observer: FixedObserver<M, NX>, X0: &[f64; NX]) -> Self {
+    pub fn new(observer: FixedObserver<M, NX, T>, X0: &[T; NX]) -> Self {
         let mut s = Self {
             observer,
-            P: [0.0; M],
-            zeta: [0.0; M],
-            d_hat: [0.0; M],
-            r_prev: [0.0; M],
-            mad: [0.0; M],
+            P: [T::ZERO; M],
+            zeta: [T::ZERO; M],
+            d_hat: [T::ZERO; M],
+            r_prev: [T::ZERO; M],
+            mad: [T::ZERO; M],
             count: 0,
-            ell_inv_delta: [0.0; M],
+            ell_inv_delta: [T::ZERO; M],
         };
         s.reset(X0);
         s
     }
 
     /// Re-initializes the state from `X0` as at construction (`P = −L X0`, `ζ = B⁺X0`, `d̂ = 0`).
-    pub fn reset(&mut self, X0: &[f64; NX]) {
+    pub fn reset(&mut self, X0: &[T; NX]) {
         (self.P, self.zeta) = self.observer.init(X0);
         self.d_hat = self.observer.d_hat(&self.P, X0);
-        (self.r_prev, self.mad, self.count) = ([0.0; M], [0.0; M], 0);
+        (self.r_prev, self.mad, self.count) = ([T::ZERO; M], [T::ZERO; M], 0);
         self.ell_inv_delta = [self.observer.g.ell_inv_delta; M];
     }
 
@@ -85,13 +87,7 @@ impl<const M: usize, const NX: usize> FixedDiscreteObserver<M, NX> {
     ///
     /// `e_true` is used by [`Strategy::IdobcOracle`] only; the oracle without it leaves the
     /// switching term out, as [`DiscreteObserver::step`](crate::DiscreteObserver::step).
-    pub fn step(
-        &mut self,
-        dt: f64,
-        X: &[f64; NX],
-        w_m: &[f64; M],
-        e_true: Option<&[f64; M]>,
-    ) -> [f64; M] {
+    pub fn step(&mut self, dt: T, X: &[T; NX], w_m: &[T; M], e_true: Option<&[T; M]>) -> [T; M] {
         let obs = &self.observer;
         let causal = obs.strategy().has_predictor();
         if let Strategy::IdobcRobust { .. } = obs.strategy() {
@@ -102,12 +98,12 @@ impl<const M: usize, const NX: usize> FixedDiscreteObserver<M, NX> {
         }
         let k = &self.ell_inv_delta;
         let (P, zeta) = (&mut self.P, &mut self.zeta);
-        let h2 = 0.5 * dt;
-        let (mut k1p, mut k1z) = ([0.0; M], [0.0; M]);
-        let (mut k2p, mut k2z) = ([0.0; M], [0.0; M]);
-        let (mut k3p, mut k3z) = ([0.0; M], [0.0; M]);
-        let (mut k4p, mut k4z) = ([0.0; M], [0.0; M]);
-        let (mut tp, mut tz) = ([0.0; M], [0.0; M]);
+        let h2 = T::from_f64(0.5) * dt;
+        let (mut k1p, mut k1z) = ([T::ZERO; M], [T::ZERO; M]);
+        let (mut k2p, mut k2z) = ([T::ZERO; M], [T::ZERO; M]);
+        let (mut k3p, mut k3z) = ([T::ZERO; M], [T::ZERO; M]);
+        let (mut k4p, mut k4z) = ([T::ZERO; M], [T::ZERO; M]);
+        let (mut tp, mut tz) = ([T::ZERO; M], [T::ZERO; M]);
         derivative(obs, P, zeta, X, w_m, e_true, k, &mut k1p, &mut k1z);
         axpy(&mut tp, P, h2, &k1p);
         axpy(&mut tz, zeta, h2, &k1z);
@@ -118,13 +114,14 @@ impl<const M: usize, const NX: usize> FixedDiscreteObserver<M, NX> {
         axpy(&mut tp, P, dt, &k3p);
         axpy(&mut tz, zeta, dt, &k3z);
         derivative(obs, &tp, &tz, X, w_m, e_true, k, &mut k4p, &mut k4z);
-        let h6 = dt / 6.0;
+        let h6 = dt / T::from_f64(6.0);
+        let two = T::from_f64(2.0);
         for i in 0..M {
-            P[i] += h6 * (k1p[i] + 2.0 * (k2p[i] + k3p[i]) + k4p[i]);
+            P[i] += h6 * (k1p[i] + two * (k2p[i] + k3p[i]) + k4p[i]);
         }
         if causal {
             for i in 0..M {
-                zeta[i] += h6 * (k1z[i] + 2.0 * (k2z[i] + k3z[i]) + k4z[i]);
+                zeta[i] += h6 * (k1z[i] + two * (k2z[i] + k3z[i]) + k4z[i]);
             }
         }
         self.d_hat = obs.d_hat(P, X);
@@ -132,27 +129,27 @@ impl<const M: usize, const NX: usize> FixedDiscreteObserver<M, NX> {
     }
 
     /// Refreshes `d̂ = P + L X` with a new measurement `X` without advancing time.
-    pub fn estimate(&mut self, X: &[f64; NX]) -> [f64; M] {
+    pub fn estimate(&mut self, X: &[T; NX]) -> [T; M] {
         self.d_hat = self.observer.d_hat(&self.P, X);
         self.d_hat
     }
 
     /// The last estimate (from [`step`](Self::step), [`estimate`](Self::estimate) or
     /// [`reset`](Self::reset)).
-    pub fn d_hat(&self) -> [f64; M] {
+    pub fn d_hat(&self) -> [T; M] {
         self.d_hat
     }
 
     /// `P` of the observer state.
-    pub fn p(&self) -> &[f64; M] {
+    pub fn p(&self) -> &[T; M] {
         &self.P
     }
 
     /// The robust strategy's current boundary layers `δ_i = max(δ, g·ℓ·σ̂_i)` (from its noise
     /// measurement; `δ` before the second sample). None for the other strategies.
-    pub fn boundary_layer(&self) -> Option<[f64; M]> {
+    pub fn boundary_layer(&self) -> Option<[T; M]> {
         matches!(self.observer.strategy(), Strategy::IdobcRobust { .. }).then(|| {
-            let mut d = [0.0; M];
+            let mut d = [T::ZERO; M];
             for i in 0..M {
                 d[i] = self.observer.g.ell / self.ell_inv_delta[i];
             }
@@ -161,18 +158,18 @@ impl<const M: usize, const NX: usize> FixedDiscreteObserver<M, NX> {
     }
 
     /// `ζ = B⁺X̂` of the observer state (causal strategy; otherwise `B⁺X(0)`, never read).
-    pub fn zeta(&self) -> &[f64; M] {
+    pub fn zeta(&self) -> &[T; M] {
         &self.zeta
     }
 
     /// The underlying fixed observer.
-    pub fn observer(&self) -> &FixedObserver<M, NX> {
+    pub fn observer(&self) -> &FixedObserver<M, NX, T> {
         &self.observer
     }
 }
 
 #[inline(always)]
-fn axpy<const M: usize>(out: &mut [f64; M], z: &[f64; M], h: f64, k: &[f64; M]) {
+fn axpy<T: Real, const M: usize>(out: &mut [T; M], z: &[T; M], h: T, k: &[T; M]) {
     for i in 0..M {
         out[i] = z[i] + h * k[i];
     }

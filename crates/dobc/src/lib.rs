@@ -6,7 +6,8 @@
 //!   plant and observer together; checked construction from faer matrices.
 //! - [`DiscreteObserver`] (`std`): sampled form (one RK4 step per sample, zero-order hold).
 //! - [`FixedObserver`] and [`FixedDiscreteObserver`] (always, also `no_std`): the same
-//!   observer with compile-time sizes, built from precomputed arrays ([`FixedMatrices`]).
+//!   observer with compile-time sizes, built from precomputed arrays ([`FixedMatrices`]), in
+//!   `f64` or, for a single-precision FPU, `f32` ([`Real`]).
 //! - [`DriveCoefficients`], [`FixedDriveModel`] (also `no_std`) and [`DriveModel`] (`std`):
 //!   the controller's model of its drive (dead time, then a lag), whose force F̂ is the
 //!   observer's input when the drive lags (`docs/observer.md`, section 9).
@@ -27,6 +28,7 @@ mod iss;
 mod lyapunov;
 #[cfg(feature = "std")]
 mod observer;
+mod real;
 #[cfg(feature = "std")]
 mod sparse;
 mod strategy;
@@ -46,4 +48,5 @@ pub use iss::{IssBound, iss_bound};
 pub use lyapunov::{KRONECKER_MAX_N, lyapunov, relative_residual};
 #[cfg(feature = "std")]
 pub use observer::Observer;
+pub use real::Real;
 pub use strategy::Strategy;

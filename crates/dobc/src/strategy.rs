@@ -1,6 +1,6 @@
 //! Which switching term the observer uses (see `docs/observer.md`, section "Strategies").
 
-use crate::{ObserverError, validate};
+use crate::{ObserverError, Real, validate};
 
 /// The observer's strategy: the switching term `c·sat(ê/δ)` of eq. 13 and where `ê` comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -88,25 +88,26 @@ impl Strategy {
 /// The strategy's scalars as the hot path uses them, checked once: `c ≥ 0`, `δ > 0`,
 /// `ℓ > 0`, all finite. Shared by the `std` and the fixed-size construction, so both accept
 /// and refuse the same parameters and compute `1/δ` and `ℓ/δ` with the same operations.
+/// Formed in `f64`; an `f32` observer rounds each once ([`Gains::to`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Gains {
+pub(crate) struct Gains<T: Real = f64> {
     /// `c` (zero for TDOBC).
-    pub c: f64,
+    pub c: T,
     /// `1/δ` (zero for TDOBC).
-    pub inv_delta: f64,
+    pub inv_delta: T,
     /// `ℓ` (zero unless causal).
-    pub ell: f64,
+    pub ell: T,
     /// `ℓ/δ`: `ê/δ = −(ℓ/δ)(B⁺X − ζ)`.
-    pub ell_inv_delta: f64,
+    pub ell_inv_delta: T,
     /// `δ` (zero for TDOBC).
-    pub delta: f64,
+    pub delta: T,
     /// Robust strategy: `g·ℓ` (zero otherwise).
-    pub noise_gain_ell: f64,
+    pub noise_gain_ell: T,
     /// Robust strategy: `τ` (zero otherwise).
-    pub noise_tau: f64,
+    pub noise_tau: T,
 }
 
-impl Gains {
+impl Gains<f64> {
     pub(crate) fn new(strategy: Strategy) -> Result<Self, ObserverError> {
         let (mut noise_gain_ell, mut noise_tau, mut delta_) = (0.0, 0.0, 0.0);
         let (c, inv_delta, ell) = match strategy {
@@ -155,6 +156,43 @@ impl Gains {
             noise_tau,
         })
     }
+    /// The gains rounded to `T`, each once. Refused if a gain that is finite (nonzero) in
+    /// `f64` is not in `T` (out of `f32`'s range, about `1e-38 … 3e38` for `1/δ`, `ℓ/δ`),
+    /// naming the strategy parameter it comes from; for `f64` the identity.
+    pub(crate) fn to<T: Real>(&self, strategy: Strategy) -> Result<Gains<T>, ObserverError> {
+        let (delta, ell, noise_gain, noise_tau_s) = match strategy {
+            Strategy::Tdobc => (0.0, 0.0, 0.0, 0.0),
+            Strategy::IdobcOracle { delta, .. } => (delta, 0.0, 0.0, 0.0),
+            Strategy::IdobcCausal { delta, ell, .. } => (delta, ell, 0.0, 0.0),
+            Strategy::IdobcRobust {
+                delta,
+                ell,
+                noise_gain,
+                noise_tau_s,
+                ..
+            } => (delta, ell, noise_gain, noise_tau_s),
+        };
+        let cast = |value: f64, name: &'static str, param: f64| -> Result<T, ObserverError> {
+            let t = T::from_f64(value);
+            if (value.is_finite() && !t.is_finite()) || (value != 0.0 && t == T::ZERO) {
+                return Err(ObserverError::ParameterNotRepresentable {
+                    name,
+                    value: param,
+                    float: T::NAME,
+                });
+            }
+            Ok(t)
+        };
+        Ok(Gains {
+            c: cast(self.c, "c", self.c)?,
+            inv_delta: cast(self.inv_delta, "delta", delta)?,
+            ell: cast(self.ell, "ell", ell)?,
+            ell_inv_delta: cast(self.ell_inv_delta, "ell/delta", ell / delta)?,
+            delta: cast(self.delta, "delta", delta)?,
+            noise_gain_ell: cast(self.noise_gain_ell, "noise_gain·ell", noise_gain * ell)?,
+            noise_tau: cast(self.noise_tau, "noise_tau_s", noise_tau_s)?,
+        })
+    }
 }
 
 /// `σ_r = E|r_k − r_(k−1)|·√π/(2√2)` for white Gaussian noise in `r`: the difference of two
@@ -170,24 +208,27 @@ const MEAN_ABS_DIFF_TO_STD: f64 = 0.626_657_068_657_750_1;
 /// plain mean over the first samples and an exponential one of time constant `τ` after
 /// `τ/dt` samples, so that the level is known after a few samples, not after `τ`.
 #[inline]
-pub(crate) fn measure_noise(
-    g: &Gains,
-    dt: f64,
+pub(crate) fn measure_noise<T: Real>(
+    g: &Gains<T>,
+    dt: T,
     count: u64,
-    r: &[f64],
-    r_prev: &mut [f64],
-    mad: &mut [f64],
-    ell_inv_delta: &mut [f64],
+    r: &[T],
+    r_prev: &mut [T],
+    mad: &mut [T],
+    ell_inv_delta: &mut [T],
 ) {
     if count > 0 {
-        let alpha = (dt / g.noise_tau).max(1.0 / count as f64).min(1.0);
+        let alpha = (dt / g.noise_tau)
+            .max(T::ONE / T::from_u64(count))
+            .min(T::ONE);
         for ((m, &x), &p) in mad.iter_mut().zip(r).zip(r_prev.iter()) {
             *m += alpha * ((x - p).abs() - *m);
         }
     }
     r_prev.copy_from_slice(r);
+    let to_std = T::from_f64(MEAN_ABS_DIFF_TO_STD);
     for (k, &m) in ell_inv_delta.iter_mut().zip(mad.iter()) {
-        let delta = g.delta.max(g.noise_gain_ell * (MEAN_ABS_DIFF_TO_STD * m));
-        *k = g.ell * (1.0 / delta);
+        let delta = g.delta.max(g.noise_gain_ell * (to_std * m));
+        *k = g.ell * (T::ONE / delta);
     }
 }

@@ -22,6 +22,7 @@
 use core::arch::x86_64::*;
 
 use super::{FixedObserver, FixedRows};
+use crate::Real;
 
 /// Channels up to 4 × this.
 pub(super) const MAX_REGS: usize = 12;
@@ -86,7 +87,7 @@ unsafe fn split<const M: usize, const NX: usize>(X: &[f64; NX], regs: usize) -> 
 /// checked that `rows` is not dense).
 #[inline(always)]
 unsafe fn add_mul<const M: usize, const NX: usize>(
-    rows: &FixedRows<M, NX>,
+    rows: &FixedRows<M, NX, f64>,
     out: &mut Regs,
     x: &Split,
     regs: usize,
@@ -125,11 +126,12 @@ unsafe fn sat(x: __m256d) -> __m256d {
     _mm256_min_pd(_mm256_set1_pd(1.0), _mm256_max_pd(_mm256_set1_pd(-1.0), x))
 }
 
-impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
-    /// Whether the AVX forms apply: `NX = 2M`, `M` a multiple of 4 up to 48, `L·B`
-    /// diagonal and every matrix a chain or a speed diagonal.
+impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
+    /// Whether the AVX forms apply to this structure: `NX = 2M`, `M` a multiple of 4 up to
+    /// 48, `L·B` diagonal and every matrix a chain or a speed diagonal (the forms exist for
+    /// `T = f64` only).
     pub(super) fn blockable(&self) -> bool {
-        let banded = |r: &FixedRows<M, NX>| !matches!(r, FixedRows::Dense(_));
+        let banded = |r: &FixedRows<M, NX, T>| !matches!(r, FixedRows::Dense(_));
         NX == 2 * M
             && M % 4 == 0
             && M / 4 <= MAX_REGS
@@ -139,7 +141,10 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
             && banded(&self.H)
             && banded(&self.Bplus)
     }
+}
 
+/// The AVX forms, `f64` only.
+impl<const M: usize, const NX: usize> FixedObserver<M, NX, f64> {
     /// [`d_hat`](Self::d_hat), bit for bit, four channels per AVX register when the observer
     /// has that form (chain plant, `M` a multiple of 4 up to 48, diagonal `L·B`); otherwise
     /// it calls `d_hat`.

@@ -8,7 +8,8 @@
 
 use super::{FixedObserver, FixedRows, sat};
 
-impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
+/// `f64` only.
+impl<const M: usize, const NX: usize> FixedObserver<M, NX, f64> {
     /// [`d_hat`](Self::d_hat) of W lanes: `d̂ = P + L X`.
     #[inline(always)]
     pub fn d_hat_lanes<const W: usize>(
@@ -115,7 +116,7 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX> {
     }
 }
 
-impl<const M: usize, const NX: usize> FixedRows<M, NX> {
+impl<const M: usize, const NX: usize> FixedRows<M, NX, f64> {
     /// [`FixedRows::add_mul`] of W lanes.
     #[inline(always)]
     fn add_mul_lanes<const W: usize>(&self, out: &mut [[f64; W]; M], x: &[[f64; W]; NX]) {
