@@ -11,12 +11,22 @@
 //!   the start; the position is the start position plus count·πD/p, and the speed is the
 //!   pulses counted over the last controller period times πD/p, divided by the period (the
 //!   mean speed of that period, a lag of half a period and a quantum of πD/(p·T_s)).
+//! - `edge_timed` (speed): the same encoder with its edges timed by a timer of resolution q,
+//!   as an ATO measures speed ([`edge`]): the pulses of the period over the time between their
+//!   edges, decaying as the bound πD/(p·τ) when edges go stale, 0 after a timeout.
+//! - `odometry` (both quantities, `sensors.odometry`): the edge-timed encoder fused by a Kalman
+//!   filter into the position and speed the controller uses ([`odometry`]).
 //!
 //! Noise comes from the run's seed (or `sensors.seed` when the run has none) on the streams
 //! [`crate::rng::STREAM_SENSOR`] + q·2¹⁶ + i (q = 0 speed, 1 position; i the unit), which the
 //! disturbance never reads: adding sensors leaves every disturbance draw of a seed as it was.
 
+mod edge;
+mod odometry;
+
 use serde::{Deserialize, Serialize};
+
+pub use odometry::{EDGE_TIMEOUT_S, JERK_PSD, OdometryParams, POSITION_STD_M, SPEED_STD_MPS};
 
 use crate::per_unit::PerUnit;
 use crate::rng::{STREAM_SENSOR, Stream};
@@ -47,6 +57,18 @@ pub enum SpeedSensor {
         wheel_diameter_m: f64,
         /// Encoder pulses per wheel revolution (≥ 1).
         pulses_per_rev: u32,
+    },
+    /// The encoder's pulse edges timed (`docs/scenario.md#edge-timed`).
+    EdgeTimed {
+        /// Wheel diameter \[m\] (> 0).
+        wheel_diameter_m: f64,
+        /// Encoder pulses per wheel revolution (≥ 1).
+        pulses_per_rev: u32,
+        /// Resolution of the edge timer \[s\] (> 0).
+        timer_resolution_s: f64,
+        /// No edge for this long: speed 0 \[s\] (> 0; default [`EDGE_TIMEOUT_S`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        timeout_s: Option<f64>,
     },
 }
 
@@ -91,6 +113,9 @@ pub struct SensorsParams {
     /// Noise seed of runs that have no seed of their own (default 0).
     #[serde(default)]
     pub seed: u64,
+    /// The odometry estimator, which then gives both speed and position (absent: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub odometry: Option<PerUnit<OdometryParams>>,
 }
 
 fn ideal_speed() -> PerUnit<SpeedSensor> {
@@ -107,6 +132,7 @@ impl Default for SensorsParams {
             speed: ideal_speed(),
             position: ideal_position(),
             seed: 0,
+            odometry: None,
         }
     }
 }
@@ -123,8 +149,21 @@ fn invalid(field: String, value: impl ToString, expected: &str) -> ScenarioError
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Kind {
     Ideal,
-    Noisy { std: f64, bias: f64, quantum: f64 },
-    Tachometer { diameter: f64, pulses: u32 },
+    Noisy {
+        std: f64,
+        bias: f64,
+        quantum: f64,
+    },
+    Tachometer {
+        diameter: f64,
+        pulses: u32,
+    },
+    EdgeTimed {
+        diameter: f64,
+        pulses: u32,
+        resolution: f64,
+        timeout: f64,
+    },
 }
 
 impl From<&SpeedSensor> for Kind {
@@ -146,6 +185,17 @@ impl From<&SpeedSensor> for Kind {
             } => Kind::Tachometer {
                 diameter: wheel_diameter_m,
                 pulses: pulses_per_rev,
+            },
+            SpeedSensor::EdgeTimed {
+                wheel_diameter_m,
+                pulses_per_rev,
+                timer_resolution_s,
+                timeout_s,
+            } => Kind::EdgeTimed {
+                diameter: wheel_diameter_m,
+                pulses: pulses_per_rev,
+                resolution: timer_resolution_s,
+                timeout: timeout_s.unwrap_or(EDGE_TIMEOUT_S),
             },
         }
     }
@@ -203,24 +253,65 @@ impl Kind {
                 }
                 Ok(())
             }
-            Kind::Tachometer { diameter, pulses } => {
-                if !(diameter.is_finite() && diameter > 0.0) {
-                    return Err(invalid(
-                        format!("{field}.wheel_diameter_m"),
-                        diameter,
-                        "a finite diameter > 0",
-                    ));
-                }
-                if pulses == 0 {
-                    return Err(invalid(
-                        format!("{field}.pulses_per_rev"),
-                        0,
-                        "an integer >= 1",
-                    ));
-                }
-                Ok(())
+            Kind::Tachometer { diameter, pulses } => encoder(field, diameter, pulses),
+            Kind::EdgeTimed {
+                diameter,
+                pulses,
+                resolution,
+                timeout,
+            } => {
+                encoder(field, diameter, pulses)?;
+                timer(field, resolution, timeout)
             }
         }
+    }
+}
+
+/// An encoder's wheel diameter and pulse count.
+fn encoder(field: &str, diameter: f64, pulses: u32) -> Result<(), ScenarioError> {
+    if !(diameter.is_finite() && diameter > 0.0) {
+        return Err(invalid(
+            format!("{field}.wheel_diameter_m"),
+            diameter,
+            "a finite diameter > 0",
+        ));
+    }
+    if pulses == 0 {
+        return Err(invalid(
+            format!("{field}.pulses_per_rev"),
+            0,
+            "an integer >= 1",
+        ));
+    }
+    Ok(())
+}
+
+/// An edge timer's resolution and timeout.
+fn timer(field: &str, resolution: f64, timeout: f64) -> Result<(), ScenarioError> {
+    if !(resolution.is_finite() && resolution > 0.0) {
+        return Err(invalid(
+            format!("{field}.timer_resolution_s"),
+            resolution,
+            "a finite timer resolution > 0 [s]",
+        ));
+    }
+    if !(timeout.is_finite() && timeout > 0.0) {
+        return Err(invalid(
+            format!("{field}.timeout_s"),
+            timeout,
+            "a finite timeout > 0 [s]",
+        ));
+    }
+    Ok(())
+}
+
+/// A positive, finite optional setting of `sensors.odometry`.
+fn positive_opt(field: &str, name: &str, v: Option<f64>) -> Result<(), ScenarioError> {
+    match v {
+        Some(x) if !(x.is_finite() && x > 0.0) => {
+            Err(invalid(format!("{field}.{name}"), x, "a finite number > 0"))
+        }
+        _ => Ok(()),
     }
 }
 
@@ -235,18 +326,51 @@ impl SensorsParams {
         for (f, s) in self.position.entries("sensors.position") {
             Kind::from(s).validate(&f, "m")?;
         }
+        if let Some(odo) = &self.odometry {
+            odo.check_len("sensors.odometry", n)?;
+            for (f, o) in odo.entries("sensors.odometry") {
+                encoder(&f, o.wheel_diameter_m, o.pulses_per_rev)?;
+                timer(
+                    &f,
+                    o.timer_resolution_s,
+                    o.timeout_s.unwrap_or(EDGE_TIMEOUT_S),
+                )?;
+                positive_opt(&f, "jerk_psd", o.jerk_psd)?;
+                positive_opt(&f, "position_std_m", o.position_std_m)?;
+                positive_opt(&f, "speed_std_mps", o.speed_std_mps)?;
+            }
+            for (f, ideal) in [
+                ("sensors.speed", self.speed_is_ideal()),
+                ("sensors.position", self.position_is_ideal()),
+            ] {
+                if !ideal {
+                    return Err(invalid(
+                        f.to_string(),
+                        "a sensor",
+                        "no speed or position sensor with sensors.odometry (the estimator \
+                         gives both)",
+                    ));
+                }
+            }
+        }
         Ok(())
     }
 
-    /// Whether every sensor is ideal.
-    pub fn is_ideal(&self) -> bool {
+    fn speed_is_ideal(&self) -> bool {
         self.speed
             .entries("")
             .all(|(_, s)| *s == SpeedSensor::Ideal)
-            && self
-                .position
-                .entries("")
-                .all(|(_, s)| *s == PositionSensor::Ideal)
+    }
+
+    fn position_is_ideal(&self) -> bool {
+        self.position
+            .entries("")
+            .all(|(_, s)| *s == PositionSensor::Ideal)
+    }
+
+    /// Whether every sensor is ideal (and there is no odometry estimator).
+    pub fn is_ideal(&self) -> bool {
+        self.speed_is_ideal() && self.position_is_ideal() && self.odometry.is_none()
     }
 }
 
@@ -261,15 +385,26 @@ struct Channel {
     count: f64,
     /// The second normal of the last pair drawn, not used yet.
     spare: Option<f64>,
+    /// Edge-timed speed: the encoder's edge timer.
+    edge: Option<edge::EdgeTimer>,
 }
 
 impl Channel {
     fn new(kind: Kind, seed: u64, id: u64) -> Self {
         let pulse_m = match kind {
-            Kind::Tachometer { diameter, pulses } => {
-                std::f64::consts::PI * diameter / pulses as f64
-            }
+            Kind::Tachometer { diameter, pulses }
+            | Kind::EdgeTimed {
+                diameter, pulses, ..
+            } => std::f64::consts::PI * diameter / pulses as f64,
             _ => 0.0,
+        };
+        let edge = match kind {
+            Kind::EdgeTimed {
+                resolution,
+                timeout,
+                ..
+            } => Some(edge::EdgeTimer::new(pulse_m, resolution, timeout)),
+            _ => None,
         };
         Self {
             kind,
@@ -277,6 +412,7 @@ impl Channel {
             pulse_m,
             count: 0.0,
             spare: None,
+            edge,
         }
     }
 
@@ -305,9 +441,13 @@ impl Channel {
 pub struct Sensors {
     speed: Vec<Channel>,
     position: Vec<Channel>,
+    /// One estimator per unit with `sensors.odometry` (else empty).
+    odometry: Vec<odometry::Odometry>,
     /// Start positions x_i(0) (travel = x_i − x_i(0)).
     x0: Vec<f64>,
     ideal: bool,
+    /// Index of the next sample (its time is k·T_s).
+    k: u64,
 }
 
 impl Sensors {
@@ -322,8 +462,12 @@ impl Sensors {
             position: (0..n)
                 .map(|i| Channel::new(params.position.get(i).into(), seed, (1 << 16) + i as u64))
                 .collect(),
+            odometry: params.odometry.as_ref().map_or_else(Vec::new, |o| {
+                (0..n).map(|i| odometry::Odometry::new(o.get(i))).collect()
+            }),
             x0: x0.to_vec(),
             ideal: params.is_ideal(),
+            k: 0,
         }
     }
 
@@ -343,6 +487,16 @@ impl Sensors {
             v_m[..n].copy_from_slice(&v[..n]);
             return;
         }
+        let t = self.k as f64 * period_s;
+        self.k += 1;
+        if !self.odometry.is_empty() {
+            for (i, o) in self.odometry.iter_mut().enumerate() {
+                let (s, v_hat) = o.sample(t, x[i] - self.x0[i], v[i]);
+                x_m[i] = self.x0[i] + s;
+                v_m[i] = v_hat;
+            }
+            return;
+        }
         for i in 0..n {
             let travel = x[i] - self.x0[i];
             let c = &mut self.speed[i];
@@ -355,10 +509,19 @@ impl Sensors {
                     c.count = now;
                     speed
                 }
+                Kind::EdgeTimed { .. } => {
+                    let e = c
+                        .edge
+                        .as_mut()
+                        .expect("an edge-timed channel has its timer");
+                    e.sample(t, travel, v[i]);
+                    e.speed_mps()
+                }
             };
             let c = &mut self.position[i];
             x_m[i] = match c.kind {
-                Kind::Ideal => x[i],
+                // No position sensor is edge-timed (`PositionSensor` has no such kind).
+                Kind::Ideal | Kind::EdgeTimed { .. } => x[i],
                 Kind::Noisy { std, bias, quantum } => noisy(x[i], std, bias, quantum, c),
                 Kind::Tachometer { .. } => self.x0[i] + c.pulses(travel) * c.pulse_m,
             };
@@ -439,6 +602,36 @@ mod tests {
     }
 
     #[test]
+    fn edge_timed_speed_and_odometry_through_the_sensors() {
+        // 3 m/s from x0 = −39 m: the edge-timed speed is within a microsecond's worth of
+        // the truth and the odometry within a millimetre and 1 cm/s, after the first second.
+        let enc = r#""wheel_diameter_m": 0.84, "pulses_per_rev": 200, "timer_resolution_s": 1e-6"#;
+        for json in [
+            format!(r#"{{"speed": {{"kind": "edge_timed", {enc}}}}}"#),
+            format!(r#"{{"odometry": {{{enc}}}}}"#),
+        ] {
+            let p = params(&json);
+            p.validate(1).unwrap();
+            assert!(!p.is_ideal());
+            let mut s = Sensors::new(&p, 1, &[-39.0], None);
+            let (mut xm, mut vm) = ([0.0], [0.0]);
+            for k in 0..200 {
+                let t = k as f64 * 0.02;
+                let x = -39.0 + 3.0 * t;
+                s.measure(&[x], &[3.0], 0.02, &mut xm, &mut vm);
+                if t > 1.0 {
+                    assert!((vm[0] - 3.0).abs() < 1e-2, "{json}, t = {t}: {}", vm[0]);
+                    if p.odometry.is_some() {
+                        assert!((xm[0] - x).abs() < 1e-3, "t = {t}: {} against {x}", xm[0]);
+                    } else {
+                        assert_eq!(xm[0], x);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn bad_values_name_the_field() {
         let cases = [
             (
@@ -458,6 +651,39 @@ mod tests {
                 "sensors.position.pulses_per_rev",
             ),
             (r#"{"speed": [{"kind": "ideal"}]}"#, "sensors.speed"),
+            (
+                r#"{"speed": {"kind": "edge_timed", "wheel_diameter_m": 0.84, "pulses_per_rev": 200,
+                              "timer_resolution_s": 0}}"#,
+                "sensors.speed.timer_resolution_s",
+            ),
+            (
+                r#"{"speed": [{"kind": "ideal"}, {"kind": "edge_timed", "wheel_diameter_m": 0.84,
+                              "pulses_per_rev": 200, "timer_resolution_s": -1e-6}]}"#,
+                "sensors.speed[1].timer_resolution_s",
+            ),
+            (
+                r#"{"speed": {"kind": "edge_timed", "wheel_diameter_m": 0.84, "pulses_per_rev": 200,
+                              "timer_resolution_s": 1e-6, "timeout_s": 0}}"#,
+                "sensors.speed.timeout_s",
+            ),
+            (
+                r#"{"odometry": {"wheel_diameter_m": 0.84, "pulses_per_rev": 200,
+                                 "timer_resolution_s": 0}}"#,
+                "sensors.odometry.timer_resolution_s",
+            ),
+            (
+                r#"{"odometry": [{"wheel_diameter_m": 0.84, "pulses_per_rev": 200,
+                                 "timer_resolution_s": 1e-6},
+                                {"wheel_diameter_m": 0.84, "pulses_per_rev": 200,
+                                 "timer_resolution_s": 1e-6, "jerk_psd": -1}]}"#,
+                "sensors.odometry[1].jerk_psd",
+            ),
+            (
+                r#"{"odometry": {"wheel_diameter_m": 0.84, "pulses_per_rev": 200,
+                                 "timer_resolution_s": 1e-6},
+                    "speed": {"kind": "noisy", "noise_std_mps": 0.01}}"#,
+                "sensors.speed",
+            ),
         ];
         for (json, field) in cases {
             let e = params(json).validate(2).unwrap_err().to_string();

@@ -57,6 +57,19 @@ const DEPLOYED: &str = r#", "controller": { "period_s": 0.01, "delay_samples": 1
 const SENSED: &str = r#", "controller": { "period_s": 0.004 },
     "sensors": { "speed": { "kind": "noisy", "noise_std_mps": 0.02 } }"#;
 
+/// The ATO's speed sensing: a 10 ms controller with one sample of delay, limits, lag and dead
+/// time (`ATO_LOOP`), with the odometry estimator (edge-timed encoder and Kalman filter) as the
+/// only sensor, or with the edge-timed speed beside the position tachometer.
+const ATO_LOOP: &str = r#", "controller": { "period_s": 0.01, "delay_samples": 1 },
+    "actuators": { "max_traction_n": 300000, "max_brake_n": 400000, "rate_n_per_s": 3000000,
+        "time_constant_s": 0.1, "delay_s": 0.01 }"#;
+const ODOMETRY: &str = r#", "sensors": { "odometry": { "wheel_diameter_m": 0.84,
+    "pulses_per_rev": 200, "timer_resolution_s": 1e-5 } }"#;
+const EDGE_TIMED: &str = r#", "sensors": {
+    "speed": { "kind": "edge_timed", "wheel_diameter_m": 0.84, "pulses_per_rev": 200,
+        "timer_resolution_s": 1e-6, "timeout_s": 0.5 },
+    "position": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } }"#;
+
 /// The designs of the property test, prepared once.
 fn designs() -> &'static [Prepared] {
     static D: OnceLock<Vec<Prepared>> = OnceLock::new();
@@ -69,6 +82,8 @@ fn designs() -> &'static [Prepared] {
             scenario(m, NOISY, SEGMENTS, DEPLOYED),
             scenario(m, SINE, "", SENSED),
             scenario(m, HUGE, "", DEPLOYED),
+            scenario(m, NOISY, SEGMENTS, &format!("{ATO_LOOP}{ODOMETRY}")),
+            scenario(m, SINE, "", &format!("{ATO_LOOP}{EDGE_TIMED}")),
         ]
         .iter()
         .map(|s| prepare(s).expect("test design prepares"))
@@ -172,7 +187,7 @@ proptest! {
     /// ρ overrides.
     #[test]
     fn batched_equals_scalar(
-        design in 0usize..6,
+        design in 0usize..8,
         strategy in 0usize..4,
         first in 0u64..1_000_000,
         count in 1usize..12,
@@ -262,6 +277,36 @@ fn sampled_designs_exercise_their_blocks() {
     assert!(dep.saturated_s > 0.0, "the traction limit binds");
     assert_ne!(bits(&out[0]), bits(&out[1]), "seeds give different runs");
     assert!(out.iter().all(|o| o.diverged_at_s.is_none()));
+}
+
+/// The ATO speed sensors (odometry estimator; edge-timed speed): every strategy batches, bit
+/// for bit the scalar runs, and the runs really are sampled through them (they differ from the
+/// same loop with ideal sensors).
+#[test]
+fn ato_sensor_designs_batch_bit_identically() {
+    let m = "[95800, 95600, 95800]";
+    let ideal = [
+        prepare(&scenario(m, NOISY, SEGMENTS, ATO_LOOP)).expect("prepares"),
+        prepare(&scenario(m, SINE, "", ATO_LOOP)).expect("prepares"),
+    ];
+    for (d, q) in [6, 7].into_iter().zip(&ideal) {
+        let p = &designs()[d];
+        assert_eq!(p.batch_kernel().is_ok(), BatchKernel::detect().is_some());
+        let rho = Some(vec![1.0, 0.8, 0.9]);
+        for s in StrategyKind::ALL {
+            let out = check(p, &specs(s, &[3, 14, 15, 92, 65], rho.clone()));
+            assert!(
+                out.iter().all(|o| o.diverged_at_s.is_none()),
+                "design {d}, {s}"
+            );
+            let base = q.run(&specs(s, &[3], rho.clone())[0], None);
+            assert_ne!(
+                bits(&out[0]),
+                bits(&base),
+                "design {d}, {s}: the sensors act"
+            );
+        }
+    }
 }
 
 /// A real sweep (two fault vectors, every strategy, 7 seeds: partial batches) batched on 2
