@@ -85,17 +85,26 @@ fn run_allocations_do_not_depend_on_length() {
     }
 }
 
-/// The sampled controller with noisy and tachometer sensors, limits, lag and dead time:
-/// its step loop allocates nothing either.
+/// The sampled controller with noisy and tachometer sensors (or the odometry estimator),
+/// limits, lag and dead time: its step loop allocates nothing either.
 #[test]
 fn sampled_run_allocations_do_not_depend_on_length() {
+    let noisy = serde_json::json!({
+        "speed": {"kind": "noisy", "noise_std_mps": 0.01, "quantum_mps": 0.001},
+        "position": {"kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200}
+    });
+    let odometry = serde_json::json!({"odometry": {
+        "wheel_diameter_m": 0.84, "pulses_per_rev": 200, "timer_resolution_s": 1e-6}});
+    for sensors in [noisy, odometry] {
+        sampled_allocations(&sensors);
+    }
+}
+
+fn sampled_allocations(sensors: &serde_json::Value) {
     let deployed = |duration, distance| {
         let mut v = serde_json::to_value(scenario(duration, distance)).unwrap();
         v["controller"] = serde_json::json!({"period_s": 0.01, "delay_samples": 2});
-        v["sensors"] = serde_json::json!({
-            "speed": {"kind": "noisy", "noise_std_mps": 0.01, "quantum_mps": 0.001},
-            "position": {"kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200}
-        });
+        v["sensors"] = sensors.clone();
         v["actuators"] = serde_json::json!({
             "max_traction_n": 6e5, "max_power_w": 1e7, "max_brake_n": 6e5,
             "rate_n_per_s": 1e6, "time_constant_s": 0.2, "delay_s": 0.05
@@ -115,7 +124,7 @@ fn sampled_run_allocations_do_not_depend_on_length() {
         let (na, sa) = count(&short);
         let (nb, sb) = count(&long);
         assert!(sb > sa);
-        assert_eq!(na, nb, "{k} sampled: {na} vs {nb} allocations");
+        assert_eq!(na, nb, "{k} sampled ({sensors}): {na} vs {nb} allocations");
         assert!(na < 128, "{k}: {na} allocations per run");
     }
 }

@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 
 use super::edge::{EdgeTimer, Reading};
 
-/// Default `jerk_psd` \[m²/s⁵\] (`docs/deployment.md#ato-speed`).
+/// Default `jerk_psd` \[m²/s⁵\] (a round figure, not tuned: `docs/deployment.md#ato-speed`).
 pub const JERK_PSD: f64 = 1.0;
 /// Default `position_std_m` \[m\].
 pub const POSITION_STD_M: f64 = 1e-3;
