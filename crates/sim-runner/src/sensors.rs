@@ -12,10 +12,11 @@
 //!   pulses counted over the last controller period times πD/p, divided by the period (the
 //!   mean speed of that period, a lag of half a period and a quantum of πD/(p·T_s)).
 //! - `edge_timed` (speed): the same encoder with its edges timed by a timer of resolution q,
-//!   as an ATO measures speed ([`edge`]): the pulses of the period over the time between their
-//!   edges, decaying as the bound πD/(p·τ) when edges go stale, 0 after a timeout.
+//!   as an ATO measures speed (`docs/scenario.md#edge-timed`): the pulses of the period over
+//!   the time between their edges, decaying as the bound πD/(p·τ) when edges go stale, 0 after
+//!   a timeout.
 //! - `odometry` (both quantities, `sensors.odometry`): the edge-timed encoder fused by a Kalman
-//!   filter into the position and speed the controller uses ([`odometry`]).
+//!   filter into the position and speed the controller uses (`docs/scenario.md#odometry`).
 //!
 //! Noise comes from the run's seed (or `sensors.seed` when the run has none) on the streams
 //! [`crate::rng::STREAM_SENSOR`] + q·2¹⁶ + i (q = 0 speed, 1 position; i the unit), which the
