@@ -294,11 +294,11 @@ mod tests {
         // The last edge: the level 0.5 m, at t = 1 − √(1/11).
         let last = out
             .iter()
-            .filter_map(|(_, _, r)| match r {
+            .rev()
+            .find_map(|(_, _, r)| match r {
                 Reading::Fresh { edge, .. } => Some(*edge),
                 _ => None,
             })
-            .last()
             .unwrap();
         assert!((last.level_m - 0.5).abs() < 1e-12, "{last:?}");
         let t_last = 1.0 - (1.0f64 / 11.0).sqrt();
