@@ -7,11 +7,7 @@ use sim_runner::scenario::Integrator;
 use sim_runner::{RunSpec, Scenario, StrategyKind, prepare};
 use std::hint::black_box;
 use std::time::Duration;
-
-fn paper() -> Scenario {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/paper.json");
-    Scenario::load(path.as_ref()).expect("scenarios/paper.json")
-}
+use urt_benches::paper;
 
 fn closed_loop(c: &mut Criterion) {
     let scenario = paper();

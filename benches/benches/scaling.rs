@@ -4,36 +4,13 @@
 //! 150 s at dt = 1 ms with RK4, no traces. The gain is a given decentralized PD law
 //! (`synthesis.K`: u_i = −m_i·(ω² x̃_i + 2ω ṽ_i), ω = 1 s⁻¹, stable for any n since the couplers
 //! only add stiffness), so that the bench measures the simulation, not the LMI, whose own scaling
-//! is the `synthesis` bench.
+//! is the `synthesis` bench. The scenario is built by `urt_benches::scaled`.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use sim_runner::{RunSpec, Scenario, StrategyKind, prepare};
+use sim_runner::{RunSpec, StrategyKind, prepare};
 use std::hint::black_box;
 use std::time::Duration;
-
-const OMEGA: f64 = 1.0;
-
-/// The paper scenario with n units and a PD gain.
-pub fn scaled(n: usize) -> Scenario {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/paper.json");
-    let text = std::fs::read_to_string(path).expect("scenarios/paper.json");
-    let mut v: serde_json::Value = serde_json::from_str(&text).expect("paper.json is JSON");
-    let masses: Vec<f64> = (0..n).map(|i| [95800.0, 95600.0, 95800.0][i % 3]).collect();
-    let rho: Vec<f64> = (0..n).map(|i| [1.0, 0.8, 0.6][i % 3]).collect();
-    let K: Vec<Vec<f64>> = (0..n)
-        .map(|i| {
-            let mut row = vec![0.0; 2 * n];
-            row[i] = -masses[i] * OMEGA * OMEGA;
-            row[n + i] = -masses[i] * 2.0 * OMEGA;
-            row
-        })
-        .collect();
-    v["name"] = format!("paper-n{n}").into();
-    v["train"]["masses_kg"] = serde_json::json!(masses);
-    v["faults"]["rho"] = serde_json::json!(rho);
-    v["synthesis"] = serde_json::json!({ "K": K });
-    Scenario::from_json_str(&v.to_string()).expect("scaled scenario is valid")
-}
+use urt_benches::scaled;
 
 fn scaling(c: &mut Criterion) {
     let mut g = c.benchmark_group("closed_loop_vs_n_150s_rk4_1ms");

@@ -16,48 +16,10 @@
 //! Solved or a failed verification aborts the bench.
 
 use criterion::{BenchmarkId, Criterion, SamplingMode, criterion_group, criterion_main};
-use faer::Mat;
 use lmi_synth::lmi::SdpMethod;
-use lmi_synth::{Objective, PlantVertex, SynthesisOptions, synthesize};
+use lmi_synth::{Objective, SynthesisOptions, synthesize};
 use std::hint::black_box;
-use train_model::{PerUnit, TrackParams, TrainModel, TrainParams};
-
-fn plant(n: usize) -> (Mat<f64>, Mat<f64>, PlantVertex) {
-    let base = [9.58e4, 9.56e4, 9.58e4];
-    let rb = [1.0, 0.8, 0.6];
-    let masses: Vec<f64> = (0..n).map(|i| base[i % 3]).collect();
-    let rho: Vec<f64> = (0..n).map(|i| rb[i % 3]).collect();
-    let train = TrainParams {
-        masses_kg: masses.clone(),
-        davis_a: PerUnit::Scalar(2.031),
-        davis_b: PerUnit::Scalar(0.0622),
-        davis_c: 0.00187,
-        coupler_stiffness: 8e4,
-        spacing_m: 46.6,
-        g: 9.8,
-    };
-    let track = TrackParams {
-        curve_length_m: 1000.0,
-        curve_angle_rad: 2.0943951,
-        slope_rad: 0.0087266,
-        tunnel_length_m: 5000.0,
-        segments: Vec::new(),
-    };
-    let model = TrainModel::new(&train, &track, &rho).expect("paper parameters are valid");
-    let (a, t, d) = (0.8f64, 150.0f64, 2265.3f64);
-    let v_cruise = (a * t - ((a * t).powi(2) - 4.0 * a * d).sqrt()) / 2.0;
-    let em = model.error_model(v_cruise);
-    let LB = Mat::from_fn(n, n, |i, j| if i == j { 3e4 / masses[i] } else { 0.0 });
-    let B_rho = em.B_rho(&rho);
-    (
-        em.B.clone(),
-        LB,
-        PlantVertex {
-            A: em.A.clone(),
-            B_rho,
-        },
-    )
-}
+use urt_benches::synthesis_plant;
 
 fn bench_group(c: &mut Criterion, name: &str, sizes: &[usize], opts: &SynthesisOptions) {
     let mut g = c.benchmark_group(name);
@@ -67,7 +29,7 @@ fn bench_group(c: &mut Criterion, name: &str, sizes: &[usize], opts: &SynthesisO
         g.sampling_mode(SamplingMode::Flat);
     }
     for &n in sizes {
-        let (B, LB, v) = plant(n);
+        let (B, LB, v) = synthesis_plant(n);
         let vs = [v];
         let s = synthesize(B.as_ref(), LB.as_ref(), &vs, opts)
             .unwrap_or_else(|e| panic!("{name} n = {n}: {e}"));

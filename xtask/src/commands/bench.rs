@@ -7,9 +7,14 @@
 //! `summary.json`: one row per bench with the median, its 95 % interval and the MAD and, against a
 //! baseline, the change. Criterion's HTML reports stay where criterion puts them; the summary links
 //! to them.
+//!
+//! `--instructions` runs the callgrind suite instead ([`super::instructions`]); the summary then
+//! holds its counts beside the medians criterion stored last, and `<target>/bench/index.html`
+//! plots every bench's counts over `bench/history.jsonl` ([`super::dashboard`]).
 
+use super::instructions::{self, Entry, InstructionRow, IsaRun};
 use crate::error::CliError;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -29,9 +34,28 @@ pub struct BenchArgs {
     /// Shorter warm-up and measurement (1 s and 3 s per bench) for a quick look.
     #[arg(long)]
     pub quick: bool,
-    /// Do not run anything: summarize the results criterion already stored.
+    /// Do not run anything: summarize the results criterion (and, with `--instructions`, the
+    /// last instruction-count run) already stored.
     #[arg(long)]
     pub summary_only: bool,
+    /// Run the instruction-count suite (callgrind, `benches/benches/instructions.rs`) on every
+    /// instruction set this CPU has, instead of criterion.
+    #[arg(long)]
+    pub instructions: bool,
+    /// Append the counts to the history (one entry per instruction set): for a deliberate
+    /// change of the counts, after `--check` showed it.
+    #[arg(long, requires = "instructions")]
+    pub record: bool,
+    /// Fail (exit 1) when a bench counts more than 3 % over the history's last entry of the same
+    /// instruction set.
+    #[arg(long, requires = "instructions")]
+    pub check: bool,
+    /// Why this entry is recorded (kept in the history with `--record`).
+    #[arg(long, value_name = "TEXT", requires = "record")]
+    pub note: Option<String>,
+    /// The history file (default: `bench/history.jsonl` of the workspace).
+    #[arg(long, value_name = "PATH", requires = "instructions")]
+    pub history: Option<PathBuf>,
 }
 
 /// One benchmark's figures, in seconds.
@@ -62,6 +86,8 @@ pub struct BenchSummary {
     pub baseline: Option<String>,
     /// One row per bench, sorted by id.
     pub rows: Vec<BenchRow>,
+    /// The last instruction-count run, per bench and instruction set, against the history.
+    pub instructions: Vec<InstructionRow>,
 }
 
 /// The target directory: `$CARGO_TARGET_DIR`, else the workspace's `target/`.
@@ -204,6 +230,20 @@ pub fn human(seconds: f64) -> String {
 pub fn markdown(summary: &BenchSummary) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "# Benchmarks\n\nMachine: {}\n", summary.machine);
+    if !summary.rows.is_empty() {
+        criterion_table(&mut out, summary);
+    }
+    if !summary.instructions.is_empty() {
+        let _ = writeln!(
+            out,
+            "{}",
+            instructions::markdown(&summary.instructions, "bench/history.jsonl")
+        );
+    }
+    out
+}
+
+fn criterion_table(out: &mut String, summary: &BenchSummary) {
     match &summary.baseline {
         Some(b) => {
             let _ = writeln!(out, "Change against the criterion baseline `{b}`.\n");
@@ -242,7 +282,7 @@ pub fn markdown(summary: &BenchSummary) -> String {
             report
         );
     }
-    out
+    let _ = writeln!(out);
 }
 
 /// Logical cores and, on Linux, the CPU model.
@@ -260,6 +300,14 @@ pub fn machine() -> String {
     format!("{cores} logical cores, {model}")
 }
 
+/// The last instruction-count run, kept in `<target>/bench/instructions.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct LastInstructions {
+    machine: String,
+    valgrind: String,
+    runs: Vec<IsaRun>,
+}
+
 /// `cargo xtask bench`.
 pub fn main(args: BenchArgs) -> Result<(), CliError> {
     for name in [&args.baseline, &args.save_baseline].into_iter().flatten() {
@@ -269,38 +317,66 @@ pub fn main(args: BenchArgs) -> Result<(), CliError> {
             )));
         }
     }
-    if !args.summary_only {
-        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let mut cmd = std::process::Command::new(cargo);
-        cmd.current_dir(crate::paths::workspace_root())
-            .args(["bench", "-p", "urt-benches"]);
-        if let Some(b) = &args.bench {
-            cmd.args(["--bench", b]);
-        }
-        cmd.arg("--");
-        if args.quick {
-            cmd.args(["--warm-up-time", "1", "--measurement-time", "3"]);
-        }
-        if let Some(b) = &args.baseline {
-            // Lenient: a bench added since the baseline was saved (a new strategy, a new
-            // group) is measured without a comparison instead of aborting the whole run.
-            cmd.args(["--baseline-lenient", b]);
-        }
-        if let Some(b) = &args.save_baseline {
-            cmd.args(["--save-baseline", b]);
-        }
-        let status = cmd
-            .status()
-            .map_err(|e| CliError::Failure(format!("cannot run cargo bench: {e}")))?;
-        if !status.success() {
-            return Err(CliError::Failure(format!("cargo bench failed ({status})")));
-        }
-    }
     let target = target_dir();
-    let criterion = target.join("criterion");
     let out_dir = target.join("bench");
+    let last_file = out_dir.join("instructions.json");
+    let history_file = args.history.clone().unwrap_or_else(|| {
+        crate::paths::workspace_root()
+            .join("bench")
+            .join("history.jsonl")
+    });
+    // Read first: a malformed history is an input error before anything runs. Without
+    // --instructions it only feeds the dashboard, which then goes without it.
+    let history = if args.instructions {
+        instructions::read_history(&history_file)?
+    } else {
+        instructions::read_history(&history_file).unwrap_or_default()
+    };
+    if args.instructions && !args.summary_only {
+        let valgrind = instructions::tools()?;
+        let mut runs = Vec::new();
+        for (isa, value) in instructions::isas() {
+            eprintln!("== instruction counts, ISA {isa}");
+            let t0 = std::time::Instant::now();
+            let counts = instructions::run_suite(value.as_deref())?;
+            eprintln!(
+                "== ISA {isa}: {} benches in {:.1} s",
+                counts.len(),
+                t0.elapsed().as_secs_f64()
+            );
+            runs.push(IsaRun { isa, counts });
+        }
+        let last = LastInstructions {
+            machine: machine(),
+            valgrind,
+            runs,
+        };
+        let json = serde_json::to_vec_pretty(&last)
+            .map_err(|e| CliError::Failure(format!("instructions.json: {e}")))?;
+        std::fs::create_dir_all(&out_dir).map_err(|e| crate::error::io_failure(&out_dir, e))?;
+        sim_runner::sweep::write_atomic(&last_file, &json)
+            .map_err(|e| CliError::Failure(e.to_string()))?;
+    } else if !args.summary_only {
+        run_criterion(&args)?;
+    }
+    let last: Option<LastInstructions> = if last_file.is_file() {
+        Some(
+            serde_json::from_value(read_json(&last_file)?)
+                .map_err(|e| CliError::Failure(format!("{}: {e}", last_file.display())))?,
+        )
+    } else {
+        None
+    };
+    if args.instructions && last.is_none() {
+        return Err(CliError::Failure(format!(
+            "no instruction counts at {} (run `cargo xtask bench --instructions` without \
+             --summary-only)",
+            last_file.display()
+        )));
+    }
+    let criterion = target.join("criterion");
     let rows = collect(&criterion, &out_dir, args.baseline.as_deref())?;
-    if rows.is_empty() {
+    if rows.is_empty() && !args.instructions {
         return Err(CliError::Failure(format!(
             "no criterion results under {} (run `cargo xtask bench` without --summary-only)",
             criterion.display()
@@ -314,21 +390,145 @@ pub fn main(args: BenchArgs) -> Result<(), CliError> {
             criterion.display()
         )));
     }
+    let runs = last.as_ref().map_or(&[][..], |l| &l.runs[..]);
+    finish(
+        &args,
+        rows,
+        runs,
+        &history,
+        &out_dir,
+        &history_file,
+        last.as_ref(),
+    )
+}
+
+/// Writes the summary and the dashboard; then `--check` and `--record`.
+fn finish(
+    args: &BenchArgs,
+    rows: Vec<BenchRow>,
+    runs: &[IsaRun],
+    history: &[Entry],
+    out_dir: &Path,
+    history_file: &Path,
+    last: Option<&LastInstructions>,
+) -> Result<(), CliError> {
     let summary = BenchSummary {
         machine: machine(),
         baseline: args.baseline.clone(),
         rows,
+        instructions: instructions::rows(runs, history),
     };
     let md = markdown(&summary);
     let json = serde_json::to_vec_pretty(&summary)
         .map_err(|e| CliError::Failure(format!("summary.json: {e}")))?;
-    std::fs::create_dir_all(&out_dir).map_err(|e| crate::error::io_failure(&out_dir, e))?;
-    sim_runner::sweep::write_atomic(&out_dir.join("summary.json"), &json)
-        .map_err(|e| CliError::Failure(e.to_string()))?;
-    sim_runner::sweep::write_atomic(&out_dir.join("summary.md"), md.as_bytes())
-        .map_err(|e| CliError::Failure(e.to_string()))?;
+    let pending: &[IsaRun] = if args.record { &[] } else { runs };
+    let mut recorded = history.to_vec();
+    let new_entries: Vec<Entry> = match (args.record, last) {
+        (true, Some(l)) => {
+            let (commit, dirty) = instructions::commit(history_file)?;
+            let date = instructions::utc_now();
+            l.runs
+                .iter()
+                .map(|r| Entry {
+                    commit: commit.clone(),
+                    dirty,
+                    date: date.clone(),
+                    machine: l.machine.clone(),
+                    valgrind: l.valgrind.clone(),
+                    isa: r.isa.clone(),
+                    note: args.note.clone(),
+                    counts: r.counts.clone(),
+                })
+                .collect()
+        }
+        _ => Vec::new(),
+    };
+    recorded.extend(new_entries.iter().cloned());
+    let html = super::dashboard::render(
+        &recorded,
+        pending,
+        &summary.instructions,
+        &summary.rows,
+        &summary.machine,
+    );
+    std::fs::create_dir_all(out_dir).map_err(|e| crate::error::io_failure(out_dir, e))?;
+    for (name, bytes) in [
+        ("summary.json", &json[..]),
+        ("summary.md", md.as_bytes()),
+        ("index.html", html.as_bytes()),
+    ] {
+        sim_runner::sweep::write_atomic(&out_dir.join(name), bytes)
+            .map_err(|e| CliError::Failure(e.to_string()))?;
+    }
     outln!("{md}");
-    outln!("wrote {}", out_dir.join("summary.md").display());
-    outln!("wrote {}", out_dir.join("summary.json").display());
+    for name in ["summary.md", "summary.json", "index.html"] {
+        outln!("wrote {}", out_dir.join(name).display());
+    }
+    if args.check {
+        let bad = instructions::regressions(runs, history);
+        if !bad.is_empty() {
+            return Err(CliError::Failure(format!(
+                "{} instruction count(s) over the gate (+{:.0} % of {}): {}; if the change is \
+                 deliberate, record it with `cargo xtask bench --instructions --record --note \
+                 WHY` (docs/performance.md#instruction-counts)",
+                bad.len(),
+                100.0 * instructions::MAX_INCREASE,
+                history_file.display(),
+                bad.join("; ")
+            )));
+        }
+        outln!(
+            "instruction counts within +{:.0} % of {}",
+            100.0 * instructions::MAX_INCREASE,
+            history_file.display()
+        );
+    }
+    if !new_entries.is_empty() {
+        instructions::append(history_file, &new_entries)?;
+        outln!(
+            "recorded {} entr{} in {}",
+            new_entries.len(),
+            if new_entries.len() == 1 { "y" } else { "ies" },
+            history_file.display()
+        );
+    }
+    Ok(())
+}
+
+/// `cargo bench -p urt-benches` with criterion's options.
+fn run_criterion(args: &BenchArgs) -> Result<(), CliError> {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let mut cmd = std::process::Command::new(cargo);
+    cmd.current_dir(crate::paths::workspace_root())
+        .args(["bench", "-p", "urt-benches"]);
+    match &args.bench {
+        Some(b) => {
+            cmd.args(["--bench", b]);
+        }
+        None => {
+            // Every criterion bench; the callgrind suite runs with --instructions only.
+            for b in ["observer", "closed_loop", "scaling", "synthesis", "sweep"] {
+                cmd.args(["--bench", b]);
+            }
+        }
+    }
+    cmd.arg("--");
+    if args.quick {
+        cmd.args(["--warm-up-time", "1", "--measurement-time", "3"]);
+    }
+    if let Some(b) = &args.baseline {
+        // Lenient: a bench added since the baseline was saved (a new strategy, a new
+        // group) is measured without a comparison instead of aborting the whole run.
+        cmd.args(["--baseline-lenient", b]);
+    }
+    if let Some(b) = &args.save_baseline {
+        cmd.args(["--save-baseline", b]);
+    }
+    let status = cmd
+        .status()
+        .map_err(|e| CliError::Failure(format!("cannot run cargo bench: {e}")))?;
+    if !status.success() {
+        return Err(CliError::Failure(format!("cargo bench failed ({status})")));
+    }
     Ok(())
 }

@@ -1,7 +1,9 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod dashboard;
 pub mod embedded;
+pub mod instructions;
 pub mod merge;
 pub mod model;
 pub mod paper;

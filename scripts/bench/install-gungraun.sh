@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Installs what the instruction-count suite (benches/benches/instructions.rs,
+# `cargo xtask bench --instructions`) needs beyond the Rust toolchain:
+# - valgrind: Debian's package (apt-get; needs root or sudo), when `valgrind` is not on PATH;
+# - gungraun-runner: `cargo install` from crates.io, of the version benches/Cargo.toml pins
+#   (the runner and the library must match), when the installed one differs.
+# About 2 minutes on a fresh machine (the runner compiles), nothing when both are present.
+# Exit status: 0 when both are available afterwards, 1 otherwise.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+version=$(sed -n 's/^gungraun = "=\([0-9.]*\)"$/\1/p' benches/Cargo.toml)
+if [ -z "$version" ]; then
+    echo "install-gungraun: no pinned gungraun version (gungraun = \"=X.Y.Z\") in benches/Cargo.toml" >&2
+    exit 1
+fi
+
+if command -v valgrind >/dev/null 2>&1; then
+    echo "install-gungraun: $(valgrind --version) already present"
+else
+    if ! command -v apt-get >/dev/null 2>&1; then
+        echo "install-gungraun: valgrind missing and apt-get not found; install valgrind by hand" >&2
+        exit 1
+    fi
+    SUDO=""
+    if [ "$(id -u)" -ne 0 ]; then
+        if command -v sudo >/dev/null 2>&1; then
+            SUDO="sudo -n"
+        else
+            echo "install-gungraun: valgrind missing; must run as root (or with sudo) to install it" >&2
+            exit 1
+        fi
+    fi
+    export DEBIAN_FRONTEND=noninteractive
+    $SUDO apt-get install -y --no-install-recommends valgrind >/dev/null \
+        || { $SUDO apt-get update -qq && $SUDO apt-get install -y --no-install-recommends valgrind >/dev/null; }
+    echo "install-gungraun: installed $(valgrind --version)"
+fi
+
+runner="${GUNGRAUN_RUNNER:-gungraun-runner}"
+have=$("$runner" --version 2>/dev/null | awk '{print $NF}' || true)
+if [ "$have" = "$version" ]; then
+    echo "install-gungraun: gungraun-runner $version already present"
+else
+    echo "install-gungraun: installing gungraun-runner $version (have: ${have:-none})"
+    cargo install --locked --version "$version" gungraun-runner
+fi
