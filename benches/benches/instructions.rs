@@ -15,6 +15,9 @@
 //!   the suite short under callgrind;
 //! - `synthesis::min_gain`: Theorem 2's default objective at n = 12 (the normal-equations
 //!   method).
+//!
+//! `URT_ISA` is passed through to the benches, so `URT_ISA=scalar cargo bench --bench
+//! instructions` counts the portable path.
 
 // The macros generate public items without docs.
 #![allow(missing_docs)]

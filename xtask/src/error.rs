@@ -45,6 +45,7 @@ impl From<SimError> for CliError {
             SimError::Scenario(_)
             | SimError::Model(_)
             | SimError::Observer(_)
+            | SimError::Isa(_)
             | SimError::Invalid { .. } => CliError::Input(m),
             SimError::Synthesis(ref s) => CliError::Failure(format!("{m}{}", synthesis_hint(s))),
             SimError::Verify(_) | SimError::Io { .. } => CliError::Failure(m),

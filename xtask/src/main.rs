@@ -76,6 +76,12 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // URT_ISA (the instruction set of every dispatch) is checked before any command starts, so
+    // that a bad value is an input error whatever the command.
+    if let Err(e) = sim_runner::isa::Isa::current() {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     let result = match cli.command {
         Command::Paper => commands::paper::main(),
         Command::Run(a) => commands::run::main(a),

@@ -520,3 +520,45 @@ fn robust_observer_parameters() {
         s["observer"]["robust_noise_gain"] = json!("high")
     });
 }
+
+/// `URT_ISA` (docs/performance.md#instruction-sets): an unknown value is an input error naming
+/// the variable and the accepted values, for every command, before anything is written.
+#[test]
+fn unknown_instruction_set() {
+    let paper = paper_path();
+    let p = paper.to_str().unwrap();
+    for value in ["avx512", "AVX2", "sse"] {
+        for args in [
+            &["run", p, "--out", "{out}"][..],
+            &["sweep", p, "--seeds", "2", "--out", "{out}"],
+            &["paper"],
+            &["bench", "--summary-only"],
+        ] {
+            let out = temp_path("isa-out");
+            let out_s = out.to_str().unwrap().to_string();
+            let args: Vec<String> = args.iter().map(|a| a.replace("{out}", &out_s)).collect();
+            let o = xtask().args(&args).env("URT_ISA", value).output().unwrap();
+            let err = stderr(&o);
+            assert_eq!(o.status.code(), Some(2), "{value} {args:?}: {err}");
+            assert_eq!(
+                err.trim_end(),
+                format!(
+                    "error: URT_ISA = {value:?}: expected one of scalar, avx2 (or unset: the \
+                     best this CPU runs)"
+                ),
+                "{args:?}"
+            );
+            assert!(stdout(&o).is_empty() && !out.exists(), "{value} {args:?}");
+        }
+    }
+    // avx2 where the CPU lacks it is an input error too; where it has it, the command runs.
+    if !sim_runner::isa::Isa::Avx2.supported() {
+        let o = xtask()
+            .args(["synth", p])
+            .env("URT_ISA", "avx2")
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("URT_ISA = avx2: this CPU lacks"));
+    }
+}

@@ -13,6 +13,7 @@
 pub mod actuators;
 pub mod disturbance;
 pub mod html;
+pub mod isa;
 pub mod metrics;
 pub mod per_unit;
 pub mod plot;

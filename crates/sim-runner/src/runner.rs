@@ -22,6 +22,7 @@ use std::borrow::Cow;
 
 use train_model::{ErrorModel, ModelError, Profile, TrainModel, validate_rho};
 
+use crate::isa::{Isa, IsaError};
 use crate::metrics::{Metrics, RecoveryWindow};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::trace::TraceRecorder;
@@ -132,6 +133,9 @@ pub enum SimError {
     /// The check of a given gain failed.
     #[error("synthesis.K: {0}")]
     Verify(#[from] lmi_synth::VerifyError),
+    /// `URT_ISA` names no instruction set, or one this CPU lacks.
+    #[error(transparent)]
+    Isa(#[from] IsaError),
     /// Writing outputs failed.
     #[error("cannot write {path}: {source}")]
     Io {
@@ -167,13 +171,16 @@ pub struct Prepared {
     steps: u64,
     recovery: Option<RecoveryWindow>,
     breakpoints: Vec<f64>,
+    /// The instruction set of every dispatch of this design's runs.
+    isa: Isa,
 }
 
 /// Prepares a (validated) scenario: builds the model and profile, synthesizes K (or takes
-/// `synthesis.K`) and builds the observers.
+/// `synthesis.K`) and builds the observers. Its runs take the process's instruction set
+/// ([`Isa::current`], `URT_ISA`); an invalid `URT_ISA` is [`SimError::Isa`].
 pub fn prepare(scenario: &Scenario) -> Result<Prepared, SimError> {
     scenario.validate()?;
-    build(scenario.clone(), None)
+    build(scenario.clone(), None, Isa::current()?)
 }
 
 /// Prepares a (validated) scenario with the gain K (and its synthesis report) of `gain_of`,
@@ -181,7 +188,11 @@ pub fn prepare(scenario: &Scenario) -> Result<Prepared, SimError> {
 /// read. The caller answers for that; nothing here checks it.
 pub fn prepare_with_gain(scenario: &Scenario, gain_of: &Prepared) -> Result<Prepared, SimError> {
     scenario.validate()?;
-    build(scenario.clone(), Some((&gain_of.synthesis, &gain_of.K)))
+    build(
+        scenario.clone(),
+        Some((&gain_of.synthesis, &gain_of.K)),
+        gain_of.isa,
+    )
 }
 
 impl Prepared {
@@ -212,6 +223,7 @@ fn rho_hat_of(scenario: &Scenario, rho: &[f64]) -> Vec<f64> {
 fn build(
     scenario: Scenario,
     reuse: Option<(&SynthesisReport, &[f64])>,
+    isa: Isa,
 ) -> Result<Prepared, SimError> {
     let rho = scenario.rho();
     let n = scenario.n();
@@ -290,6 +302,7 @@ fn build(
         steps,
         recovery,
         breakpoints,
+        isa,
     })
 }
 
@@ -333,10 +346,25 @@ impl Prepared {
         s.faults.rho = Some(rho.to_vec());
         let must_resynthesize = s.faults.controller_knows && s.synthesis.K.is_none();
         if must_resynthesize {
-            build(s, None)
+            build(s, None, self.isa)
         } else {
-            build(s, Some((&self.synthesis, &self.K)))
+            build(s, Some((&self.synthesis, &self.K)), self.isa)
         }
+    }
+
+    /// The instruction set this design's runs dispatch to.
+    pub fn isa(&self) -> Isa {
+        self.isa
+    }
+
+    /// The same design with its runs forced to instruction set `isa` (whatever `URT_ISA`
+    /// says); an error when this CPU lacks it. Every instruction set gives the same bits.
+    pub fn with_isa(mut self, isa: Isa) -> Result<Prepared, IsaError> {
+        if let Some(missing) = isa.missing() {
+            return Err(IsaError::Unsupported { isa, missing });
+        }
+        self.isa = isa;
+        Ok(self)
     }
 
     /// Checks a run spec against the scenario (ρ override length and range).

@@ -144,8 +144,8 @@ fn bits(o: &RunOutcome) -> Vec<u64> {
     b
 }
 
-/// Batched (auto and every kernel of this CPU) against scalar, run by run; returns the scalar
-/// outcomes.
+/// Batched (auto and every kernel of this CPU within the design's instruction set, `URT_ISA`)
+/// against scalar, run by run; returns the scalar outcomes.
 fn check(p: &Prepared, specs: &[RunSpec]) -> Vec<RunOutcome> {
     let scalar: Vec<RunOutcome> = specs.iter().map(|s| p.run(s, None)).collect();
     let want: Vec<Vec<u64>> = scalar.iter().map(bits).collect();
@@ -153,7 +153,7 @@ fn check(p: &Prepared, specs: &[RunSpec]) -> Vec<RunOutcome> {
     kernels.extend(
         BatchKernel::ALL
             .into_iter()
-            .filter(|k| k.supported())
+            .filter(|k| k.supported() && k.isa() <= p.isa())
             .map(Some),
     );
     for k in kernels {

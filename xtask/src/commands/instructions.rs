@@ -11,6 +11,7 @@
 
 use crate::error::CliError;
 use serde::{Deserialize, Serialize};
+use sim_runner::isa::Isa;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -59,18 +60,20 @@ pub struct Entry {
     pub counts: Counts,
 }
 
-/// The instruction sets the suite runs on, as (name, value of `URT_ISA` to set).
+/// The instruction sets the suite runs on, as (name, value of `URT_ISA` to set): the one
+/// `URT_ISA` names when it is set, else every one this CPU runs, lowest first.
 pub fn isas() -> Vec<(String, Option<String>)> {
-    // Before `URT_ISA` exists there is one path per CPU: the one it detects.
-    #[cfg(target_arch = "x86_64")]
-    let isa = if std::arch::is_x86_feature_detected!("avx2") {
-        "avx2"
-    } else {
-        "scalar"
+    let forced = std::env::var(sim_runner::isa::VAR)
+        .ok()
+        .filter(|v| !v.is_empty());
+    let list: Vec<Isa> = match forced {
+        // Checked at start-up (main), so it parses and this CPU runs it.
+        Some(_) => Isa::current().into_iter().collect(),
+        None => Isa::ALL.into_iter().filter(|i| i.supported()).collect(),
     };
-    #[cfg(not(target_arch = "x86_64"))]
-    let isa = "scalar";
-    vec![(isa.to_string(), None)]
+    list.into_iter()
+        .map(|i| (i.as_str().to_string(), Some(i.as_str().to_string())))
+        .collect()
 }
 
 fn output_of(cmd: &str, args: &[&str]) -> Option<String> {

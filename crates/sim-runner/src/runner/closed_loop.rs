@@ -24,6 +24,7 @@ use train_model::{Profile, Reference, TrainModel};
 
 use super::{Prepared, RunOutcome, RunSpec, StrategyKind};
 use crate::disturbance::Disturbance;
+use crate::isa::Isa;
 use crate::metrics::MetricsAccumulator;
 use crate::scenario::Integrator;
 use crate::trace::{TraceRecorder, TraceSample};
@@ -81,6 +82,8 @@ pub(super) struct Loop<'a> {
     KT: Vec<f64>,
     kx: Vec<f64>,
     kx_fn: kx::KxFn,
+    /// The instruction set of the run's dispatch ([`Prepared::isa`]).
+    pub(super) isa: Isa,
     rho: Vec<f64>,
     rho_hat: Vec<f64>,
     inv_rho_hat: Vec<f64>,
@@ -134,7 +137,8 @@ impl<'a> Loop<'a> {
                 Vec::new()
             },
             kx: vec![0.0; n],
-            kx_fn: kx::select(),
+            kx_fn: kx::select(p.isa),
+            isa: p.isa,
             inv_rho_hat: rho_hat.iter().map(|r| 1.0 / r).collect(),
             rho_hat,
             a_v: SparseRows::velocity_rows(p.error_model.A.as_ref(), n),

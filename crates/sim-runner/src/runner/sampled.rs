@@ -355,8 +355,8 @@ pub(super) fn run(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>)
 /// The slice loop, for any n.
 fn run_slice(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> RunOutcome {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the CPU supports AVX (checked just above).
+    if p.isa() >= crate::isa::Isa::Avx2 {
+        // SAFETY: the CPU supports AVX (a Prepared's instruction set is one the CPU runs).
         return unsafe { run_slice_avx(p, spec, rec) };
     }
     run_slice_body(p, spec, rec)

@@ -5,6 +5,8 @@ use std::fmt;
 
 use dobc::Strategy;
 
+use crate::isa::Isa;
+
 use super::kernel::{CAUSAL, Kernel, ORACLE, TDOBC};
 use super::rk4::rk4;
 use super::{Batch, Unbatched};
@@ -28,9 +30,21 @@ impl BatchKernel {
     /// Every kernel built.
     pub const ALL: [Self; 1] = [Self::Avx2x4];
 
-    /// The kernel for this CPU: AVX2 (4 lanes), or None (runs are then not batched).
+    /// The kernel of this process: the first this CPU runs within the process's instruction
+    /// set ([`Isa::current`], `URT_ISA`), or None (runs are then not batched; so too when
+    /// `URT_ISA` is invalid, which [`crate::prepare`] reports).
     pub fn detect() -> Option<Self> {
-        Self::ALL.into_iter().find(|k| k.supported())
+        let isa = Isa::current().ok()?;
+        Self::ALL
+            .into_iter()
+            .find(|k| k.isa() <= isa && k.supported())
+    }
+
+    /// The instruction set the kernel is compiled for.
+    pub fn isa(self) -> Isa {
+        match self {
+            Self::Avx2x4 => Isa::Avx2,
+        }
     }
 
     /// Lanes per batch.
@@ -40,19 +54,9 @@ impl BatchKernel {
         }
     }
 
-    /// Whether this CPU runs the kernel.
+    /// Whether this CPU runs the kernel (whatever the instruction set asked for).
     pub fn supported(self) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        {
-            match self {
-                Self::Avx2x4 => std::arch::is_x86_feature_detected!("avx2"),
-            }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            let _ = self;
-            false
-        }
+        self.isa().supported()
     }
 }
 

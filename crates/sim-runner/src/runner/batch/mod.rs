@@ -42,6 +42,7 @@ pub(in crate::runner) use rk4::bad_sample;
 use super::{Prepared, RunOutcome, RunSpec};
 use crate::disturbance::Disturbance;
 use crate::disturbance::lanes::DisturbanceLanes;
+use crate::isa::Isa;
 use crate::metrics::RecoveryWindow;
 use crate::scenario::Integrator;
 use kernel::Kernel;
@@ -55,6 +56,9 @@ pub enum Unbatched {
     Units(usize),
     /// The CPU lacks the instruction set (AVX2) of every batched kernel, or of the one asked for.
     Cpu,
+    /// The design's instruction set ([`Prepared::isa`], `URT_ISA`) is below every batched
+    /// kernel's, or the one asked for.
+    Isa(Isa),
     /// The observer has no fixed-size form.
     Observer,
 }
@@ -69,6 +73,7 @@ impl fmt::Display for Unbatched {
                 dispatch::UNITS
             ),
             Self::Cpu => f.write_str("this CPU has no AVX2"),
+            Self::Isa(isa) => write!(f, "the instruction set is forced to {isa} (URT_ISA)"),
             Self::Observer => f.write_str("the observer has no fixed-size form"),
         }
     }
@@ -189,11 +194,22 @@ impl<'a> Batch<'a> {
 }
 
 impl Prepared {
-    /// The batched kernel [`Prepared::run_batch`] uses for this design on this CPU, or why
-    /// its runs are not batched.
+    /// The batched kernel [`Prepared::run_batch`] uses for this design on this CPU and its
+    /// instruction set ([`Prepared::isa`]), or why its runs are not batched.
     pub fn batch_kernel(&self) -> Result<BatchKernel, Unbatched> {
         self.batchable()?;
-        BatchKernel::detect().ok_or(Unbatched::Cpu)
+        let mut on_cpu = BatchKernel::ALL.into_iter().filter(|k| k.supported());
+        let mut any = false;
+        on_cpu
+            .find(|k| {
+                any = true;
+                k.isa() <= self.isa
+            })
+            .ok_or(if any {
+                Unbatched::Isa(self.isa)
+            } else {
+                Unbatched::Cpu
+            })
     }
 
     fn batchable(&self) -> Result<(), Unbatched> {
@@ -228,7 +244,8 @@ impl Prepared {
     }
 
     /// [`Prepared::run_batch`] on the given kernel (for comparing kernels): an error when the
-    /// design is not batched or the CPU lacks the kernel's instruction set.
+    /// design is not batched, the CPU lacks the kernel's instruction set or the design's
+    /// instruction set ([`Prepared::isa`]) is below it.
     ///
     /// # Panics
     /// If a `spec.rho` is invalid, as [`Prepared::run`].
@@ -240,6 +257,9 @@ impl Prepared {
         self.batchable()?;
         if !kernel.supported() {
             return Err(Unbatched::Cpu);
+        }
+        if kernel.isa() > self.isa {
+            return Err(Unbatched::Isa(self.isa));
         }
         for spec in specs {
             if let Err(e) = self.check_spec(spec) {

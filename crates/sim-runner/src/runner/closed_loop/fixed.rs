@@ -383,8 +383,8 @@ pub(super) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8>(
     rec: &mut Option<&mut TraceRecorder>,
 ) -> Option<Option<f64>> {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the CPU supports AVX (checked just above).
+    if lp.isa >= crate::isa::Isa::Avx2 {
+        // SAFETY: the CPU supports AVX (a Prepared's instruction set is one the CPU runs).
         return unsafe { rk4_avx::<N, NX, D, S>(lp, steps, dt, y_out, acc, rec) };
     }
     rk4_body::<N, NX, D, S, false>(lp, steps, dt, y_out, acc, rec)

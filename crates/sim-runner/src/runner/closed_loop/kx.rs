@@ -6,22 +6,26 @@
 //! per term (no FMA, no reassociation). The vector forms compute several rows' sums at once,
 //! one row per lane, from K stored column-major (`kt[j·n + i] = K_ij`), so every lane performs
 //! the scalar row's operations in the scalar row's order and the results are bit-identical.
-//! AVX (4 rows per register) is picked once per run by run-time CPU detection; the scalar form
-//! is the fallback. Up to 8 registers of rows are accumulated together over j, so that the adds
-//! of different registers overlap. (AVX-512 would double the width, but its intrinsics need
-//! Rust 1.89, above the workspace's minimum version.)
+//! AVX (4 rows per register) is picked once per run from the run's instruction set
+//! ([`crate::isa`]); the scalar form is the portable one. Up to 8 registers of rows are
+//! accumulated together over j, so that the adds of different registers overlap. (AVX-512
+//! would double the width, but its intrinsics need Rust 1.89, above the workspace's minimum
+//! version.)
+
+use crate::isa::Isa;
 
 /// `out[i] = Σ_j kt[j·n + i]·x[j]` for i < n = `out.len()`, j < `x.len()`.
 pub(super) type KxFn = fn(kt: &[f64], x: &[f64], out: &mut [f64]);
 
-/// The fastest form this CPU runs.
-pub(super) fn select() -> KxFn {
+/// The form of instruction set `isa` (one this CPU runs).
+pub(super) fn select(isa: Isa) -> KxFn {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx") {
+        if isa >= Isa::Avx2 {
             return x86::kx_avx_entry;
         }
     }
+    let _ = isa;
     kx_scalar
 }
 
@@ -54,6 +58,7 @@ mod x86 {
     use std::arch::x86_64::*;
 
     use super::kx_scalar;
+    use crate::isa::Isa;
 
     /// Rows `i0 .. i0 + 4A` with AVX: A registers of 4 rows.
     #[target_feature(enable = "avx")]
@@ -112,7 +117,7 @@ mod x86 {
 
     /// [`super::KxFn`] with AVX; only handed out by [`super::select`] after detection.
     pub(super) fn kx_avx_entry(kt: &[f64], x: &[f64], out: &mut [f64]) {
-        if !std::arch::is_x86_feature_detected!("avx") {
+        if !Isa::Avx2.supported() {
             return kx_scalar(kt, x, out);
         }
         // SAFETY: the CPU supports AVX (checked just above; the check is cached).
@@ -156,10 +161,11 @@ mod tests {
                 })
                 .collect();
             let kt = transpose(&K, n);
-            let mut forms: Vec<(&str, KxFn)> = vec![("scalar", kx_scalar), ("selected", select())];
+            let mut forms: Vec<(&str, KxFn)> =
+                vec![("scalar", kx_scalar), ("selected", select(Isa::detect()))];
             #[cfg(target_arch = "x86_64")]
             {
-                if std::arch::is_x86_feature_detected!("avx") {
+                if Isa::Avx2.supported() {
                     forms.push(("avx", x86::kx_avx_entry));
                 }
             }

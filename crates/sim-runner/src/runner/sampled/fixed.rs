@@ -80,8 +80,8 @@ pub(super) fn run<const N: usize, const NX: usize>(
     rec: Option<&mut TraceRecorder>,
 ) -> RunOutcome {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the CPU supports AVX (checked just above).
+    if p.isa() >= crate::isa::Isa::Avx2 {
+        // SAFETY: the CPU supports AVX (a Prepared's instruction set is one the CPU runs).
         return unsafe { run_avx::<N, NX>(p, spec, rec) };
     }
     run_body::<N, NX>(p, spec, rec)
