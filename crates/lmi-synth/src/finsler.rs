@@ -64,7 +64,7 @@ pub(crate) fn finsler_H3(
 ) -> Option<(f64, Mat<f64>)> {
     let n = data.n();
     let nv = data.vertices.len() as f64;
-    let mut bhat = Mat::<f64>::zeros(2 * n, n);
+    let mut bhat = Mat::<f64>::zeros(data.B.nrows(), n);
     for v in &data.vertices {
         bhat += &v.B_rho * faer::Scale(1.0 / nv);
     }

@@ -190,7 +190,7 @@ fn finite(m: MatRef<'_, f64>, field: &str) -> Result<(), SynthError> {
     Ok(())
 }
 
-fn shape(m: MatRef<'_, f64>, field: &str, r: usize, c: usize) -> Result<(), SynthError> {
+pub(crate) fn shape(m: MatRef<'_, f64>, field: &str, r: usize, c: usize) -> Result<(), SynthError> {
     if m.shape() != (r, c) {
         return Err(invalid(
             field,
@@ -218,13 +218,24 @@ pub fn synthesize(
     vertices: &[PlantVertex],
     opts: &SynthesisOptions,
 ) -> Result<Synthesis, SynthError> {
-    let wall = std::time::Instant::now();
+    let n = LB.nrows();
+    check_shapes(B, LB, vertices, 2 * n)?;
+    synthesize_with(B, LB, vertices, Mat::identity(2 * n, 2 * n).as_ref(), opts)
+}
+
+/// The shapes of Theorem 2's data for a state of dimension `nx`.
+pub(crate) fn check_shapes(
+    B: MatRef<'_, f64>,
+    LB: MatRef<'_, f64>,
+    vertices: &[PlantVertex],
+    nx: usize,
+) -> Result<(), SynthError> {
     let n = LB.nrows();
     if n == 0 {
         return Err(invalid("LB", "empty (n = 0)".into()));
     }
     shape(LB, "LB", n, n)?;
-    shape(B, "B", 2 * n, n)?;
+    shape(B, "B", nx, n)?;
     if vertices.is_empty() {
         return Err(invalid(
             "vertices",
@@ -232,9 +243,24 @@ pub fn synthesize(
         ));
     }
     for (i, v) in vertices.iter().enumerate() {
-        shape(v.A.as_ref(), &format!("vertices[{i}].A"), 2 * n, 2 * n)?;
-        shape(v.B_rho.as_ref(), &format!("vertices[{i}].B_rho"), 2 * n, n)?;
+        shape(v.A.as_ref(), &format!("vertices[{i}].A"), nx, nx)?;
+        shape(v.B_rho.as_ref(), &format!("vertices[{i}].B_rho"), nx, n)?;
     }
+    Ok(())
+}
+
+/// [`synthesize`] for a state of any dimension nx = `B.nrows()` (shapes checked by the
+/// caller with [`check_shapes`]) and the performance output Z = C1·X (`C1`: p×nx), C2 = 0.
+pub(crate) fn synthesize_with(
+    B: MatRef<'_, f64>,
+    LB: MatRef<'_, f64>,
+    vertices: &[PlantVertex],
+    C1: MatRef<'_, f64>,
+    opts: &SynthesisOptions,
+) -> Result<Synthesis, SynthError> {
+    let wall = std::time::Instant::now();
+    let n = LB.nrows();
+    let nx = B.nrows();
     if !(opts.margin.is_finite() && opts.margin >= 0.0) {
         return Err(invalid(
             "margin",
@@ -322,22 +348,26 @@ pub fn synthesize(
         vertices: vertices.to_vec(),
         B: B.to_owned(),
         LB: LB.to_owned(),
-        C1: Mat::identity(2 * n, 2 * n),
-        C2: Mat::zeros(2 * n, n),
+        C1: C1.to_owned(),
+        C2: Mat::zeros(C1.nrows(), n),
         lambda,
         decay_rate,
     };
     let scaling = if opts.scaling {
         Scaling::choose(&data)
     } else {
-        Scaling::identity(n)
+        Scaling {
+            t: vec![1.0; nx],
+            s: vec![1.0; n],
+            e: 1.0,
+        }
     };
     let sd = scaling.apply(&data);
 
     // H1 ⪰ h1_min·I in the caller's coordinates is H̄1 ⪰ h1_min·T⁻²; it replaces the
     // strictness constraint H̄1 ⪰ ε·I (taking the larger of the two on the diagonal).
     let floor = h1_min.map(|h| {
-        Mat::from_fn(2 * n, 2 * n, |i, j| {
+        Mat::from_fn(nx, nx, |i, j| {
             if i == j {
                 (h / scaling.t[i].powi(2)).max(opts.margin)
             } else {
@@ -356,7 +386,7 @@ pub fn synthesize(
         };
         if goal == Goal::TwoStage {
             // trace(H1) = trace(T·H̄1·T) = Σ tᵢ²·H̄1ᵢᵢ, in the caller's units.
-            for i in 0..2 * n {
+            for i in 0..nx {
                 lmi.q[H1.scalar_index(i, i)] += scaling.t[i].powi(2);
             }
         }
@@ -377,7 +407,7 @@ pub fn synthesize(
                 0.0
             }
         });
-        let mut gb = BlockMatrix::new(&[2 * n, n]);
+        let mut gb = BlockMatrix::new(&[nx, n]);
         gb.set(0, 0, H1v.expr())
             .set(1, 0, H3v.expect("not eliminated").expr())
             .set(1, 1, Expr::scalar_times(g, &sdiag));
@@ -419,7 +449,7 @@ pub fn synthesize(
                 // with K = 0 as what failed.
                 let H1 = scaling.unscale_H1(&H1s);
                 let H2 = LB.to_owned() * faer::Scale(lambda);
-                let zero = Mat::zeros(n, 2 * n);
+                let zero = Mat::zeros(n, nx);
                 return Err(SynthError::VerificationFailed {
                     report,
                     verification: Box::new(verify_certificate(&data, &H1, &H2, &zero, &zero)?),
@@ -449,7 +479,7 @@ pub fn synthesize(
                     &H1,
                     &H2,
                     &H3,
-                    &Mat::zeros(n, 2 * n),
+                    &Mat::zeros(n, nx),
                 )?),
             });
         }

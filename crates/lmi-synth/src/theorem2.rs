@@ -6,9 +6,10 @@ use faer::Mat;
 /// One operating point of the design model: `Ẋ = A X + Bρ u + …` (docs/model.md#error-model).
 #[derive(Clone, Debug)]
 pub struct PlantVertex {
-    /// State matrix A (2n×2n).
+    /// State matrix A (nx×nx: 2n for the error model, 3n with the drive's lag,
+    /// docs/synthesis.md#drive-aware).
     pub A: Mat<f64>,
-    /// Input matrix Bρ = B·diag(ρ̂) (2n×n).
+    /// Input matrix Bρ = B·diag(ρ̂) (nx×n).
     pub B_rho: Mat<f64>,
 }
 
@@ -31,11 +32,11 @@ pub enum Form {
 pub struct Theorem2Data {
     /// Operating points; one certificate must serve all.
     pub vertices: Vec<PlantVertex>,
-    /// Disturbance input matrix B (2n×n).
+    /// Disturbance input matrix B (nx×n).
     pub B: Mat<f64>,
     /// Observer matrix L·B (n×n).
     pub LB: Mat<f64>,
-    /// Performance output Z = C1 X + C2 e: C1 (p×2n).
+    /// Performance output Z = C1 X + C2 e: C1 (p×nx).
     pub C1: Mat<f64>,
     /// C2 (p×n).
     pub C2: Mat<f64>,
@@ -49,11 +50,11 @@ pub struct Theorem2Data {
 /// The matrix variables of Theorem 2.
 #[derive(Clone, Copy, Debug)]
 pub struct Theorem2Vars {
-    /// H1 = P1⁻¹ (2n×2n, symmetric).
+    /// H1 = P1⁻¹ (nx×nx, symmetric).
     pub H1: Var,
     /// H2 = P2 (n×n, symmetric); None in the reduced form (there H2 = λ·L·B).
     pub H2: Option<Var>,
-    /// H3 = K·H1 (n×2n).
+    /// H3 = K·H1 (n×nx).
     pub H3: Var,
 }
 
@@ -74,9 +75,10 @@ impl Theorem2Data {
         h1_floor: Option<&Mat<f64>>,
     ) -> Result<Theorem2Vars, LmiError> {
         let n = self.n();
+        let nx = self.B.nrows();
         let p = self.C1.nrows();
-        let H1 = lmi.symmetric(2 * n);
-        let H3 = lmi.full(n, 2 * n);
+        let H1 = lmi.symmetric(nx);
+        let H3 = lmi.full(n, nx);
         let H2 = match form {
             Form::Full => Some(lmi.symmetric(n)),
             Form::Reduced | Form::Eliminated => None,
@@ -108,7 +110,7 @@ impl Theorem2Data {
             let z = Expr::left_mul(&self.C1, H1);
             match (form, H2) {
                 (Form::Full, Some(H2)) => {
-                    let mut om = BlockMatrix::new(&[2 * n, n, n, p]);
+                    let mut om = BlockMatrix::new(&[nx, n, n, p]);
                     om.set(0, 0, w11)
                         .set(1, 0, Expr::constant(-self.B.transpose().to_owned()))
                         .set(1, 1, -Expr::right_mul(H2, &self.LB).sym())
@@ -123,7 +125,7 @@ impl Theorem2Data {
                     if let Some(r) = &observer_term {
                         w11 = w11 + r.clone();
                     }
-                    let mut om = BlockMatrix::new(&[2 * n, p]);
+                    let mut om = BlockMatrix::new(&[nx, p]);
                     om.set(0, 0, w11)
                         .set(1, 0, z)
                         .set(1, 1, Expr::identity(p, -1.0));

@@ -139,15 +139,16 @@ pub fn omega(
     H3: &Mat<f64>,
 ) -> Mat<f64> {
     let n = data.n();
+    let nx = data.B.nrows();
     let p = data.C1.nrows();
-    let d = 4 * n + p;
+    let d = nx + 2 * n + p;
     let mut om = Mat::<f64>::zeros(d, d);
     let w = &v.A * H1 + &v.B_rho * H3;
     let s2 = H2 * &data.LB;
     let ch = &data.C1 * H1;
-    let (x, e, f, z) = (0, 2 * n, 3 * n, 4 * n);
-    for i in 0..2 * n {
-        for j in 0..2 * n {
+    let (x, e, f, z) = (0, nx, nx + n, nx + 2 * n);
+    for i in 0..nx {
+        for j in 0..nx {
             om[(x + i, x + j)] = w[(i, j)] + w[(j, i)];
         }
         for j in 0..n {
@@ -186,9 +187,10 @@ pub fn verify_certificate(
     K: &Mat<f64>,
 ) -> Result<Verification, VerifyError> {
     let n = data.n();
-    check_shape("H1", H1.as_ref(), 2 * n, 2 * n)?;
+    let nx = data.B.nrows();
+    check_shape("H1", H1.as_ref(), nx, nx)?;
     check_shape("H2", H2.as_ref(), n, n)?;
-    check_shape("H3", H3.as_ref(), n, 2 * n)?;
+    check_shape("H3", H3.as_ref(), n, nx)?;
     let mut omega_max_eig = f64::NEG_INFINITY;
     let mut omega_tolerance: f64 = 0.0;
     let mut omega_ok = true;
