@@ -12,15 +12,21 @@
 //! - Objectives ([`Objective`]): the paper's feasibility form, the default minimum gain
 //!   (reduced 4n form), and a two-stage design with small cones only for large n
 //!   (eliminated LMI for H1, then the Finsler gain by bisection).
+//! - [`drive`] and [`predictor`]: the drive-aware design (docs/synthesis.md#drive-aware):
+//!   Theorem 2 on the model augmented with the drive's lag, robust over τ̂ by vertices, the
+//!   discrete predictor over the dead time, and the sampled closed loop.
 
 // Clarabel's SDP cone calls eight BLAS/LAPACK routines; faer-lapack provides them.
 use faer_lapack as _;
 
+pub mod drive;
 mod elimination;
 mod error;
+mod expm;
 mod finsler;
 pub mod lmi;
 mod matrix;
+pub mod predictor;
 pub mod robust;
 pub mod scaling;
 mod synth;
@@ -28,6 +34,7 @@ pub mod theorem2;
 mod verify;
 
 pub use error::{SolverReport, SynthError};
+pub use expm::expm;
 pub use finsler::FINSLER_SAFETY;
 pub use matrix::{Matrix, RaggedRows};
 pub use robust::robust_vertices;
