@@ -562,3 +562,57 @@ fn unknown_instruction_set() {
         assert!(stderr(&o).contains("URT_ISA = avx2: this CPU lacks"));
     }
 }
+
+/// The edge-timed speed and the odometry estimator (issue 18): a pulse timer resolution <= 0
+/// (or not a number), a bad timeout or noise setting, and odometry beside another sensor are
+/// each refused naming the field, exit 2, nothing written.
+#[test]
+fn edge_timer_and_odometry() {
+    let edge = |q: Value| {
+        json!({"kind": "edge_timed", "wheel_diameter_m": 0.84, "pulses_per_rev": 200,
+               "timer_resolution_s": q})
+    };
+    let odo = |q: Value| json!({"wheel_diameter_m": 0.84, "pulses_per_rev": 200, "timer_resolution_s": q});
+    with("edge-timer-zero", "sensors.speed.timer_resolution_s", |s| {
+        s["sensors"] = json!({"speed": edge(json!(0))})
+    });
+    with(
+        "edge-timer-negative",
+        "sensors.speed[1].timer_resolution_s",
+        |s| {
+            let ok = edge(json!(1e-6));
+            s["sensors"] = json!({"speed": [ok, edge(json!(-1e-6)), ok]})
+        },
+    );
+    with("edge-timer-missing", "timer_resolution_s", |s| {
+        s["sensors"] = json!({"speed": {"kind": "edge_timed", "wheel_diameter_m": 0.84,
+                                        "pulses_per_rev": 200}})
+    });
+    with("edge-timeout-zero", "sensors.speed.timeout_s", |s| {
+        let mut e = edge(json!(1e-6));
+        e["timeout_s"] = json!(0);
+        s["sensors"] = json!({ "speed": e })
+    });
+    with(
+        "odometry-timer-zero",
+        "sensors.odometry.timer_resolution_s",
+        |s| s["sensors"] = json!({"odometry": odo(json!(0))}),
+    );
+    with(
+        "odometry-timer-negative",
+        "sensors.odometry[2].timer_resolution_s",
+        |s| {
+            let ok = odo(json!(1e-6));
+            s["sensors"] = json!({"odometry": [ok, ok, odo(json!(-0.001))]})
+        },
+    );
+    with("odometry-jerk-zero", "sensors.odometry.jerk_psd", |s| {
+        let mut o = odo(json!(1e-6));
+        o["jerk_psd"] = json!(0);
+        s["sensors"] = json!({ "odometry": o })
+    });
+    with("odometry-and-speed", "sensors.position", |s| {
+        s["sensors"] = json!({"odometry": odo(json!(1e-6)),
+            "position": {"kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200}})
+    });
+}
