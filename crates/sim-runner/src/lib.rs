@@ -29,8 +29,8 @@ pub mod trace;
 pub use metrics::Metrics;
 pub use report::{Report, paper_comparison, run_report, write_outputs};
 pub use runner::{
-    BatchKernel, Prepared, RunOutcome, RunSpec, SimError, StrategyKind, SynthesisReport, Unbatched,
-    prepare, prepare_with_gain,
+    BatchKernel, Prepared, RunOutcome, RunSpec, SampledController, SimError, StrategyKind,
+    SynthesisReport, Unbatched, prepare, prepare_with_gain,
 };
 pub use scenario::{Scenario, ScenarioError};
 pub use trace::{TraceRecorder, Traces};

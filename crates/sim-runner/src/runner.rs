@@ -29,6 +29,7 @@ use crate::trace::TraceRecorder;
 
 pub use batch::{BatchKernel, Unbatched};
 pub use gain::{SynthesisReport, certificate_data};
+pub use sampled::standalone::SampledController;
 
 /// The observer strategies (docs/observer.md#strategies).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]

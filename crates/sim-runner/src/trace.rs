@@ -1,7 +1,10 @@
 //! Opt-in traces of a run: every `stride`-th grid sample, kept in memory column by column and
 //! written as one long CSV (one row per strategy and sample).
 //!
-//! Nothing is recorded unless a [`TraceRecorder`] is passed to `Prepared::run`.
+//! Nothing is recorded unless a [`TraceRecorder`] is passed to `Prepared::run`. A sampled run
+//! can also record its controller's signals at every controller sample
+//! ([`TraceRecorder::with_controller_samples`]): what it measured and what it sent, the inputs
+//! and outputs of the exported controller (docs/fmu.md#the-test).
 
 use std::io::Write;
 
@@ -31,6 +34,25 @@ pub struct Trace {
     pub u: Vec<f64>,
     /// External force O_i(t) \[N\].
     pub o: Vec<f64>,
+    /// The controller's signals at each of its samples, when asked for
+    /// ([`TraceRecorder::with_controller_samples`]) and the run is sampled.
+    pub controller: Option<ControllerSamples>,
+}
+
+/// A sampled controller's signals at every sample t_k (not thinned by the stride).
+/// Per-unit signals are sample-major, as in [`Trace`].
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ControllerSamples {
+    /// Sample times t_k \[s\].
+    pub t: Vec<f64>,
+    /// Measured absolute positions x_m,i \[m\] (the sensors' output).
+    pub x_m: Vec<f64>,
+    /// Measured speeds v_m,i \[m/s\].
+    pub v_m: Vec<f64>,
+    /// The command sent to the drive at t_k (after the limiter and the delay line) \[N\].
+    pub u: Vec<f64>,
+    /// The estimate d̂_i read at t_k \[N\].
+    pub d_hat: Vec<f64>,
 }
 
 impl Trace {
@@ -62,6 +84,7 @@ impl Trace {
 pub struct TraceRecorder {
     stride: usize,
     count: usize,
+    controller: bool,
     trace: Trace,
 }
 
@@ -94,8 +117,15 @@ impl TraceRecorder {
         Self {
             stride: stride.max(1),
             count: 0,
+            controller: false,
             trace: Trace::default(),
         }
+    }
+
+    /// Also records a sampled run's controller at every sample ([`Trace::controller`]).
+    pub fn with_controller_samples(mut self) -> Self {
+        self.controller = true;
+        self
     }
 
     /// Starts a new trace (drops what was recorded), reserving room for `samples` grid samples.
@@ -115,7 +145,23 @@ impl TraceRecorder {
             d_hat: per_unit(),
             u: per_unit(),
             o: per_unit(),
+            controller: None,
         };
+    }
+
+    /// Offers a controller sample at t_k: the measurements and what was sent (kept when
+    /// [`Self::with_controller_samples`] asked for them).
+    #[inline]
+    pub fn offer_controller(&mut self, t: f64, x_m: &[f64], v_m: &[f64], u: &[f64], d_hat: &[f64]) {
+        if !self.controller {
+            return;
+        }
+        let c = self.trace.controller.get_or_insert_with(Default::default);
+        c.t.push(t);
+        c.x_m.extend_from_slice(x_m);
+        c.v_m.extend_from_slice(v_m);
+        c.u.extend_from_slice(u);
+        c.d_hat.extend_from_slice(d_hat);
     }
 
     /// Offers a grid sample; kept when its index is a multiple of the stride. `last` forces the

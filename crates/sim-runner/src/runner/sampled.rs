@@ -33,6 +33,7 @@
 
 mod fixed;
 pub(in crate::runner) mod lanes;
+pub(crate) mod standalone;
 
 use std::borrow::Cow;
 
@@ -50,6 +51,7 @@ use crate::trace::{TraceRecorder, TraceSample};
 /// compile time (the same arithmetic, bit for bit). One per run, on the stack: the size
 /// difference of the variants does not matter.
 #[allow(clippy::large_enum_variant)]
+#[derive(Clone)]
 enum Obs<const N: usize, const NX: usize> {
     Slice(DiscreteObserver),
     Fixed(FixedDiscreteObserver<N, NX>),
@@ -135,6 +137,7 @@ impl<'a> Setup<'a> {
 
 /// The sampled controller: sensors, observer, control law, limiter and the delay line of its
 /// commands. Its signals change at samples only; both loops read them between samples.
+#[derive(Clone)]
 struct Controller<'a, const N: usize, const NX: usize> {
     n: usize,
     period: f64,
@@ -226,8 +229,6 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
     #[inline(always)]
     fn sample(&mut self, X: &[f64], r: Reference, u_e: &[f64], offset: &[f64]) -> Option<&[f64]> {
         let n = self.n;
-        let nx = 2 * n;
-        let (delay, k) = (self.delay, self.k);
         for i in 0..n {
             self.x_true[i] = X[i] + r.x - offset[i];
             self.v_true[i] = X[n + i] + r.v;
@@ -239,6 +240,17 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
             &mut self.x_m,
             &mut self.v_m,
         );
+        self.control(r, u_e, offset)
+    }
+
+    /// The sample from the measured positions and speeds already in `x_m`, `v_m`: estimate,
+    /// control, limit, delay (the part of [`Self::sample`] after the sensors, which
+    /// [`standalone`] runs on measurements given from outside).
+    #[inline(always)]
+    fn control(&mut self, r: Reference, u_e: &[f64], offset: &[f64]) -> Option<&[f64]> {
+        let n = self.n;
+        let nx = 2 * n;
+        let (delay, k) = (self.delay, self.k);
         for i in 0..n {
             self.X_m[i] = self.x_m[i] - r.x + offset[i];
             self.X_m[n + i] = self.v_m[i] - r.v;
@@ -425,6 +437,9 @@ fn run_slice_body(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
             to_sample = setup.m;
             if let Some(u0) = ctl.sample(&X, at0.r, &at0.u_e, &setup.offset) {
                 drive.start(u0);
+            }
+            if let Some(r) = rec.as_deref_mut() {
+                r.offer_controller(t, &ctl.x_m, &ctl.v_m, &ctl.u_sent, &ctl.d_hat);
             }
         }
         to_sample -= 1;

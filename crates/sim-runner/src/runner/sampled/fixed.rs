@@ -155,6 +155,9 @@ fn run_body<const N: usize, const NX: usize>(
             d_hat = arr(&ctl.d_hat);
             u_sent = arr(&ctl.u_sent);
             w_m = arr(&ctl.w_m);
+            if let Some(r) = rec.as_deref_mut() {
+                r.offer_controller(t, &ctl.x_m, &ctl.v_m, &ctl.u_sent, &ctl.d_hat);
+            }
         }
         to_sample -= 1;
         let (f0, fh, f1) = if direct {
