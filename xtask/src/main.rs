@@ -50,6 +50,8 @@ enum Command {
     Bench(commands::bench::BenchArgs),
     /// Build and run dobc's firmware on Cortex-M4F, Cortex-M7, RV32IMAC (QEMU) and wasm32 (node); compare the bits with the host's.
     Embedded(commands::embedded::EmbeddedArgs),
+    /// Export the scenario's sampled controller as an FMI 3.0 co-simulation FMU: DIR/<name>.fmu.
+    Fmu(commands::fmu::FmuArgs),
 }
 
 /// clap's error as one line: its text up to the first blank line, folded.
@@ -92,6 +94,7 @@ fn main() -> ExitCode {
         Command::Model(a) => commands::model::main(a),
         Command::Bench(a) => commands::bench::main(a),
         Command::Embedded(a) => commands::embedded::main(a),
+        Command::Fmu(a) => commands::fmu::main(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

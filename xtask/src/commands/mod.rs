@@ -4,6 +4,7 @@ pub mod bench;
 pub mod dashboard;
 pub mod embedded;
 pub mod instructions;
+pub mod fmu;
 pub mod merge;
 pub mod model;
 pub mod paper;
