@@ -3,8 +3,8 @@
 pub mod bench;
 pub mod dashboard;
 pub mod embedded;
-pub mod instructions;
 pub mod fmu;
+pub mod instructions;
 pub mod merge;
 pub mod model;
 pub mod paper;
