@@ -89,7 +89,7 @@ pub(crate) struct EdgeTimer {
     /// The last per-pulse interval Δ \[s\] (∞ before two edges).
     interval_s: f64,
     /// The speed of the last fresh reading \[m/s\].
-    speed_mps: f64,
+    timed_mps: f64,
     /// The current output \[m/s\].
     out_mps: f64,
 }
@@ -105,7 +105,7 @@ impl EdgeTimer {
             last: None,
             timed: false,
             interval_s: f64::INFINITY,
-            speed_mps: 0.0,
+            timed_mps: 0.0,
             out_mps: 0.0,
         }
     }
@@ -159,9 +159,9 @@ impl EdgeTimer {
                     let span = (edge.t_s - r.t_s).max(self.resolution_s);
                     self.interval_s = span / count;
                     self.timed = true;
-                    self.speed_mps = (edge.level_m - r.level_m) / span;
-                    self.out_mps = self.speed_mps;
-                    (r.t_s, self.speed_mps)
+                    self.timed_mps = (edge.level_m - r.level_m) / span;
+                    self.out_mps = self.timed_mps;
+                    (r.t_s, self.timed_mps)
                 });
                 Reading::Fresh { edge, speed }
             }
@@ -175,7 +175,7 @@ impl EdgeTimer {
                 } else if !self.timed {
                     Reading::NoInterval
                 } else if tau > self.interval_s {
-                    self.out_mps = edge.dir * self.speed_mps.abs().min(bound);
+                    self.out_mps = edge.dir * self.timed_mps.abs().min(bound);
                     Reading::Stale { edge, bound }
                 } else {
                     Reading::Held
