@@ -34,7 +34,7 @@ struct Cli {
 enum Command {
     /// The paper case (scenarios/paper.json): Tables 3 and 4 side by side; report, traces and figures in target/paper/.
     Paper,
-    /// Run the three strategies on a scenario: DIR/report.json (+ traces.csv, *.svg).
+    /// Run the four strategies (or --strategies) on a scenario: DIR/report.json (+ traces.csv, *.svg, index.html).
     Run(commands::run::RunArgs),
     /// The controller gain K (Theorem 2 or synthesis.K), its status and verification.
     Synth(commands::synth::SynthArgs),

@@ -224,6 +224,21 @@ fn bad_sweep_arguments() {
         "--strategies: unknown strategy \"pid\"",
     );
     sweep(&["--seeds", "2", "--bogus"], "--bogus");
+    // run takes the same --strategies list, checked before the scenario is read.
+    let paper = paper_path();
+    let p = paper.to_str().unwrap();
+    rejected(
+        &["run", p, "--out", "{out}", "--strategies", "tdobc,pid"],
+        "--strategies: unknown strategy \"pid\", expected tdobc, idobc_oracle, idobc_causal or idobc_robust",
+    );
+    rejected(
+        &["run", p, "--out", "{out}", "--strategies", "tdobc,tdobc"],
+        "--strategies: \"tdobc\" appears twice",
+    );
+    rejected(
+        &["run", p, "--out", "{out}", "--strategies", ""],
+        "--strategies: unknown strategy \"\"",
+    );
     rejected(&["merge", "--out", "{out}"], "required");
     rejected(&["frobnicate"], "frobnicate");
 }

@@ -58,6 +58,59 @@ fn paper_prints_the_tables_and_writes_its_outputs() {
     assert!(out.contains("traces.csv") && out.contains(".svg"));
 }
 
+/// `run --strategies` runs those only: report.json holds them alone, with the bits of the run
+/// of all four; `run --help` counts four strategies and names the flag.
+#[test]
+fn run_picks_strategies() {
+    let s = fast_paper("run-strategies");
+    let all = temp_path("run-strategies-all");
+    let some = temp_path("run-strategies-some");
+    ok(&["run", s.to_str().unwrap(), "--out", all.to_str().unwrap()]);
+    let out = ok(&[
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        some.to_str().unwrap(),
+        "--strategies",
+        "idobc_robust,tdobc",
+    ]);
+    let read = |d: &Path| -> serde_json::Value {
+        serde_json::from_slice(&fs::read(d.join("report.json")).unwrap()).unwrap()
+    };
+    let (all_r, some_r) = (read(&all), read(&some));
+    let keys: BTreeSet<&str> = some_r["strategies"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    assert_eq!(
+        keys,
+        BTreeSet::from(["idobc_robust", "tdobc"]),
+        "report.json strategies"
+    );
+    for k in ["tdobc", "idobc_robust"] {
+        assert_eq!(some_r["strategies"][k], all_r["strategies"][k], "{k}");
+    }
+    assert_eq!(
+        all_r["strategies"].as_object().unwrap().len(),
+        4,
+        "all four by default"
+    );
+    assert!(out.contains("tdobc") && out.contains("idobc_robust"));
+    assert!(
+        !out.contains("idobc_oracle") && !out.contains("idobc_causal"),
+        "{out}"
+    );
+    let help = ok(&["run", "--help"]);
+    assert!(help.contains("--strategies"), "{help}");
+    let top = ok(&["--help"]);
+    assert!(top.contains("Run the four strategies"), "{top}");
+    assert!(!top.contains("three strategies"), "{top}");
+    fs::remove_dir_all(&all).unwrap();
+    fs::remove_dir_all(&some).unwrap();
+}
+
 #[test]
 fn run_writes_only_what_is_asked() {
     let s = fast_paper("run");

@@ -23,28 +23,40 @@ pub struct StrategyReport {
     pub diverged_at_s: Option<f64>,
 }
 
-/// `"strategies"`: one entry per observer.
+/// `"strategies"`: one entry per observer that was run (all four unless `xtask run
+/// --strategies` chose fewer; an absent one is left out of report.json).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Strategies {
     /// Traditional DOBC.
-    pub tdobc: StrategyReport,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tdobc: Option<StrategyReport>,
     /// IDOBC with the truth's e (oracle).
-    pub idobc_oracle: StrategyReport,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub idobc_oracle: Option<StrategyReport>,
     /// Realizable IDOBC.
-    pub idobc_causal: StrategyReport,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub idobc_causal: Option<StrategyReport>,
     /// Realizable IDOBC for noisy measurements.
-    pub idobc_robust: StrategyReport,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub idobc_robust: Option<StrategyReport>,
 }
 
 impl Strategies {
-    /// The entry of `kind`.
-    pub fn get(&self, kind: StrategyKind) -> &StrategyReport {
+    /// The entry of `kind`, None when it was not run.
+    pub fn get(&self, kind: StrategyKind) -> Option<&StrategyReport> {
         match kind {
-            StrategyKind::Tdobc => &self.tdobc,
-            StrategyKind::IdobcOracle => &self.idobc_oracle,
-            StrategyKind::IdobcCausal => &self.idobc_causal,
-            StrategyKind::IdobcRobust => &self.idobc_robust,
+            StrategyKind::Tdobc => self.tdobc.as_ref(),
+            StrategyKind::IdobcOracle => self.idobc_oracle.as_ref(),
+            StrategyKind::IdobcCausal => self.idobc_causal.as_ref(),
+            StrategyKind::IdobcRobust => self.idobc_robust.as_ref(),
         }
+    }
+
+    /// The strategies that were run with their entries, in the order of [`StrategyKind::ALL`].
+    pub fn iter(&self) -> impl Iterator<Item = (StrategyKind, &StrategyReport)> {
+        StrategyKind::ALL
+            .into_iter()
+            .filter_map(|k| self.get(k).map(|r| (k, r)))
     }
 }
 
@@ -59,34 +71,53 @@ pub struct Report {
     pub synthesis: SynthesisReport,
 }
 
-/// Runs the three strategies of a prepared scenario (in parallel; results do not depend on
-/// the thread count) with the scenario's own disturbance (no seed).
+/// Runs every strategy of a prepared scenario (in parallel; results do not depend on the
+/// thread count) with the scenario's own disturbance (no seed).
 pub fn run_report(prepared: &Prepared, traces: bool) -> Result<(Report, Option<Traces>), SimError> {
+    run_report_for(prepared, &StrategyKind::ALL, traces)
+}
+
+/// [`run_report`] for the given strategies only; they run, and appear in the report and the
+/// traces, in the order of [`StrategyKind::ALL`] whatever the order given. Each strategy's
+/// results are those of the run of all four, bit for bit.
+pub fn run_report_for(
+    prepared: &Prepared,
+    strategies: &[StrategyKind],
+    traces: bool,
+) -> Result<(Report, Option<Traces>), SimError> {
     let stride = prepared.scenario().sim.trace_stride;
-    let results: Vec<_> = StrategyKind::ALL
+    let kinds: Vec<StrategyKind> = StrategyKind::ALL
+        .into_iter()
+        .filter(|k| strategies.contains(k))
+        .collect();
+    let results: Vec<_> = kinds
         .par_iter()
         .map(|&k| {
             let mut rec = traces.then(|| TraceRecorder::new(stride));
             let out = prepared.run(&RunSpec::new(k), rec.as_mut());
-            (out, rec.map(|mut r| r.take()))
+            (k, out, rec.map(|mut r| r.take()))
         })
         .collect();
-    let mut it = results.into_iter();
+    let mut strategies = Strategies {
+        tdobc: None,
+        idobc_oracle: None,
+        idobc_causal: None,
+        idobc_robust: None,
+    };
     let mut runs = Vec::new();
-    let mut next = || {
-        let (out, tr) = it.next().expect("one result per strategy");
+    for (k, out, tr) in results {
         runs.extend(tr);
-        StrategyReport {
+        let entry = Some(StrategyReport {
             metrics: out.metrics,
             diverged_at_s: out.diverged_at_s,
+        });
+        match k {
+            StrategyKind::Tdobc => strategies.tdobc = entry,
+            StrategyKind::IdobcOracle => strategies.idobc_oracle = entry,
+            StrategyKind::IdobcCausal => strategies.idobc_causal = entry,
+            StrategyKind::IdobcRobust => strategies.idobc_robust = entry,
         }
-    };
-    let strategies = Strategies {
-        tdobc: next(),
-        idobc_oracle: next(),
-        idobc_causal: next(),
-        idobc_robust: next(),
-    };
+    }
     let report = Report {
         scenario: prepared.scenario().clone(),
         strategies,
@@ -129,8 +160,8 @@ pub fn paper_comparison(report: &Report) -> String {
             "| strategy | MPE ours | MPE paper | ratio | MNE ours | MNE paper | ratio | MAE ours | MAE paper | ratio |"
         );
         let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
-        for k in StrategyKind::ALL {
-            let m = &report.strategies.get(k).metrics;
+        for (k, r) in report.strategies.iter() {
+            let m = &r.metrics;
             let e = if position { m.position_m } else { m.speed_mps };
             let ours = [e.mpe, e.mne, e.mae];
             let paper = paper_row(k, table);
@@ -154,8 +185,7 @@ pub fn paper_comparison(report: &Report) -> String {
         "| strategy | coupler min [m] | coupler max [m] | e MAE [N] | e max abs [N] | energy [kWh] | recovery [s] | diverged at [s] |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
-    for k in StrategyKind::ALL {
-        let r = report.strategies.get(k);
+    for (k, r) in report.strategies.iter() {
         let m = &r.metrics;
         let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
         let _ = writeln!(

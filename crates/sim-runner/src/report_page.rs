@@ -133,8 +133,8 @@ fn paper_tables(page: &mut Page, report: &Report) {
             "MAE paper",
             "ratio",
         ]);
-        for k in StrategyKind::ALL {
-            let m = &report.strategies.get(k).metrics;
+        for (k, r) in report.strategies.iter() {
+            let m = &r.metrics;
             let e = if position { m.position_m } else { m.speed_mps };
             let ours = [e.mpe, e.mne, e.mae];
             let paper = paper_row(k, table);
@@ -167,8 +167,8 @@ fn metrics_table(page: &mut Page, report: &Report) {
         "ṽ MAE [m/s]",
     ]);
     t.caption("Tracking errors");
-    for k in StrategyKind::ALL {
-        let m = &report.strategies.get(k).metrics;
+    for (k, r) in report.strategies.iter() {
+        let m = &r.metrics;
         t.row([
             k.as_str().to_string(),
             e4(m.position_m.mpe),
@@ -191,8 +191,7 @@ fn metrics_table(page: &mut Page, report: &Report) {
         "diverged at [s]",
     ]);
     t.caption("Couplers, estimation error, energy, recovery");
-    for k in StrategyKind::ALL {
-        let r = report.strategies.get(k);
+    for (k, r) in report.strategies.iter() {
         let m = &r.metrics;
         t.row([
             k.as_str().to_string(),
@@ -211,12 +210,10 @@ fn metrics_table(page: &mut Page, report: &Report) {
 /// Stopping error, saturation, jerk and effort, for runs with a controller, sensors or
 /// actuators block (docs/scenario.md#deployment-metrics); nothing otherwise.
 fn deployment_table(page: &mut Page, report: &Report) {
-    let rows: Vec<_> = StrategyKind::ALL
+    let rows: Vec<_> = report
+        .strategies
         .iter()
-        .filter_map(|&k| {
-            let d = report.strategies.get(k).metrics.deployment.as_ref()?;
-            Some((k, d))
-        })
+        .filter_map(|(k, r)| Some((k, r.metrics.deployment.as_ref()?)))
         .collect();
     if rows.is_empty() {
         return;
@@ -323,15 +320,32 @@ fn synthesis_summary(page: &mut Page, report: &Report) {
     }
 }
 
+/// What a strategy is, in a few words, for the page's opening paragraph.
+fn strategy_blurb(k: StrategyKind) -> &'static str {
+    match k {
+        StrategyKind::Tdobc => "the traditional observer",
+        StrategyKind::IdobcOracle => {
+            "the paper's improved observer, fed the simulator's true estimation error"
+        }
+        StrategyKind::IdobcCausal => "the realizable improved observer",
+        StrategyKind::IdobcRobust => "the realizable one for noisy measurements",
+    }
+}
+
 /// The page for a report and its figures (in the order given).
 pub fn index_html(report: &Report, figures: &[Figure]) -> String {
     let mut page = Page::new(format!("urt-dobc run: {}", report.scenario.name));
-    page.paragraph(
-        "Every strategy on one scenario: tdobc (traditional observer), idobc_oracle (the \
-         paper's improved observer, fed the simulator's true estimation error), idobc_causal \
-         (the realizable improved observer) and idobc_robust (the realizable one for noisy \
-         measurements). See docs/observer.md#strategies.",
-    );
+    let ran: Vec<String> = report
+        .strategies
+        .iter()
+        .map(|(k, _)| format!("{k} ({})", strategy_blurb(k)))
+        .collect();
+    page.paragraph(&format!(
+        "The strategies run on this scenario: {}. Their equations are documented in the \
+         urt-dobc source tree, not beside this page: docs/observer.md, section 2 \
+         \"Strategies\" (docs/observer.md#strategies).",
+        ran.join(", ")
+    ));
     // Both files are written with this page (plots need the traces), so the links hold.
     for (lead, file) in [
         ("Every number in full: ", "report.json"),

@@ -20,13 +20,19 @@ fn paper() -> &'static Report {
 }
 
 fn mae(k: StrategyKind) -> f64 {
-    paper().strategies.get(k).metrics.position_m.mae
+    paper()
+        .strategies
+        .get(k)
+        .expect("every strategy ran")
+        .metrics
+        .position_m
+        .mae
 }
 
 #[test]
 fn every_strategy_runs_to_the_end() {
     for k in StrategyKind::ALL {
-        let r = paper().strategies.get(k);
+        let r = paper().strategies.get(k).expect("every strategy ran");
         assert!(r.diverged_at_s.is_none(), "{k}");
         assert_eq!(r.metrics.samples, 150_001, "{k}");
     }
@@ -35,7 +41,12 @@ fn every_strategy_runs_to_the_end() {
 #[test]
 fn position_error_within_30_cm() {
     for k in StrategyKind::ALL {
-        let m = paper().strategies.get(k).metrics.position_m;
+        let m = paper()
+            .strategies
+            .get(k)
+            .expect("every strategy ran")
+            .metrics
+            .position_m;
         assert!(m.mpe <= 0.3 && m.mne >= -0.3, "{k}: {m:?}");
     }
 }
@@ -43,7 +54,12 @@ fn position_error_within_30_cm() {
 #[test]
 fn coupler_deformation_within_1_cm() {
     for k in StrategyKind::ALL {
-        let c = paper().strategies.get(k).metrics.coupler_m;
+        let c = paper()
+            .strategies
+            .get(k)
+            .expect("every strategy ran")
+            .metrics
+            .coupler_m;
         assert!(c.max <= 0.01 && c.min >= -0.01, "{k}: {c:?}");
     }
 }
@@ -69,7 +85,14 @@ fn causal_idobc_within_1_5x_of_the_oracle() {
 fn idobc_recovers_faster_than_tdobc() {
     // Recovery on max_i |x̃_i| into the ±0.1 mm band within the disturbance window (docs):
     // TDOBC does not get back into the band before the disturbance ends (None).
-    let rec = |k| paper().strategies.get(k).metrics.recovery_time_s;
+    let rec = |k| {
+        paper()
+            .strategies
+            .get(k)
+            .expect("every strategy ran")
+            .metrics
+            .recovery_time_s
+    };
     let t = rec(StrategyKind::Tdobc).unwrap_or(f64::INFINITY);
     for k in [StrategyKind::IdobcOracle, StrategyKind::IdobcCausal] {
         let r = rec(k).expect("IDOBC recovers inside the window");

@@ -52,7 +52,7 @@ fn page_holds_tables_certificate_figures_and_scenario() {
     assert!(!page.contains("short <&> trip"));
     // Numbers come from the report, formatted as the tables print them.
     for k in sim_runner::StrategyKind::ALL {
-        let m = &rep.strategies.get(k).metrics;
+        let m = &rep.strategies.get(k).expect("every strategy ran").metrics;
         assert!(
             page.contains(&format!("<td>{:.4e}</td>", m.position_m.mae)),
             "{k:?}"
@@ -142,9 +142,46 @@ fn deployment_table_only_for_sampled_runs() {
     let d = rep
         .strategies
         .tdobc
+        .as_ref()
+        .expect("tdobc ran")
         .metrics
         .deployment
         .as_ref()
         .expect("deployment metrics");
     assert!(page.contains(&format!("<td>{:.4e}</td>", d.stop_error_m)));
+}
+
+/// A report of some strategies only: the page's tables list those alone (each with the numbers
+/// of the run of all four), and its opening paragraph names them and says where their
+/// documentation is.
+#[test]
+fn page_of_some_strategies_lists_them_and_says_where_the_docs_are() {
+    use sim_runner::StrategyKind as K;
+    let prepared = prepare(&short_scenario(None)).expect("prepare");
+    let (all, _) = report::run_report(&prepared, false).expect("run");
+    let (some, traces) =
+        report::run_report_for(&prepared, &[K::IdobcCausal, K::Tdobc], true).expect("run");
+    let ran: Vec<K> = some.strategies.iter().map(|(k, _)| k).collect();
+    assert_eq!(
+        ran,
+        [K::Tdobc, K::IdobcCausal],
+        "in the order of StrategyKind::ALL"
+    );
+    for k in ran {
+        assert_eq!(some.strategies.get(k), all.strategies.get(k), "{k}");
+    }
+    assert!(some.strategies.get(K::IdobcOracle).is_none());
+    let json = serde_json::to_string(&some).expect("JSON");
+    assert!(!json.contains("idobc_oracle") && !json.contains("idobc_robust"));
+    let back: report::Report = serde_json::from_str(&json).expect("report.json reads back");
+    assert_eq!(back, some);
+    let traces = traces.expect("traces");
+    assert_eq!(traces.runs.len(), 2);
+    let page = report_page::index_html(&some, &plot::captioned_figures(&traces));
+    assert!(page.contains("The strategies run on this scenario: tdobc ("));
+    assert!(page.contains("idobc_causal (the realizable improved observer)"));
+    assert!(!page.contains("idobc_oracle"), "an oracle that did not run");
+    assert!(page.contains(
+        "documented in the urt-dobc source tree, not beside this page: docs/observer.md, section 2"
+    ));
 }

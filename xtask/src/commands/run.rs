@@ -1,8 +1,9 @@
-//! `cargo xtask run SCENARIO --out DIR [--traces] [--plots]`: the three strategies on one scenario
-//! (`--plots` also writes the figures and index.html).
+//! `cargo xtask run SCENARIO --out DIR [--traces] [--plots] [--strategies LIST]`: the four
+//! strategies (or those of `--strategies`) on one scenario (`--plots` also writes the figures
+//! and index.html).
 
 use crate::error::CliError;
-use sim_runner::{Prepared, Report, prepare, run_report, write_outputs};
+use sim_runner::{Prepared, Report, StrategyKind, prepare, report::run_report_for, write_outputs};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -21,6 +22,10 @@ pub struct RunArgs {
     /// summary and every figure (implies --traces: the figures are drawn from them).
     #[arg(long)]
     pub plots: bool,
+    /// Strategies, comma-separated, from tdobc, idobc_oracle, idobc_causal, idobc_robust
+    /// (default: all four), as for `sweep --strategies`.
+    #[arg(long, value_name = "LIST")]
+    pub strategies: Option<String>,
 }
 
 /// What [`simulate`] produced.
@@ -35,9 +40,10 @@ pub struct Simulated {
     pub run_s: f64,
 }
 
-/// Prepares, runs the three strategies and writes the outputs (atomically) into `out`.
+/// Prepares, runs `strategies` and writes the outputs (atomically) into `out`.
 pub fn simulate(
     scenario: &sim_runner::Scenario,
+    strategies: &[StrategyKind],
     out: &Path,
     traces: bool,
     plots: bool,
@@ -48,7 +54,7 @@ pub fn simulate(
     let t1 = Instant::now();
     let started = std::time::SystemTime::now() - std::time::Duration::from_secs(1);
     let record = traces || plots;
-    let (report, tr) = run_report(&prepared, record)?;
+    let (report, tr) = run_report_for(&prepared, strategies, record)?;
     write_outputs(out, &report, tr.as_ref(), plots)?;
     let run_s = t1.elapsed().as_secs_f64();
     let mut files = vec![out.join("report.json")];
@@ -82,8 +88,7 @@ pub fn simulate(
 
 /// Prints the per-strategy position/speed MAE and the divergence of a report.
 pub fn print_brief(report: &Report) {
-    for k in sim_runner::StrategyKind::ALL {
-        let s = report.strategies.get(k);
+    for (k, s) in report.strategies.iter() {
         let v = serde_json::to_value(&s.metrics).unwrap_or_default();
         let get = |a: &str, b: &str| {
             v[a][b]
@@ -103,8 +108,10 @@ pub fn print_brief(report: &Report) {
 
 /// `cargo xtask run`.
 pub fn main(args: RunArgs) -> Result<(), CliError> {
+    let strategies =
+        super::sweep::parse_strategies(args.strategies.as_deref(), &StrategyKind::ALL)?;
     let scenario = super::load_scenario(&args.scenario)?;
-    let sim = simulate(&scenario, &args.out, args.traces, args.plots)?;
+    let sim = simulate(&scenario, &strategies, &args.out, args.traces, args.plots)?;
     print_brief(&sim.report);
     print_written(&sim);
     Ok(())

@@ -73,9 +73,14 @@ pub struct SweepArgs {
     pub out: PathBuf,
 }
 
-fn parse_strategies(text: Option<&str>) -> Result<Vec<StrategyKind>, CliError> {
+/// `--strategies LIST` (of `sweep` and `run`): comma-separated names from tdobc,
+/// idobc_oracle, idobc_causal, idobc_robust, each at most once; `default` without the flag.
+pub(crate) fn parse_strategies(
+    text: Option<&str>,
+    default: &[StrategyKind],
+) -> Result<Vec<StrategyKind>, CliError> {
     let Some(text) = text else {
-        return Ok(StrategyKind::PAPER.to_vec());
+        return Ok(default.to_vec());
     };
     let mut out = Vec::new();
     for name in text.split(',').map(str::trim) {
@@ -110,7 +115,7 @@ pub fn config(
         .map(Shard::parse)
         .transpose()?
         .unwrap_or(Shard::WHOLE);
-    let strategies = parse_strategies(args.strategies.as_deref())?;
+    let strategies = parse_strategies(args.strategies.as_deref(), &StrategyKind::PAPER)?;
     let mut axes = Vec::new();
     for text in &args.set {
         axes.push(sweep::parse_set(text)?);
