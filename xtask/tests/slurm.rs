@@ -3,11 +3,14 @@
 //! byte for byte against the one-machine sweep's, with every run there exactly once.
 //!
 //! Runs when `sbatch` is on the PATH: it (re)starts the single-node cluster of
-//! scripts/slurm/local-cluster.sh when no cluster answers. Prints "skipped: …" and passes when
-//! Slurm is absent or cannot be started. Every wait has a deadline; on failure the test's jobs
-//! are cancelled.
+//! scripts/slurm/local-cluster.sh when no cluster answers. When Slurm is absent or cannot be
+//! started it prints "SKIPPED (slurm): …" and passes, except under `CI=true`, where it fails
+//! (`.ci/run` installs and starts the cluster). Every wait has a deadline; on failure the
+//! test's jobs are cancelled.
 
 mod common;
+#[path = "../../.ci/real_part.rs"]
+mod real_part;
 use common::*;
 use std::collections::BTreeSet;
 use std::fs;
@@ -125,21 +128,24 @@ fn wait_until(deadline: Instant, what: &str, mut done: impl FnMut() -> bool) {
 
 #[test]
 fn four_shard_array_on_slurm_merges_to_the_one_machine_summary_after_a_cancelled_task() {
+    let t0 = Instant::now();
     if !on_path("sbatch") {
-        println!(
-            "skipped: sbatch is not on the PATH (Slurm absent; scripts/slurm/local-cluster.sh start installs a local one)"
+        return real_part::missing(
+            "slurm",
+            "sbatch is not on the PATH (Slurm absent; scripts/slurm/local-cluster.sh install, then start, sets up a local one)",
         );
-        return;
     }
     if !cluster_answers() {
         let script = root().join("scripts/slurm/local-cluster.sh");
         let started = timed(180, script.to_str().unwrap(), &["start"]);
         if !started.as_ref().is_some_and(|o| o.status.success()) || !cluster_answers() {
-            println!(
-                "skipped: no Slurm cluster answers and scripts/slurm/local-cluster.sh start failed: {}",
-                started.map_or("could not run it".into(), |o| stderr(&o))
+            return real_part::missing(
+                "slurm",
+                &format!(
+                    "no Slurm cluster answers and scripts/slurm/local-cluster.sh start failed: {}",
+                    started.map_or("could not run it".into(), |o| stderr(&o))
+                ),
             );
-            return;
         }
     }
     let scenario = paper_path();
@@ -260,6 +266,13 @@ fn four_shard_array_on_slurm_merges_to_the_one_machine_summary_after_a_cancelled
     );
     println!(
         "slurm: array {array} (task {victim} cancelled after {done} runs), resubmitted as {array2}, merged by {merge2}: summary identical"
+    );
+    real_part::used(
+        "slurm",
+        &format!(
+            "xtask/tests/slurm.rs, a {SHARDS}-task array (one task cancelled and resubmitted) merged to the one-machine summary, {:.0} s",
+            t0.elapsed().as_secs_f64()
+        ),
     );
     let _ = fs::remove_dir_all(&out);
     let _ = fs::remove_dir_all(&single);

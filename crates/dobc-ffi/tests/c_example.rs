@@ -9,6 +9,9 @@ use dobc::{FixedDiscreteObserver, FixedMatrices, FixedObserver, Strategy};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+#[path = "../../../.ci/real_part.rs"]
+mod real_part;
+
 const M: usize = 3;
 const NX: usize = 2 * M;
 const SAMPLES: usize = 500;
@@ -148,13 +151,10 @@ fn run(cmd: &mut Command) -> String {
 #[test]
 fn c_example_is_bit_identical_to_the_rust_observer() {
     let Some(cc) = compiler() else {
-        let msg = "no C compiler ($CC or cc): the C example was not compiled";
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "{msg}; under CI=true the C compiler is required"
+        return real_part::missing(
+            "cc",
+            "no C compiler ($CC or cc on PATH): the C example was not compiled",
         );
-        eprintln!("SKIPPED: {msg}");
-        return;
     };
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let source = root.join("../../examples/c/observer.c");
@@ -222,4 +222,10 @@ fn c_example_is_bit_identical_to_the_rust_observer() {
             .env("LD_LIBRARY_PATH", &libs));
         assert_eq!(shared, text, "{name}: shared library against static");
     }
+    real_part::used(
+        "cc",
+        &format!(
+            "crates/dobc-ffi/tests/c_example.rs compiled examples/c/observer.c with {cc}, linked to libdobc_ffi.a and .so: {SAMPLES} samples x 4 strategies bit-identical to Rust"
+        ),
+    );
 }

@@ -2,8 +2,9 @@
 //! `scripts/browser/install-chromium.sh`) loads the paper run's page, a check script measures
 //! every figure, and the page is rendered to a PNG.
 //!
-//! Skipped, saying so, when no Chromium is found (`CHROMIUM=/path/to/chromium` overrides the
-//! search of `chromium` and `chromium-browser` on PATH). Every browser start has a time limit.
+//! Without Chromium (`CHROMIUM=/path/to/chromium` overrides the search of `chromium` and
+//! `chromium-browser` on PATH) the browser part is skipped, saying so, except under `CI=true`,
+//! where it fails (`.ci/run` installs Chromium). Every browser start has a time limit.
 
 use std::io::{Read, Write as _};
 use std::path::{Path, PathBuf};
@@ -11,6 +12,9 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use sim_runner::{Scenario, plot, prepare, report};
+
+#[path = "../../../.ci/real_part.rs"]
+mod real_part;
 
 const TIMEOUT: Duration = Duration::from_secs(90);
 
@@ -183,11 +187,11 @@ fn index_html_renders_in_chromium_with_every_figure() {
     }
 
     let Some(bin) = chromium() else {
-        say!(
-            "SKIPPED the browser part of browser_report (the static checks of index.html ran): no chromium on PATH (install it with \
-             scripts/browser/install-chromium.sh, or set CHROMIUM)"
+        return real_part::missing(
+            "chromium",
+            "no chromium on PATH, the browser part of browser_report did not run (the static checks of index.html did); \
+             install it with scripts/browser/install-chromium.sh, or set CHROMIUM",
         );
-        return;
     };
 
     // The page with the check script around it, beside the original (same relative paths).
@@ -291,5 +295,12 @@ fn index_html_renders_in_chromium_with_every_figure() {
         png.display(),
         bytes.len(),
         t1.elapsed().as_secs_f64()
+    );
+    real_part::used(
+        "chromium",
+        &format!(
+            "crates/sim-runner/tests/browser_report.rs, {} measured the paper page's figures and rendered it ({w}×{h} PNG)",
+            bin.display()
+        ),
     );
 }
