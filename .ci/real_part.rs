@@ -30,6 +30,11 @@ pub fn used(part: &str, how: &str) {
     note(part, &format!("used: {how}"));
 }
 
+/// Records that `part` was missing, for a test that decides itself what to do then.
+pub fn note_missing(part: &str, why: &str) {
+    note(part, &format!("NOT used: {why}"));
+}
+
 /// This test cannot use `part` because of `why`. Under `CI=true` that fails the test (a
 /// panic); otherwise it prints a notice to stderr (written directly, so that libtest does not
 /// swallow it) and returns, and the caller skips.

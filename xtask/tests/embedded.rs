@@ -8,6 +8,8 @@
 
 mod common;
 use common::*;
+#[path = "../../.ci/real_part.rs"]
+mod real_part;
 use serde_json::Value;
 
 const TARGETS: [&str; 4] = ["cortex-m4f", "cortex-m7", "riscv32imac", "wasm32"];
@@ -23,6 +25,8 @@ fn every_target_runs_and_matches_the_host_bit_for_bit() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     if out.status.code() == Some(2) && stderr.contains("scripts/embedded/install.sh") {
         let why = stderr.trim();
+        // Recorded for .ci/run's summary of real parts (docs/ci.md#real-parts).
+        real_part::note_missing("qemu", why);
         assert!(
             !under_ci(),
             "CI=true and the embedded targets cannot run: {why}"
@@ -84,6 +88,10 @@ fn every_target_runs_and_matches_the_host_bit_for_bit() {
         insns("cortex-m7")
     );
     assert!(report["min_image_flash_bytes"].as_u64().unwrap() > 0);
+    real_part::used(
+        "qemu",
+        "xtask/tests/embedded.rs ran the firmware on Cortex-M4F, Cortex-M7 and RV32IMAC under QEMU and wasm32 in node, bit-identical to the host",
+    );
 }
 
 #[test]
