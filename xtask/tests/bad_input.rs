@@ -576,6 +576,35 @@ fn unknown_instruction_set() {
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains("URT_ISA = avx2: this CPU lacks"));
     }
+
+/// `controller.drive_model` (docs/scenario.md#drive-model).
+#[test]
+fn drive_model() {
+    let dm = |m: Value| json!({"period_s": 0.01, "delay_samples": 1, "drive_model": m});
+    with("tau-zero", "controller.drive_model.time_constant_s", |s| {
+        s["controller"] = dm(json!({"time_constant_s": 0}))
+    });
+    with(
+        "tau-negative",
+        "controller.drive_model.time_constant_s[2]",
+        |s| s["controller"] = dm(json!({"time_constant_s": [0.3, 0.3, -0.3]})),
+    );
+    with(
+        "dead-time-negative",
+        "controller.drive_model.delay_s",
+        |s| s["controller"] = dm(json!({"time_constant_s": 0.3, "delay_s": -0.1})),
+    );
+    with(
+        "dead-time-off-grid",
+        "controller.drive_model.delay_s",
+        |s| s["controller"] = dm(json!({"time_constant_s": 0.3, "delay_s": 0.1005})),
+    );
+    with("continuous", "controller.drive_model", |s| {
+        s["controller"] = json!({"drive_model": {"time_constant_s": 0.3}})
+    });
+    with("use-unknown", "controller.drive_model.use[1]", |s| {
+        s["controller"] = dm(json!({"time_constant_s": 0.3, "use": ["observer", "lead"]}))
+    });
 }
 
 /// The edge-timed speed and the odometry estimator (issue 18): a pulse timer resolution <= 0

@@ -12,6 +12,7 @@
 
 pub mod actuators;
 pub mod disturbance;
+pub mod drive_model;
 pub mod html;
 pub mod isa;
 pub mod metrics;

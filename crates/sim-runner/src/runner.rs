@@ -174,6 +174,10 @@ pub struct Prepared {
     breakpoints: Vec<f64>,
     /// The instruction set of every dispatch of this design's runs.
     isa: Isa,
+    /// `controller.drive_model` with `"observer"`: the sampled drive model at rest, the
+    /// controller's own delay included (the observer's w_m is then the modelled force);
+    /// each run starts from a copy.
+    drive_observer: Option<dobc::DriveModel>,
 }
 
 /// Prepares a (validated) scenario: builds the model and profile, synthesizes K (or takes
@@ -291,6 +295,10 @@ fn build(
     breakpoints.retain(|&b| b > 0.0 && b < t_end);
     breakpoints.sort_by(f64::total_cmp);
     breakpoints.dedup();
+    let drive_observer = match drive_coefficients(&scenario, |u| u.observer)? {
+        Some(c) => Some(dobc::DriveModel::new(&c)?),
+        None => None,
+    };
     Ok(Prepared {
         scenario,
         model,
@@ -304,7 +312,29 @@ fn build(
         recovery,
         breakpoints,
         isa,
+        drive_observer,
     })
+}
+
+/// Each unit's sampled drive model of `controller.drive_model` (period T_s, the controller's
+/// `delay_samples` added to L̂) when `wanted` says that a part of the controller uses it.
+fn drive_coefficients(
+    scenario: &Scenario,
+    wanted: impl Fn(crate::drive_model::DriveUses) -> bool,
+) -> Result<Option<Vec<dobc::DriveCoefficients>>, SimError> {
+    let Some(c) = &scenario.controller else {
+        return Ok(None);
+    };
+    let Some(d) = c.drive_model.as_ref().filter(|d| wanted(d.uses())) else {
+        return Ok(None);
+    };
+    (0..scenario.n())
+        .map(|i| {
+            dobc::DriveCoefficients::new(d.tau(i), d.delay(i), c.period_s, c.delay_samples as usize)
+                .map_err(SimError::from)
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(Some)
 }
 
 impl Prepared {

@@ -27,6 +27,7 @@ use train_model::{ModelError, Profile, ProfileParams, TrackParams, TrainParams, 
 
 use crate::actuators::ActuatorsParams;
 use crate::disturbance::{DisturbanceError, DisturbanceParams};
+use crate::drive_model::DriveModelParams;
 use crate::sensors::SensorsParams;
 
 /// More steps than this are rejected (`sim.dt_s`): a run must stay tractable.
@@ -79,6 +80,10 @@ pub struct ControllerParams {
     /// Whole samples of computation and transport delay (default 0).
     #[serde(default)]
     pub delay_samples: u32,
+    /// The controller's model of its drive and what uses it (absent: the command is taken to
+    /// be the force; `docs/scenario.md#drive-model`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drive_model: Option<DriveModelParams>,
 }
 
 /// `faults`: physical actuator health and what the controller knows about it.
@@ -368,6 +373,19 @@ impl Scenario {
                 message: format!("unknown field, expected one of {}", SECTIONS.join(", ")),
             });
         }
+        if let Some(Value::Object(c)) = obj.get("controller")
+            && c.contains_key("drive_model")
+            && !c.contains_key("period_s")
+        {
+            // Without a period the block is no sampled controller: a continuous run has no
+            // command to delay or lag, so its drive model would be ignored.
+            return Err(invalid(
+                "controller.drive_model",
+                "given",
+                "a sampled controller (controller.period_s); the continuous loop has no drive \
+                 model",
+            ));
+        }
         let mut s =
             Self::sections(obj).map_err(|e| match (e, serde_json::from_str::<Scenario>(text)) {
                 // The direct parse knows the line and column of the offending value.
@@ -549,6 +567,9 @@ impl Scenario {
                     c.delay_samples,
                     format!("a delay shorter than the run ({delay} s >= {t} s)"),
                 ));
+            }
+            if let Some(d) = &c.drive_model {
+                d.validate(n, dt, t)?;
             }
         }
         if let Some(s) = &self.sensors {

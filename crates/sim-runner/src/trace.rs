@@ -34,6 +34,12 @@ pub struct Trace {
     pub u: Vec<f64>,
     /// External force O_i(t) \[N\].
     pub o: Vec<f64>,
+    /// The command the drive receives (after the limiter and the controller's delay) \[N\];
+    /// sampled runs only (empty otherwise; `u` is then the force applied).
+    pub command: Vec<f64>,
+    /// The force the controller models its drive to apply, F̂ \[N\]; sampled runs whose
+    /// observer uses a `controller.drive_model` only (empty otherwise).
+    pub f_model: Vec<f64>,
     /// The controller's signals at each of its samples, when asked for
     /// ([`TraceRecorder::with_controller_samples`]) and the run is sampled.
     pub controller: Option<ControllerSamples>,
@@ -109,6 +115,10 @@ pub struct TraceSample<'a> {
     pub u: &'a [f64],
     /// O (n).
     pub o: &'a [f64],
+    /// The command the drive receives (n, or empty: not recorded).
+    pub command: &'a [f64],
+    /// The modelled force F̂ (n, or empty: not recorded).
+    pub f_model: &'a [f64],
 }
 
 impl TraceRecorder {
@@ -146,6 +156,8 @@ impl TraceRecorder {
             u: per_unit(),
             o: per_unit(),
             controller: None,
+            command: Vec::new(),
+            f_model: Vec::new(),
         };
     }
 
@@ -183,6 +195,8 @@ impl TraceRecorder {
         t.d_hat.extend_from_slice(s.d_hat);
         t.u.extend_from_slice(s.u);
         t.o.extend_from_slice(s.o);
+        t.command.extend_from_slice(s.command);
+        t.f_model.extend_from_slice(s.f_model);
     }
 
     /// The trace recorded since the last `start`.
@@ -249,6 +263,8 @@ mod tests {
                 d_hat: &v,
                 u: &v,
                 o: &v,
+                command: &[],
+                f_model: &[],
             };
             rec.offer(&s, k == 4);
         }

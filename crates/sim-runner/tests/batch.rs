@@ -53,6 +53,17 @@ const DEPLOYED: &str = r#", "controller": { "period_s": 0.01, "delay_samples": 1
         "position": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } },
     "actuators": { "max_traction_n": 300000, "max_brake_n": 400000, "rate_n_per_s": 3000000,
         "time_constant_s": 0.1, "delay_s": 0.01 }"#;
+/// The deployed loop whose controller models its drive (`controller.drive_model`): per-unit
+/// lags, a dead time off the controller's sample grid on unit 2 (a fraction of a period), the
+/// observer's input and the feed-forward through the model.
+const DRIVE_AWARE: &str = r#", "controller": { "period_s": 0.01, "delay_samples": 1,
+        "drive_model": { "time_constant_s": [0.1, 0.12, 0.1], "delay_s": [0.01, 0.014, 0.01],
+            "use": ["observer", "feedforward"] } },
+    "sensors": {
+        "speed": { "kind": "noisy", "noise_std_mps": 0.01, "bias_mps": 0.001, "quantum_mps": 0.0005 },
+        "position": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } },
+    "actuators": { "max_traction_n": 300000, "max_brake_n": 400000, "rate_n_per_s": 3000000,
+        "time_constant_s": 0.1, "delay_s": 0.01 }"#;
 /// A 4 ms controller with noisy speeds and a direct drive (no lag, no dead time).
 const SENSED: &str = r#", "controller": { "period_s": 0.004 },
     "sensors": { "speed": { "kind": "noisy", "noise_std_mps": 0.02 } }"#;
@@ -84,6 +95,7 @@ fn designs() -> &'static [Prepared] {
             scenario(m, HUGE, "", DEPLOYED),
             scenario(m, NOISY, SEGMENTS, &format!("{ATO_LOOP}{ODOMETRY}")),
             scenario(m, SINE, "", &format!("{ATO_LOOP}{EDGE_TIMED}")),
+            scenario(m, NOISY, SEGMENTS, DRIVE_AWARE),
         ]
         .iter()
         .map(|s| prepare(s).expect("test design prepares"))
@@ -187,7 +199,7 @@ proptest! {
     /// ρ overrides.
     #[test]
     fn batched_equals_scalar(
-        design in 0usize..8,
+        design in 0usize..9,
         strategy in 0usize..4,
         first in 0u64..1_000_000,
         count in 1usize..12,
@@ -306,6 +318,24 @@ fn ato_sensor_designs_batch_bit_identically() {
                 "design {d}, {s}: the sensors act"
             );
         }
+    }
+}
+
+/// The design with a drive model: every strategy batched bit for bit, the model changes the
+/// runs (against the same design without it), and the limiter still binds.
+#[test]
+fn drive_model_runs_batch_bit_for_bit() {
+    let p = &designs()[8];
+    let plain = &designs()[3];
+    for s in StrategyKind::ALL {
+        let out = check(p, &specs(s, &[1, 2, 3, 4, 5], None));
+        let without = plain.run(&specs(s, &[1], None)[0], None);
+        assert_ne!(
+            bits(&out[0]),
+            bits(&without),
+            "{s}: the drive model is used"
+        );
+        assert!(out.iter().all(|o| o.diverged_at_s.is_none()), "{s}");
     }
 }
 

@@ -306,6 +306,8 @@ impl<'a> Loop<'a> {
                     d_hat: &self.d_hat,
                     u: &self.u,
                     o: &self.o,
+                    command: &[],
+                    f_model: &[],
                 },
                 last,
             );

@@ -8,12 +8,18 @@
 //!    run, not a copy of it; for n = 2, 3, 4, 6 its fixed-size, allocation-free twin
 //!    [`dobc::FixedDiscreteObserver`], which `dobc` tests to agree with it bit for bit);
 //! 3. computes u = (u_e − d̂_k)/ρ̂ + K X_m (paper eq. 20) and passes it through its own
-//!    [`Limiter`] (rate, traction, power, brake);
+//!    [`Limiter`] (rate, traction, power, brake); with `controller.drive_model` using
+//!    `"feedforward"`, u_e is replaced by the force asked of the modelled drive ahead of time
+//!    ([`feedforward`]);
 //! 4. sends the command; `controller.delay_samples` = d delays it by d whole samples, so the
 //!    drive receives the command of sample k − d (the first command before that);
 //! 5. steps the observer over [t_k, t_{k+1}] with X_m and w_m = ρ̂ ⊙ u_sent − u_e(t_k) held
 //!    (the command actually sent, after the limiter and the delay, which the controller knows).
-//!    The oracle strategy is given the truth e = d̂_k − d(t_k) at the sample instant.
+//!    With `controller.drive_model` using `"observer"`, w_m = ρ̂ ⊙ F̄ − u_e(t_k) instead, F̄
+//!    the mean over the period of the force the drive is modelled to apply
+//!    ([`dobc::DriveModel`], fed the command of each sample; its dead time includes the
+//!    controller's delay). The oracle strategy is given the truth e = d̂_k − d(t_k) at the
+//!    sample instant (d then counts what the model misses).
 //!    (`actuators.controller_knows_limits = false` builds w_m from the command before the
 //!    limiter instead, to show the windup that this avoids.)
 //!
@@ -31,18 +37,21 @@
 //!
 //! Work buffers are allocated once per run; the step loop allocates nothing.
 
+mod feedforward;
 mod fixed;
 pub(in crate::runner) mod lanes;
 pub(crate) mod standalone;
 
 use std::borrow::Cow;
 
-use dobc::{DiscreteObserver, FixedDiscreteObserver};
+use dobc::{DiscreteObserver, DriveModel, FixedDiscreteObserver};
+use feedforward::DriveFeedforward;
 use train_model::{Reference, TrainModel};
 
 use super::{Prepared, RunOutcome, RunSpec, StrategyKind};
 use crate::actuators::{ActuatorsParams, Drive, Limiter};
 use crate::disturbance::Disturbance;
+use crate::drive_model::DriveModelParams;
 use crate::metrics::{DeploymentAccumulator, MetricsAccumulator};
 use crate::sensors::{Sensors, SensorsParams};
 use crate::trace::{TraceRecorder, TraceSample};
@@ -167,6 +176,20 @@ struct Controller<'a, const N: usize, const NX: usize> {
     /// The command the drive receives (of sample k − d) and the observer's w_m.
     u_sent: Vec<f64>,
     w_m: Vec<f64>,
+    /// Grid steps per sample and the grid step, for the sample's time t_k = (k·m)·dt (the
+    /// loops' own t at that grid point).
+    m: u64,
+    dt: f64,
+    /// `controller.drive_model` with `"feedforward"`: the feed-forward asked of the drive
+    /// ahead of time, into `u_ff` (the law's u_e); None: the law uses u_e(t_k).
+    ff: Option<DriveFeedforward<'a>>,
+    u_ff: Vec<f64>,
+    /// `controller.drive_model` with `"observer"`: the modelled drive, fed the command of each
+    /// sample (its dead time includes the controller's delay); w_m is then built from the
+    /// mean modelled force over the period.
+    drive: Option<DriveModel>,
+    /// F̂ at the latest sample (the command sent without a drive model).
+    f_hat: Vec<f64>,
 }
 
 impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
@@ -194,9 +217,25 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
             spec.seed,
         );
         let zero = || vec![0.0; n];
+        let period = setup.m as f64 * setup.dt;
+        let drive_model: Option<&DriveModelParams> =
+            s.controller.as_ref().and_then(|c| c.drive_model.as_ref());
+        let ff = drive_model.filter(|d| d.uses().feedforward).map(|d| {
+            let tau: Vec<f64> = (0..n).map(|i| d.tau(i)).collect();
+            let lead: Vec<f64> = (0..n).map(|i| d.delay(i)).collect();
+            DriveFeedforward::new(
+                &p.model,
+                &p.profile,
+                s.sim.feedforward_accel,
+                period,
+                delay,
+                &tau,
+                &lead,
+            )
+        });
         Self {
             n,
-            period: setup.m as f64 * setup.dt,
+            period,
             delay,
             K: &p.K,
             inv_rho_hat: setup.rho_hat.iter().map(|r| 1.0 / r).collect(),
@@ -219,6 +258,12 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
             raw_ring: vec![0.0; (delay + 1) * n],
             u_sent: zero(),
             w_m: zero(),
+            m: setup.m,
+            dt: setup.dt,
+            ff,
+            u_ff: zero(),
+            drive: p.drive_observer.clone(),
+            f_hat: zero(),
         }
     }
 
@@ -256,13 +301,20 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
             self.X_m[n + i] = self.v_m[i] - r.v;
         }
         self.obs.estimate(&self.X_m, &mut self.d_hat);
+        let u_law: &[f64] = match &mut self.ff {
+            Some(ff) => {
+                ff.eval((k as u64 * self.m) as f64 * self.dt, &mut self.u_ff);
+                &self.u_ff
+            }
+            None => u_e,
+        };
         for i in 0..n {
             let row = &self.K[i * nx..(i + 1) * nx];
             let mut kx = 0.0;
             for c in 0..nx {
                 kx += row[c] * self.X_m[c];
             }
-            self.u[i] = (u_e[i] - self.d_hat[i]) * self.inv_rho_hat[i] + kx;
+            self.u[i] = (u_law[i] - self.d_hat[i]) * self.inv_rho_hat[i] + kx;
         }
         self.u_raw.copy_from_slice(&self.u);
         self.limiter
@@ -281,16 +333,43 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
         let old = (k + 1) % (delay + 1);
         self.u_sent
             .copy_from_slice(&self.sent_ring[old * n..(old + 1) * n]);
-        let seen = if self.knows_limits {
-            &self.sent_ring
+        if let Some(drive) = &mut self.drive {
+            let seen = if self.knows_limits {
+                &self.u
+            } else {
+                &self.u_raw
+            };
+            if k == 0 {
+                drive.start(seen);
+            }
+            self.f_hat.copy_from_slice(drive.force());
+            let mean = drive.step(seen);
+            for i in 0..n {
+                self.w_m[i] = self.rho_hat[i] * mean[i] - u_e[i];
+            }
         } else {
-            &self.raw_ring
-        };
-        for i in 0..n {
-            self.w_m[i] = self.rho_hat[i] * seen[old * n + i] - u_e[i];
+            let seen = if self.knows_limits {
+                &self.sent_ring
+            } else {
+                &self.raw_ring
+            };
+            for i in 0..n {
+                self.w_m[i] = self.rho_hat[i] * seen[old * n + i] - u_e[i];
+            }
         }
         self.k += 1;
         (k == 0).then_some(&self.u[..])
+    }
+}
+
+impl<const N: usize, const NX: usize> Controller<'_, N, NX> {
+    /// F̂ at the latest sample, for traces: empty without a drive model in the observer.
+    fn f_model(&self) -> &[f64] {
+        if self.drive.is_some() {
+            &self.f_hat
+        } else {
+            &[]
+        }
     }
 }
 
@@ -492,6 +571,8 @@ fn run_slice_body(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
                     d_hat: &ctl.d_hat,
                     u: f0,
                     o: &at0.o,
+                    command: &ctl.u_sent,
+                    f_model: ctl.f_model(),
                 },
                 j == steps,
             );
@@ -610,6 +691,66 @@ mod tests {
         fixed_equals_slice::<6, 12>(&deployed(6, 1.0));
         fixed_equals_slice::<8, 16>(&deployed(8, 1.0));
         fixed_equals_slice::<12, 24>(&deployed(12, 1.0));
+    }
+
+    /// The deployed loop of [`deployed`] whose controller models its drive (`use` as given).
+    fn drive_aware(n: usize, uses: serde_json::Value) -> Prepared {
+        scaled(
+            n,
+            1.0,
+            75.0,
+            600.0,
+            serde_json::json!({
+                "controller": {"period_s": 0.01, "delay_samples": 1,
+                               "drive_model": {"time_constant_s": 0.1, "delay_s": 0.015,
+                                               "use": uses}},
+                "sensors": {
+                    "speed": {"kind": "noisy", "noise_std_mps": 0.01},
+                    "position": {"kind": "tachometer", "wheel_diameter_m": 0.84,
+                                 "pulses_per_rev": 200}
+                },
+                "actuators": {"max_traction_n": 400000, "max_brake_n": 400000,
+                              "rate_n_per_s": 3000000, "time_constant_s": 0.1, "delay_s": 0.01}
+            }),
+        )
+    }
+
+    #[test]
+    fn fixed_loop_is_the_slice_loop_with_a_drive_model() {
+        let all = serde_json::json!(["observer", "feedforward"]);
+        fixed_equals_slice::<3, 6>(&drive_aware(3, all.clone()));
+        fixed_equals_slice::<8, 16>(&drive_aware(8, all));
+    }
+
+    /// A drive model that nothing uses changes nothing, bit for bit; each use changes the run.
+    #[test]
+    fn a_drive_model_nobody_uses_changes_nothing() {
+        let mut plain = drive_aware(3, serde_json::json!([]));
+        let unused = plain.clone();
+        let mut s = plain.scenario.clone();
+        s.controller.as_mut().unwrap().drive_model = None;
+        plain = crate::runner::prepare(&s).unwrap();
+        for k in StrategyKind::ALL {
+            let spec = RunSpec::new(k);
+            assert_same_bits(
+                &plain.run(&spec, None),
+                &unused.run(&spec, None),
+                &format!("{k}"),
+            );
+        }
+        let base = plain.run(&RunSpec::new(StrategyKind::Tdobc), None);
+        for uses in [
+            serde_json::json!(["observer"]),
+            serde_json::json!(["feedforward"]),
+        ] {
+            let p = drive_aware(3, uses.clone());
+            let o = p.run(&RunSpec::new(StrategyKind::Tdobc), None);
+            assert_ne!(
+                serde_json::to_string(&o).unwrap(),
+                serde_json::to_string(&base).unwrap(),
+                "{uses}"
+            );
+        }
     }
 
     #[test]

@@ -364,6 +364,8 @@ fn sample<const N: usize, const NX: usize, const D: usize>(
                 d_hat: &s.d_hat,
                 u: &s.u,
                 o: &at.o,
+                command: &[],
+                f_model: &[],
             },
             false,
         );

@@ -207,6 +207,8 @@ fn run_body<const N: usize, const NX: usize>(
                     d_hat: &d_hat,
                     u: &f0,
                     o: &at0.o,
+                    command: &u_sent,
+                    f_model: ctl.f_model(),
                 },
                 j == steps,
             );
