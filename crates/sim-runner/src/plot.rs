@@ -6,6 +6,8 @@
 
 use std::fmt::Write as _;
 
+use crate::actuators::{ActuatorsParams, DEFAULT_MIN_SPEED_MPS};
+use crate::scenario::Scenario;
 use crate::trace::{Trace, Traces};
 
 /// One curve.
@@ -258,7 +260,8 @@ fn caption(what: &str, strategy: &str, kind: usize) -> String {
     format!("{what}, strategy {strategy}.{paper}")
 }
 
-/// The figures of a report: `fig05_target_position.svg`, `fig05_target_speed.svg`, then per
+/// The figures of a report: `fig05_target_position.svg`, `fig05_target_speed.svg`,
+/// `position_error_overlay.svg` (unit 1, every strategy; with more than one run), then per
 /// strategy `<strategy>_position_error.svg`, `_speed_error.svg`, `_coupler.svg`,
 /// `_estimation_error.svg`. Returns (file name, SVG text).
 pub fn figures(traces: &Traces) -> Vec<(String, String)> {
@@ -298,6 +301,27 @@ pub fn captioned_figures(traces: &Traces) -> Vec<Figure> {
                 "t [s]",
                 "v_r [m/s]",
                 &[target(&tr.v_r, "v_r")],
+            ),
+        );
+    }
+    if traces.runs.len() > 1 {
+        let series: Vec<Series> = traces
+            .runs
+            .iter()
+            .map(|tr| Series {
+                label: tr.strategy.clone(),
+                x: tr.t.clone(),
+                y: Trace::unit(&tr.x_err, tr.n, 0),
+            })
+            .collect();
+        push(
+            "position_error_overlay.svg".into(),
+            "Position error x̃_1(t) of unit 1, every strategy on one axis.".into(),
+            line_chart(
+                "Position error of unit 1, every strategy",
+                "t [s]",
+                "x̃_1 [m]",
+                &series,
             ),
         );
     }
@@ -361,6 +385,76 @@ pub fn captioned_figures(traces: &Traces) -> Vec<Figure> {
         );
     }
     out
+}
+
+/// The figures of a run page: [`captioned_figures`], then for a sampled run, per strategy,
+/// `<strategy>_drive.svg` ([`drive_figure`]).
+pub fn run_figures(traces: &Traces, scenario: &Scenario) -> Vec<Figure> {
+    let mut out = captioned_figures(traces);
+    let default = ActuatorsParams::default();
+    let act = scenario.actuators.as_ref().unwrap_or(&default);
+    out.extend(traces.runs.iter().filter_map(|tr| drive_figure(tr, act)));
+    out
+}
+
+/// Unit 1's command (what the drive receives, after the limiter and the controller's delay),
+/// the modelled force F̂ (with a `controller.drive_model` in the observer), the force the drive
+/// applies, and the limits of `act`: traction min(max_traction, P / max(v, v_min)) with the
+/// true speed v (the limiter uses the measured one), and −max_brake. None for a trace without
+/// commands (the continuous loop).
+pub fn drive_figure(tr: &Trace, act: &ActuatorsParams) -> Option<Figure> {
+    if tr.command.is_empty() {
+        return None;
+    }
+    let st = &tr.strategy;
+    let unit = |signal: &[f64], label: &str| Series {
+        label: label.into(),
+        x: tr.t.clone(),
+        y: Trace::unit(signal, tr.n, 0),
+    };
+    let mut series = vec![unit(&tr.command, "command")];
+    if !tr.f_model.is_empty() {
+        series.push(unit(&tr.f_model, "modelled F̂"));
+    }
+    series.push(unit(&tr.u, "applied"));
+    let first = |f: &Option<crate::per_unit::PerUnit<f64>>| f.as_ref().map(|p| *p.get(0));
+    let (traction, power) = (first(&act.max_traction_n), first(&act.max_power_w));
+    if traction.is_some() || power.is_some() {
+        let v_min = act.min_speed_mps.unwrap_or(DEFAULT_MIN_SPEED_MPS);
+        let y = (0..tr.len())
+            .map(|k| {
+                let v = tr.v_r[k] + tr.v_err[k * tr.n];
+                traction
+                    .unwrap_or(f64::INFINITY)
+                    .min(power.map_or(f64::INFINITY, |p| p / v.max(v_min)))
+            })
+            .collect();
+        series.push(Series {
+            label: "traction limit".into(),
+            x: tr.t.clone(),
+            y,
+        });
+    }
+    if let Some(b) = first(&act.max_brake_n) {
+        series.push(Series {
+            label: "brake limit".into(),
+            x: tr.t.clone(),
+            y: vec![-b; tr.len()],
+        });
+    }
+    Some(Figure {
+        file: format!("{st}_drive.svg"),
+        caption: format!(
+            "Unit 1's command, modelled force and applied force with the drive's limits, \
+             strategy {st}."
+        ),
+        svg: line_chart(
+            &format!("Drive of unit 1 ({st})"),
+            "t [s]",
+            "force [N]",
+            &series,
+        ),
+    })
 }
 
 #[cfg(test)]

@@ -242,7 +242,7 @@ pub fn write_outputs(
                 expected: "traces to plot (run with traces)".into(),
             });
         };
-        let figures = crate::plot::captioned_figures(tr);
+        let figures = crate::plot::run_figures(tr, &report.scenario);
         let page = crate::report_page::index_html(report, &figures);
         for f in figures {
             files.push((f.file, f.svg.into_bytes()));

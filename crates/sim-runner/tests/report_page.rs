@@ -81,7 +81,8 @@ fn page_holds_tables_certificate_figures_and_scenario() {
         at += k;
         assert!(page.contains(&html::escape(&f.caption)), "caption of {id}");
     }
-    assert_eq!(figures.len(), 2 + 4 * sim_runner::StrategyKind::ALL.len());
+    // The target curves, the overlay of every strategy, four per strategy.
+    assert_eq!(figures.len(), 3 + 4 * sim_runner::StrategyKind::ALL.len());
     // The scenario as run, defaults included.
     assert!(page.contains("&quot;trace_stride&quot;: 10"));
 }
@@ -184,4 +185,60 @@ fn page_of_some_strategies_lists_them_and_says_where_the_docs_are() {
     assert!(page.contains(
         "documented in the urt-dobc source tree, not beside this page: docs/observer.md, section 2"
     ));
+
+/// A sampled run's page has, per strategy, the figure of unit 1's command, modelled force and
+/// applied force with the limits, and every run page the overlay of x̃ of all strategies.
+#[test]
+fn drive_and_overlay_figures() {
+    let continuous = prepare(&short_scenario(None)).expect("prepare");
+    let (rep, traces) = report::run_report(&continuous, true).expect("run");
+    let figs = plot::run_figures(&traces.expect("traces"), &rep.scenario);
+    assert!(figs.iter().any(|f| f.file == "position_error_overlay.svg"));
+    assert!(!figs.iter().any(|f| f.file.ends_with("_drive.svg")));
+
+    let mut sampled = short_scenario_with(
+        None,
+        Some(serde_json::json!({ "period_s": 0.02, "delay_samples": 1,
+            "drive_model": { "time_constant_s": 0.2, "delay_s": 0.04, "use": ["observer"] } })),
+    );
+    sampled.actuators = Some(
+        serde_json::from_value(
+            serde_json::json!({ "max_traction_n": 4e5, "max_power_w": 5e6,
+            "max_brake_n": 4e5, "time_constant_s": 0.2, "delay_s": 0.04 }),
+        )
+        .expect("actuators"),
+    );
+    let prepared = prepare(&sampled).expect("prepare sampled");
+    let (rep, traces) = report::run_report(&prepared, true).expect("run sampled");
+    let traces = traces.expect("traces");
+    let figs = plot::run_figures(&traces, &rep.scenario);
+    for k in sim_runner::StrategyKind::ALL {
+        let f = figs
+            .iter()
+            .find(|f| f.file == format!("{k}_drive.svg"))
+            .unwrap_or_else(|| panic!("{k}: no drive figure"));
+        for label in [
+            "command",
+            "modelled F̂",
+            "applied",
+            "traction limit",
+            "brake limit",
+        ] {
+            assert!(f.svg.contains(label), "{k}: no {label} in the drive figure");
+        }
+    }
+    let overlay = figs
+        .iter()
+        .find(|f| f.file == "position_error_overlay.svg")
+        .expect("overlay");
+    for k in sim_runner::StrategyKind::ALL {
+        assert!(overlay.svg.contains(k.as_str()), "{k} not in the overlay");
+    }
+    // The modelled force is recorded and differs from the applied one (the plant's lag is
+    // integrated on the grid, the model holds F̂ of the latest sample).
+    let tr = &traces.runs[0];
+    assert_eq!(tr.f_model.len(), tr.u.len());
+    assert_eq!(tr.command.len(), tr.u.len());
+    let page = report_page::index_html(&rep, &figs);
+    assert!(page.contains("tdobc_drive"));
 }
