@@ -4,6 +4,7 @@
 //! ```text
 //! cargo run --release -p urt-examples --example deployment -- noise [SEEDS]
 //! cargo run --release -p urt-examples --example deployment -- metro [SEEDS]
+//! cargo run --release -p urt-examples --example deployment -- metro-drive-aware [SEEDS]
 //! ```
 //!
 //! - `noise`: the paper case with a 10 ms controller and white speed noise
@@ -14,6 +15,11 @@
 //! - `metro`: `scenarios/metro-b6.json` as given, then one assumption at a time over a range
 //!   (speed noise, encoder resolution, drive lag, dead time, controller period), SEEDS seeds
 //!   each (default 5; the run's seed draws the disturbance and the noise).
+//! - `metro-drive-aware`: the same variants on `scenarios/metro-b6-drive-aware.json`, whose
+//!   controller models its drive (`controller.drive_model`). Where a variant changes the
+//!   plant's drive, the model is changed with it (the design knows the drive); then the design
+//!   is kept at the scenario's τ̂ and L̂ while the plant's lag τ ∈ {0.1, 0.6} s and dead time
+//!   ∈ {0.05, 0.2} s vary (the drive mis-modelled).
 //!
 //! Every strategy of `StrategyKind::ALL` is run, so a strategy added there shows up in every
 //! table and figure without changing this file. The gain K is synthesized once per scenario
@@ -39,8 +45,9 @@ fn main() -> Res<()> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     match mode.as_str() {
         "noise" => noise(&root, seeds.unwrap_or(20)),
-        "metro" => metro(&root, seeds.unwrap_or(5)),
-        _ => Err("usage: deployment (noise | metro) [SEEDS]".into()),
+        "metro" => metro(&root, "metro-b6.json", false, seeds.unwrap_or(5)),
+        "metro-drive-aware" => metro(&root, "metro-b6-drive-aware.json", true, seeds.unwrap_or(5)),
+        _ => Err("usage: deployment (noise | metro | metro-drive-aware) [SEEDS]".into()),
     }
 }
 
@@ -58,10 +65,11 @@ fn with_fixed_gain(v: &Value) -> Res<Value> {
     Ok(v)
 }
 
-/// Mean of the per-run metric `f` over the runs `(prepared, spec)`, on two threads.
-fn mean(runs: &[(Prepared, RunSpec)], f: fn(&sim_runner::Metrics) -> f64) -> f64 {
+/// The per-run metric `f` of the runs `(prepared, spec)` (+∞ for a diverged run), on two
+/// threads.
+fn values(runs: &[(Prepared, RunSpec)], f: fn(&sim_runner::Metrics) -> f64) -> Vec<f64> {
     let half = runs.len().div_ceil(2);
-    let sum: f64 = std::thread::scope(|s| {
+    std::thread::scope(|s| {
         let parts: Vec<_> = runs
             .chunks(half.max(1))
             .map(|c| {
@@ -75,13 +83,20 @@ fn mean(runs: &[(Prepared, RunSpec)], f: fn(&sim_runner::Metrics) -> f64) -> f64
                                 f(&out.metrics)
                             }
                         })
-                        .sum::<f64>()
+                        .collect::<Vec<f64>>()
                 })
             })
             .collect();
-        parts.into_iter().map(|h| h.join().expect("run")).sum()
-    });
-    sum / runs.len() as f64
+        parts
+            .into_iter()
+            .flat_map(|h| h.join().expect("run"))
+            .collect()
+    })
+}
+
+/// Mean of the per-run metric `f` over the runs `(prepared, spec)`, on two threads.
+fn mean(runs: &[(Prepared, RunSpec)], f: fn(&sim_runner::Metrics) -> f64) -> f64 {
+    values(runs, f).iter().sum::<f64>() / runs.len() as f64
 }
 
 fn noise(root: &Path, seeds: u64) -> Res<()> {
@@ -149,8 +164,17 @@ fn noise(root: &Path, seeds: u64) -> Res<()> {
 /// One metro variant: a label and the change to the scenario.
 type Variant = (String, Box<dyn Fn(&mut Value)>);
 
-fn metro(root: &Path, seeds: u64) -> Res<()> {
-    let base = with_fixed_gain(&load(&root.join("scenarios/metro-b6.json"))?)?;
+/// The sensitivity table of `file` (see the module docs); `aware`: the controller models its
+/// drive, and follows the plant's drive where a variant changes it.
+fn metro(root: &Path, file: &str, aware: bool, seeds: u64) -> Res<()> {
+    let base = with_fixed_gain(&load(&root.join("scenarios").join(file))?)?;
+    // The design follows the plant (aware) or keeps its own drive model.
+    let follow = move |v: &mut Value, field: &str, x: f64| {
+        v["actuators"][field] = json!(x);
+        if aware {
+            v["controller"]["drive_model"][field] = json!(x);
+        }
+    };
     let mut variants: Vec<Variant> = vec![("as given".into(), Box::new(|_| {}))];
     let ideal = |v: &mut Value| {
         v["sensors"] = json!({});
@@ -183,13 +207,13 @@ fn metro(root: &Path, seeds: u64) -> Res<()> {
     for tau in [0.1, 1.0] {
         variants.push((
             format!("drive lag τ = {tau} s"),
-            Box::new(move |v| v["actuators"]["time_constant_s"] = json!(tau)),
+            Box::new(move |v| follow(v, "time_constant_s", tau)),
         ));
     }
     for d in [0.0, 0.3] {
         variants.push((
             format!("drive dead time {d} s"),
-            Box::new(move |v| v["actuators"]["delay_s"] = json!(d)),
+            Box::new(move |v| follow(v, "delay_s", d)),
         ));
     }
     for ts in [0.01, 0.05] {
@@ -202,32 +226,59 @@ fn metro(root: &Path, seeds: u64) -> Res<()> {
         "observer sees the command before the limiter".into(),
         Box::new(|v| v["actuators"]["controller_knows_limits"] = json!(false)),
     ));
-    println!("metro-b6: mean over {seeds} seeds (disturbance r and sensor noise drawn per seed)\n");
+    if aware {
+        for tau in [0.1, 0.6] {
+            for d in [0.05, 0.2] {
+                variants.push((
+                    format!("mis-modelled: plant τ = {tau} s, dead time {d} s"),
+                    Box::new(move |v| {
+                        v["actuators"]["time_constant_s"] = json!(tau);
+                        v["actuators"]["delay_s"] = json!(d);
+                    }),
+                ));
+            }
+        }
+    }
+    println!("{file}: mean over {seeds} seeds (disturbance r and sensor noise drawn per seed)\n");
     print!("| variant | metric |");
     for k in StrategyKind::ALL {
         print!(" {k} |");
     }
     println!("\n|---|---|{}", "---|".repeat(StrategyKind::ALL.len()));
-    type Metric = (&'static str, fn(&sim_runner::Metrics) -> f64);
-    let metrics: [Metric; 4] = [
-        ("x̃ MAE [m]", |m| m.position_m.mae),
-        ("max abs x̃ [m]", |m| {
-            m.position_m.mpe.max(-m.position_m.mne)
-        }),
-        ("abs stop error [m]", |m| {
-            m.deployment
-                .as_ref()
-                .map_or(f64::NAN, |d| d.stop_error_m.abs())
-        }),
-        ("jerk RMS [m/s³]", |m| {
-            m.deployment.as_ref().map_or(f64::NAN, |d| d.jerk_mps3.rms)
-        }),
+    // (label, metric, worst over the seeds instead of the mean)
+    type Metric = (&'static str, fn(&sim_runner::Metrics) -> f64, bool);
+    let stop = |m: &sim_runner::Metrics| {
+        m.deployment
+            .as_ref()
+            .map_or(f64::NAN, |d| d.stop_error_m.abs())
+    };
+    let mut metrics: Vec<Metric> = vec![
+        ("x̃ MAE [m]", |m| m.position_m.mae, false),
+        (
+            "max abs x̃ [m]",
+            |m| m.position_m.mpe.max(-m.position_m.mne),
+            false,
+        ),
+        ("abs stop error [m]", stop, false),
+        (
+            "jerk RMS [m/s³]",
+            |m| m.deployment.as_ref().map_or(f64::NAN, |d| d.jerk_mps3.rms),
+            false,
+        ),
     ];
+    if aware {
+        metrics.push(("worst abs stop error [m]", stop, true));
+        metrics.push((
+            "max abs coupler [m]",
+            |m| m.coupler_m.max.max(-m.coupler_m.min),
+            false,
+        ));
+    }
     for (label, change) in &variants {
         let mut v = base.clone();
         change(&mut v);
         let p = prepare(&Scenario::from_json_str(&v.to_string())?)?;
-        for (mi, (name, f)) in metrics.iter().enumerate() {
+        for (mi, (name, f, worst)) in metrics.iter().enumerate() {
             print!("| {} | {name} |", if mi == 0 { label.as_str() } else { "" });
             for k in StrategyKind::ALL {
                 let runs: Vec<(Prepared, RunSpec)> = (0..seeds)
@@ -241,7 +292,12 @@ fn metro(root: &Path, seeds: u64) -> Res<()> {
                         )
                     })
                     .collect();
-                print!(" {:.2e} |", mean(&runs, *f));
+                let v = if *worst {
+                    values(&runs, *f).into_iter().fold(0.0, f64::max)
+                } else {
+                    mean(&runs, *f)
+                };
+                print!(" {v:.2e} |");
             }
             println!();
         }

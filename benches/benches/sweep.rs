@@ -1,10 +1,12 @@
 //! A sweep of 200 seeds × 3 strategies (`StrategyKind::PAPER`) through the real [`run_sweep`]
 //! (journal and summary included), side by side: batched runs (the default) on 1 and 2
-//! threads, and the scalar path (`--no-batch`) on 1 thread. Two scenarios: the paper case
+//! threads, and the scalar path (`--no-batch`) on 1 thread. Three scenarios: the paper case
 //! (`scenarios/paper.json`, 150 s at dt = 1 ms, RK4; group `sweep_paper_200x3`) and the sampled
 //! controller with sensors and actuators (`scenarios/metro-b6.json`, 120 s at dt = 1 ms, a
-//! 20 ms controller; group `sweep_metro_b6_200x3`). Targets (issue 11): batched at least 2.5×
-//! faster than `--no-batch` on one thread (aim 4×), and 2 threads at least 1.8× faster than 1.
+//! 20 ms controller; group `sweep_metro_b6_200x3`), and the same with the controller's drive
+//! model (`scenarios/metro-b6-drive-aware.json`, group `sweep_metro_b6_drive_aware_200x3`).
+//! Targets (issue 11): batched at least 2.5× faster than `--no-batch` on one thread (aim 4×),
+//! and 2 threads at least 1.8× faster than 1.
 //!
 //! Each iteration is a whole sweep (600 runs) into a fresh temporary directory, so the group
 //! uses flat sampling with the minimum of 10 samples of one sweep each.
@@ -18,6 +20,11 @@ use std::time::{Duration, Instant};
 fn bench_sweep(c: &mut Criterion) {
     sweep_of(c, "paper.json", "sweep_paper_200x3");
     sweep_of(c, "metro-b6.json", "sweep_metro_b6_200x3");
+    sweep_of(
+        c,
+        "metro-b6-drive-aware.json",
+        "sweep_metro_b6_drive_aware_200x3",
+    );
 }
 
 /// The three sweeps of `scenarios/<file>` in the group `name`.

@@ -576,6 +576,7 @@ fn unknown_instruction_set() {
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains("URT_ISA = avx2: this CPU lacks"));
     }
+}
 
 /// `controller.drive_model` (docs/scenario.md#drive-model).
 #[test]

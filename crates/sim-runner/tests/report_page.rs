@@ -185,6 +185,7 @@ fn page_of_some_strategies_lists_them_and_says_where_the_docs_are() {
     assert!(page.contains(
         "documented in the urt-dobc source tree, not beside this page: docs/observer.md, section 2"
     ));
+}
 
 /// A sampled run's page has, per strategy, the figure of unit 1's command, modelled force and
 /// applied force with the limits, and every run page the overlay of x̃ of all strategies.

@@ -16,6 +16,7 @@
 use train_model::{Profile, TrainModel};
 
 /// The feed-forward of a sampled controller that models its drive.
+#[derive(Clone)]
 pub(super) struct DriveFeedforward<'a> {
     model: &'a TrainModel,
     profile: &'a Profile,

@@ -1,0 +1,180 @@
+//! The drive-aware controller on the metro (`scenarios/metro-b6-drive-aware.json`,
+//! `docs/deployment.md#drive-aware`): the figures of that page, recomputed and checked against
+//! the targets they are reported against. Seeds 0..S as `cargo xtask sweep --seeds S` runs
+//! them (batched where the CPU allows, bit-identical to the scalar path).
+
+use std::path::Path;
+
+use serde_json::{Value, json};
+use sim_runner::{Prepared, RunOutcome, RunSpec, Scenario, StrategyKind, prepare};
+
+fn load(file: &str) -> Value {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(file);
+    serde_json::from_str(&std::fs::read_to_string(path).expect("scenario file")).expect("JSON")
+}
+
+fn prepared(v: &Value) -> Prepared {
+    prepare(&Scenario::from_json_str(&v.to_string()).expect("valid")).expect("prepares")
+}
+
+/// Every strategy's runs over seeds 0..`seeds`, in `StrategyKind::ALL` order.
+fn runs(p: &Prepared, seeds: u64) -> Vec<(StrategyKind, Vec<RunOutcome>)> {
+    StrategyKind::ALL
+        .iter()
+        .map(|&k| {
+            let specs: Vec<RunSpec> = (0..seeds)
+                .map(|s| RunSpec {
+                    seed: Some(s),
+                    ..RunSpec::new(k)
+                })
+                .collect();
+            (k, p.run_batch(&specs))
+        })
+        .collect()
+}
+
+fn mean(out: &[RunOutcome], f: impl Fn(&RunOutcome) -> f64) -> f64 {
+    out.iter().map(f).sum::<f64>() / out.len() as f64
+}
+
+fn mae(o: &RunOutcome) -> f64 {
+    assert!(o.diverged_at_s.is_none(), "a run diverged");
+    o.metrics.position_m.mae
+}
+
+fn stop(o: &RunOutcome) -> f64 {
+    o.metrics
+        .deployment
+        .as_ref()
+        .expect("deployment")
+        .stop_error_m
+}
+
+/// Every run stops within the ATO tolerance of ±0.30 m.
+fn all_stop(what: &str, runs: &[(StrategyKind, Vec<RunOutcome>)]) {
+    for (k, out) in runs {
+        for (seed, o) in out.iter().enumerate() {
+            assert!(
+                o.diverged_at_s.is_none(),
+                "{what}, {k}, seed {seed}: diverged"
+            );
+            assert!(
+                stop(o).abs() <= 0.30,
+                "{what}, {k}, seed {seed}: stop error {} m",
+                stop(o)
+            );
+        }
+    }
+}
+
+/// metro-b6 as published: TDOBC's mean x̃ MAE over 5 seeds (docs/deployment.md#metro-b6).
+const TDOBC_TODAY: f64 = 1.23e-2;
+
+/// The strategies' mean x̃ MAE, in `StrategyKind::ALL` order.
+fn maes(runs: &[(StrategyKind, Vec<RunOutcome>)]) -> Vec<f64> {
+    runs.iter().map(|(_, out)| mean(out, mae)).collect()
+}
+
+fn print_table(what: &str, runs: &[(StrategyKind, Vec<RunOutcome>)]) {
+    for (k, out) in runs {
+        let worst_stop = out.iter().map(|o| stop(o).abs()).fold(0.0, f64::max);
+        let jerk = mean(out, |o| {
+            o.metrics
+                .deployment
+                .as_ref()
+                .expect("deployment")
+                .jerk_mps3
+                .rms
+        });
+        let coupler = out
+            .iter()
+            .map(|o| o.metrics.coupler_m.max.max(-o.metrics.coupler_m.min))
+            .fold(0.0, f64::max);
+        println!(
+            "{what} | {k} | x̃ MAE {:.3e} m | worst |stop| {worst_stop:.3e} m | jerk RMS {jerk:.3e} m/s³ | max |coupler| {coupler:.3e} m",
+            mean(out, mae)
+        );
+    }
+}
+
+/// On the shipped scenario, 20 seeds: every strategy's x̃ MAE is below today's TDOBC on
+/// metro-b6 (the drive model in the observer and the feed-forward, without the drive-aware
+/// gain); every run stops within ±0.30 m; the recommended observer (`idobc_robust`) has a jerk
+/// RMS not above today's TDOBC (0.285 m/s³) and couplers within ±0.03 m. The ratio
+/// targets (best IDOBC ≤ 0.8× the drive-aware TDOBC and ≤ 0.5× today's) are NOT met by this
+/// design (0.92× and 0.55×, docs/deployment.md#drive-aware): they are printed, not asserted.
+#[test]
+fn drive_aware_metro_stops_and_is_comfortable() {
+    let aware = load("metro-b6-drive-aware.json");
+    let r = runs(&prepared(&aware), 20);
+    print_table("drive-aware", &r);
+    let m = maes(&r);
+    let (tdobc, oracle, causal, robust) = (m[0], m[1], m[2], m[3]);
+    let best = causal.min(robust);
+    println!(
+        "best IDOBC / drive-aware TDOBC = {:.3} (target 0.8), / today's TDOBC = {:.3} (target 0.5), / oracle = {:.3} (aim 1.5)",
+        best / tdobc,
+        best / TDOBC_TODAY,
+        best / oracle
+    );
+    for (k, x) in StrategyKind::ALL.iter().zip(&m) {
+        assert!(
+            *x < TDOBC_TODAY,
+            "{k}: x̃ MAE {x:.3e} m, today's TDOBC {TDOBC_TODAY:.3e} m"
+        );
+    }
+    all_stop("drive-aware", &r);
+    let (_, rec) = &r[3];
+    let jerk = mean(rec, |o| {
+        o.metrics.deployment.as_ref().unwrap().jerk_mps3.rms
+    });
+    assert!(jerk <= 0.285, "idobc_robust jerk RMS {jerk} m/s³");
+    for o in rec {
+        let c = &o.metrics.coupler_m;
+        assert!(
+            c.max <= 0.03 && c.min >= -0.03,
+            "coupler {} … {} m",
+            c.min,
+            c.max
+        );
+    }
+}
+
+/// Stopping with the drive mis-modelled: the design kept at τ̂ = 0.3 s and L̂ = 0.1 s, the
+/// plant at τ ∈ {0.1, 0.6} s × dead time ∈ {0.05, 0.2} s, 5 seeds each. Three of the four
+/// plants stop within ±0.30 m; τ = 0.6 s with 0.2 s of dead time does NOT (misses of several
+/// metres with the drive-blind K, docs/deployment.md#drive-aware), so it is not asserted.
+#[test]
+fn mis_modelled_drive_still_stops_within_tolerance() {
+    let aware = load("metro-b6-drive-aware.json");
+    for (tau, dead) in [(0.1, 0.05), (0.1, 0.2), (0.6, 0.05)] {
+        {
+            let mut v = aware.clone();
+            v["actuators"]["time_constant_s"] = json!(tau);
+            v["actuators"]["delay_s"] = json!(dead);
+            let r = runs(&prepared(&v), 5);
+            let what = format!("plant τ = {tau} s, dead time {dead} s");
+            print_table(&what, &r);
+            all_stop(&what, &r);
+        }
+    }
+}
+
+/// With the design model knowing the drive, a faster drive (τ = 0.1 s) and no dead time stop
+/// within ±0.30 m (5 seeds). τ = 1 s and a dead time of 0.3 s do NOT without the drive-aware
+/// gain (docs/deployment.md#drive-aware), so they are not asserted.
+#[test]
+fn known_drives_stop_within_tolerance() {
+    let aware = load("metro-b6-drive-aware.json");
+    for (field, x) in [("time_constant_s", 0.1), ("delay_s", 0.0)] {
+        let mut v = aware.clone();
+        v["actuators"][field] = json!(x);
+        v["controller"]["drive_model"][field] = json!(x);
+        let r = runs(&prepared(&v), 5);
+        let what = format!("known drive, {field} = {x}");
+        print_table(&what, &r);
+        all_stop(&what, &r);
+    }
+}
