@@ -126,14 +126,19 @@ fn compiler() -> Option<String> {
     ok.then_some(cc)
 }
 
-/// The directory cargo put this build's libraries in (`target/<profile>`), found from the
-/// test executable (`target/<profile>/deps/c_example-…`).
-fn lib_dir() -> PathBuf {
+/// The directory holding `libdobc_ffi.a` and `.so`, and the profile's name. `cargo test` builds
+/// the library as a dependency of the tests and leaves its artifacts in `target/<profile>/deps`
+/// beside the test executable; `cargo build -p dobc-ffi` puts them in `target/<profile>`.
+fn lib_dir() -> (PathBuf, PathBuf) {
     let exe = std::env::current_exe().expect("test executable");
-    exe.parent()
-        .and_then(Path::parent)
-        .expect("target/<profile>")
-        .to_path_buf()
+    let deps = exe.parent().expect("target/<profile>/deps").to_path_buf();
+    let profile = deps.parent().expect("target/<profile>").to_path_buf();
+    let name = PathBuf::from(profile.file_name().expect("profile directory"));
+    if deps.join("libdobc_ffi.a").is_file() {
+        (deps, name)
+    } else {
+        (profile, name)
+    }
 }
 
 fn run(cmd: &mut Command) -> String {
@@ -159,14 +164,13 @@ fn c_example_is_bit_identical_to_the_rust_observer() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let source = root.join("../../examples/c/observer.c");
     let include = root.join("include");
-    let libs = lib_dir();
+    let (libs, profile) = lib_dir();
     let static_lib = libs.join("libdobc_ffi.a");
     assert!(
         static_lib.is_file(),
         "{} is missing: cargo builds the staticlib with the tests",
         static_lib.display()
     );
-    let profile = libs.file_name().expect("profile directory");
     let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
         .join("dobc-ffi-c")
         .join(profile);
