@@ -247,7 +247,12 @@ fn outputs_are_written_atomically() {
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .filter(|n| n.ends_with(".svg"))
         .collect();
-    assert_eq!(svgs.len(), 2 + 4 * runs, "{svgs:?}");
+    // Fig. 5's two, four per strategy, and the x̃ overlay of every strategy on one axis.
+    assert!(
+        svgs.iter().any(|n| n == "position_error_overlay.svg"),
+        "{svgs:?}"
+    );
+    assert_eq!(svgs.len(), 3 + 4 * runs, "{svgs:?}");
     assert!(
         !std::fs::read_dir(&dir).unwrap().any(|e| e
             .unwrap()
