@@ -50,7 +50,7 @@ enum Command {
     Bench(commands::bench::BenchArgs),
     /// Build and run dobc's firmware on Cortex-M4F, Cortex-M7, RV32IMAC (QEMU) and wasm32 (node); compare the bits with the host's.
     Embedded(commands::embedded::EmbeddedArgs),
-    /// Export the scenario's sampled controller as an FMI 3.0 co-simulation FMU: DIR/<name>.fmu.
+    /// Export the scenario's sampled controller as an FMI 3.0 co-simulation FMU: `DIR/<name>.fmu`.
     Fmu(commands::fmu::FmuArgs),
 }
 
