@@ -2,20 +2,22 @@
 //! scenarios, the simulator, streaming metrics, reports, plots and Monte Carlo sweeps.
 //!
 //! ```no_run
-//! use sim_runner::{Scenario, prepare, report};
+//! use sim_runner::{Scenario, outputs, prepare, report};
 //! let scenario = Scenario::load("scenarios/paper.json".as_ref()).unwrap();
 //! let prepared = prepare(&scenario).unwrap();
 //! let (rep, traces) = report::run_report(&prepared, true).unwrap();
 //! println!("{}", report::paper_comparison(&rep));
-//! report::write_outputs("target/paper".as_ref(), &rep, traces.as_ref(), true).unwrap();
+//! outputs::write_outputs("target/paper".as_ref(), &rep, traces.as_ref(), true).unwrap();
 //! ```
 
 pub mod actuators;
 pub mod disturbance;
 pub mod drive_model;
+pub mod error;
 pub mod html;
 pub mod isa;
 pub mod metrics;
+pub mod outputs;
 pub mod per_unit;
 pub mod plot;
 pub mod report;
@@ -28,7 +30,8 @@ pub mod sweep;
 pub mod trace;
 
 pub use metrics::Metrics;
-pub use report::{Report, paper_comparison, run_report, write_outputs};
+pub use outputs::write_outputs;
+pub use report::{Report, paper_comparison, run_report};
 pub use runner::{
     BatchKernel, Prepared, RunOutcome, RunSpec, SampledController, SimError, StrategyKind,
     SynthesisReport, Unbatched, prepare, prepare_with_gain,

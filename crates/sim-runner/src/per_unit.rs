@@ -37,9 +37,9 @@ impl<T> PerUnit<T> {
     }
 
     /// An array must have exactly `n` entries.
-    pub fn check_len(&self, field: &str, n: usize) -> Result<(), crate::ScenarioError> {
+    pub fn check_len(&self, field: &str, n: usize) -> Result<(), crate::error::ScenarioError> {
         match self {
-            Self::Each(v) if v.len() != n => Err(crate::ScenarioError::Invalid {
+            Self::Each(v) if v.len() != n => Err(crate::error::ScenarioError::Invalid {
                 field: field.into(),
                 value: format!("an array of {}", v.len()),
                 expected: format!("one value for every unit or an array of n = {n}"),

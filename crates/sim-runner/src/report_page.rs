@@ -1,7 +1,7 @@
 //! `index.html` of a scenario run: one self-contained page with the comparison with the
 //! paper's Tables 3 and 4, the metrics of every strategy, the synthesis summary (K, the
 //! closed-loop eigenvalues, the certificate's margins), every figure inline with a caption, and
-//! the scenario as run. Built with [`crate::html`]; written by [`crate::report::write_outputs`].
+//! the scenario as run. Built with [`crate::html`]; written by [`crate::outputs::write_outputs`].
 
 use lmi_synth::PlantVertex;
 use train_model::TrainModel;

@@ -11,7 +11,9 @@
 
 mod batch;
 mod closed_loop;
+mod dispatch;
 mod dopri5;
+mod error;
 mod gain;
 mod sampled;
 #[cfg(test)]
@@ -20,14 +22,14 @@ mod testkit;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 
-use train_model::{ErrorModel, ModelError, Profile, TrainModel, validate_rho};
+use train_model::{ErrorModel, Profile, TrainModel, validate_rho};
 
 use crate::isa::{Isa, IsaError};
 use crate::metrics::{Metrics, RecoveryWindow};
-use crate::scenario::{Scenario, ScenarioError};
-use crate::trace::TraceRecorder;
+use crate::scenario::Scenario;
 
-pub use batch::{BatchKernel, Unbatched};
+pub use dispatch::{BatchKernel, Unbatched};
+pub use error::SimError;
 pub use gain::{SynthesisReport, certificate_data};
 pub use sampled::standalone::SampledController;
 
@@ -114,47 +116,6 @@ pub struct RunOutcome {
     /// Some(t): the state became non-finite at t and the run stopped there; the metrics cover
     /// the samples before t.
     pub diverged_at_s: Option<f64>,
-}
-
-/// Why a scenario could not be prepared or its outputs written.
-#[derive(Debug, thiserror::Error)]
-pub enum SimError {
-    /// The scenario is invalid.
-    #[error(transparent)]
-    Scenario(#[from] ScenarioError),
-    /// A model or profile parameter is invalid.
-    #[error(transparent)]
-    Model(#[from] ModelError),
-    /// The observer could not be built.
-    #[error("observer: {0}")]
-    Observer(#[from] dobc::ObserverError),
-    /// Theorem 2's LMI gave no gain.
-    #[error("synthesis of K failed: {0}")]
-    Synthesis(#[from] lmi_synth::SynthError),
-    /// The check of a given gain failed.
-    #[error("synthesis.K: {0}")]
-    Verify(#[from] lmi_synth::VerifyError),
-    /// `URT_ISA` names no instruction set, or one this CPU lacks.
-    #[error(transparent)]
-    Isa(#[from] IsaError),
-    /// Writing outputs failed.
-    #[error("cannot write {path}: {source}")]
-    Io {
-        /// File or directory.
-        path: std::path::PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// An argument is invalid.
-    #[error("{field} = {value}: expected {expected}")]
-    Invalid {
-        /// What was given.
-        field: String,
-        /// Its value.
-        value: String,
-        /// What was expected.
-        expected: String,
-    },
 }
 
 /// A scenario made ready to run: model, profile, K and observers.
@@ -404,17 +365,5 @@ impl Prepared {
             validate_rho("rho", rho, self.scenario.n())?;
         }
         Ok(())
-    }
-
-    /// Runs one strategy. `traces`: records the run's samples when given.
-    ///
-    /// # Panics
-    /// If `spec.rho` is invalid (wrong length or outside (0, 1]); check it first with
-    /// [`Prepared::check_spec`] (or use [`Prepared::with_rho`]).
-    pub fn run(&self, spec: &RunSpec, traces: Option<&mut TraceRecorder>) -> RunOutcome {
-        if let Err(e) = self.check_spec(spec) {
-            panic!("Prepared::run: {e}");
-        }
-        closed_loop::run(self, spec, traces)
     }
 }

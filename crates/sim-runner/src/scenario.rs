@@ -19,15 +19,16 @@
 //!
 //! Every object rejects unknown fields. Errors name the field by its JSON path.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use train_model::{ModelError, Profile, ProfileParams, TrackParams, TrainParams, validate_rho};
+use train_model::{Profile, ProfileParams, TrackParams, TrainParams, validate_rho};
 
 use crate::actuators::ActuatorsParams;
 use crate::disturbance::{DisturbanceError, DisturbanceParams};
 use crate::drive_model::DriveModelParams;
+pub use crate::error::ScenarioError;
 use crate::sensors::SensorsParams;
 
 /// More steps than this are rejected (`sim.dt_s`): a run must stay tractable.
@@ -239,50 +240,6 @@ impl Default for SimParams {
             trace_stride: 10,
         }
     }
-}
-
-/// Why a scenario was rejected. `Display` is one line naming the field.
-#[derive(Debug, thiserror::Error)]
-pub enum ScenarioError {
-    /// The text is not valid JSON.
-    #[error("scenario is not valid JSON: {message} (line {line}, column {column})")]
-    Syntax {
-        /// serde_json's message.
-        message: String,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-    },
-    /// A field is missing, unknown or of the wrong type.
-    #[error("{field}: {message}")]
-    Field {
-        /// JSON path of the object or field (`train`, `sim.dt_s`, …).
-        field: String,
-        /// What is wrong (serde's message, with the line when known).
-        message: String,
-    },
-    /// A value is out of range.
-    #[error("{field} = {value}: expected {expected}")]
-    Invalid {
-        /// JSON path of the field.
-        field: String,
-        /// The offending value.
-        value: String,
-        /// What was expected.
-        expected: String,
-    },
-    /// The train, track or profile is invalid (its message names the field).
-    #[error(transparent)]
-    Model(#[from] ModelError),
-    /// The file could not be read.
-    #[error("cannot read scenario {path}: {source}")]
-    Io {
-        /// The path given.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
 }
 
 impl From<DisturbanceError> for ScenarioError {

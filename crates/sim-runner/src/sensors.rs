@@ -29,9 +29,9 @@ use serde::{Deserialize, Serialize};
 
 pub use odometry::{EDGE_TIMEOUT_S, JERK_PSD, OdometryParams, POSITION_STD_M, SPEED_STD_MPS};
 
+use crate::error::ScenarioError;
 use crate::per_unit::PerUnit;
 use crate::rng::{STREAM_SENSOR, Stream};
-use crate::scenario::ScenarioError;
 
 /// A speed sensor of one unit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]

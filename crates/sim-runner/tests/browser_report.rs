@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use sim_runner::{Scenario, plot, prepare, report};
+use sim_runner::{Scenario, outputs, plot, prepare, report};
 
 #[path = "../../../.ci/real_part.rs"]
 mod real_part;
@@ -153,7 +153,7 @@ fn index_html_renders_in_chromium_with_every_figure() {
     let traces = traces.expect("traces");
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("browser_report");
     let _ = std::fs::remove_dir_all(&dir);
-    report::write_outputs(&dir, &rep, Some(&traces), true).expect("write outputs");
+    outputs::write_outputs(&dir, &rep, Some(&traces), true).expect("write outputs");
     let expected: Vec<String> = plot::figures(&traces)
         .into_iter()
         .map(|(name, _)| name.trim_end_matches(".svg").to_string())

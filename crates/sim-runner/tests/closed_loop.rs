@@ -3,7 +3,9 @@
 use std::sync::OnceLock;
 
 use sim_runner::scenario::Integrator;
-use sim_runner::{Prepared, RunSpec, Scenario, StrategyKind, TraceRecorder, prepare, report};
+use sim_runner::{
+    Prepared, RunSpec, Scenario, StrategyKind, TraceRecorder, outputs, prepare, report,
+};
 
 fn load(name: &str) -> Scenario {
     let path = format!("{}/../../scenarios/{name}.json", env!("CARGO_MANIFEST_DIR"));
@@ -209,7 +211,7 @@ fn outputs_are_written_atomically() {
     let (rep, traces) = report::run_report(p, true).unwrap();
     let dir = std::env::temp_dir().join(format!("sim-runner-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    report::write_outputs(&dir, &rep, traces.as_ref(), true).unwrap();
+    outputs::write_outputs(&dir, &rep, traces.as_ref(), true).unwrap();
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
     for k in ["tdobc", "idobc_oracle", "idobc_causal", "idobc_robust"] {
@@ -262,7 +264,7 @@ fn outputs_are_written_atomically() {
     );
     // Plots without traces are refused before anything is written.
     let dir2 = dir.join("none");
-    assert!(report::write_outputs(&dir2, &rep, None, true).is_err());
+    assert!(outputs::write_outputs(&dir2, &rep, None, true).is_err());
     assert!(!dir2.exists());
     let table = report::paper_comparison(&rep);
     assert!(

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use sim_runner::{Scenario, html, plot, prepare, report, report_page};
+use sim_runner::{Scenario, html, outputs, plot, prepare, report, report_page};
 
 /// The paper train on a short trip (30 s, dt = 10 ms), so that the test is cheap.
 fn short_scenario(given_k: Option<Vec<Vec<f64>>>) -> Scenario {
@@ -108,11 +108,11 @@ fn index_html_only_with_plots_and_never_half_written() {
     let traces = traces.expect("traces");
 
     let dir = out_dir("report_page_no_plots");
-    report::write_outputs(&dir, &rep, Some(&traces), false).expect("write");
+    outputs::write_outputs(&dir, &rep, Some(&traces), false).expect("write");
     assert!(dir.join("report.json").exists() && !dir.join("index.html").exists());
 
     let dir = out_dir("report_page_plots");
-    report::write_outputs(&dir, &rep, Some(&traces), true).expect("write");
+    outputs::write_outputs(&dir, &rep, Some(&traces), true).expect("write");
     let page = std::fs::read_to_string(dir.join("index.html")).expect("index.html");
     for (name, _) in plot::figures(&traces) {
         assert!(dir.join(&name).exists(), "{name}");
@@ -123,7 +123,7 @@ fn index_html_only_with_plots_and_never_half_written() {
     let blocker = out_dir("report_page_blocked");
     std::fs::write(&blocker, b"a file").expect("blocker");
     let inside = blocker.join("out");
-    assert!(report::write_outputs(&inside, &rep, Some(&traces), true).is_err());
+    assert!(outputs::write_outputs(&inside, &rep, Some(&traces), true).is_err());
     assert!(!inside.exists());
     std::fs::remove_file(&blocker).expect("cleanup");
 }

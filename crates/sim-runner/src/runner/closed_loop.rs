@@ -14,19 +14,18 @@
 //! The grid sample at t_k is the first RK4 stage of step k, so sampling costs nothing extra.
 //! Work buffers are allocated once per run; the step loop allocates nothing.
 
-mod fixed;
+pub(super) mod fixed;
 mod kx;
 
 use std::borrow::Cow;
 
-use dobc::{Observer, Strategy};
+use dobc::Observer;
 use train_model::{Profile, Reference, TrainModel};
 
-use super::{Prepared, RunOutcome, RunSpec, StrategyKind};
+use super::{Prepared, RunSpec, StrategyKind};
 use crate::disturbance::Disturbance;
 use crate::isa::Isa;
 use crate::metrics::MetricsAccumulator;
-use crate::scenario::Integrator;
 use crate::trace::{TraceRecorder, TraceSample};
 
 /// Row-sparse copy of the lower (velocity) half of A, for [A X]_v in the truth.
@@ -70,10 +69,10 @@ const KX_VECTOR_MIN_N: usize = 8;
 
 /// Everything one run needs, plus the outputs of the latest right-hand-side evaluation.
 pub(super) struct Loop<'a> {
-    n: usize,
+    pub(super) n: usize,
     model: Cow<'a, TrainModel>,
     profile: &'a Profile,
-    obs: &'a Observer,
+    pub(super) obs: &'a Observer,
     oracle: bool,
     dist: Disturbance,
     K: &'a [f64],
@@ -322,64 +321,9 @@ pub(super) fn all_finite(y: &[f64]) -> bool {
     y.iter().sum::<f64>().is_finite()
 }
 
-/// Fixed-step RK4: the fixed-size loop for small trains (unit count and strategy known at
-/// compile time), the slice loop otherwise.
-fn rk4_any(
-    lp: &mut Loop<'_>,
-    steps: u64,
-    dt: f64,
-    y: &mut [f64],
-    acc: &mut MetricsAccumulator,
-    rec: &mut Option<&mut TraceRecorder>,
-) -> Option<f64> {
-    use fixed::{CAUSAL, ORACLE, TDOBC};
-    macro_rules! fixed {
-        ($($n:literal),*) => {
-            match (lp.n, lp.obs.strategy()) {
-                $(
-                    ($n, Strategy::Tdobc) => fixed::rk4::<$n, { 2 * $n }, { 3 * $n }, TDOBC>(lp, steps, dt, y, acc, rec),
-                    ($n, Strategy::IdobcOracle { .. }) => fixed::rk4::<$n, { 2 * $n }, { 3 * $n }, ORACLE>(lp, steps, dt, y, acc, rec),
-                    // The continuous loop has no samples to measure noise on: the robust
-                    // strategy is the causal one with its own c, δ, ℓ (docs/observer.md#robust).
-                    ($n, Strategy::IdobcCausal { .. } | Strategy::IdobcRobust { .. }) => fixed::rk4::<$n, { 2 * $n }, { 4 * $n }, CAUSAL>(lp, steps, dt, y, acc, rec),
-                )*
-                _ => None,
-            }
-        };
-    }
-    let fast = fixed!(2, 3, 4, 6, 8, 12, 24, 48);
-    match fast {
-        Some(Some(t)) => Some(t),
-        Some(None) => finish(lp, steps, dt, y, acc, rec),
-        None => rk4(lp, steps, dt, y, acc, rec),
-    }
-}
-
-/// Runs one strategy of a prepared scenario.
-pub(super) fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecorder>) -> RunOutcome {
-    if p.scenario.is_sampled() {
-        return super::sampled::run(p, spec, rec);
-    }
-    let mut lp = Loop::new(p, spec);
-    let mut acc = MetricsAccumulator::new(lp.n, p.recovery);
-    if let Some(r) = rec.as_deref_mut() {
-        r.start(spec.strategy.as_str(), lp.n, p.steps as usize + 1);
-    }
-    let mut y = lp.initial();
-    let dt = p.scenario.sim.dt_s;
-    let diverged_at_s = match p.scenario.sim.integrator {
-        Integrator::Rk4 => rk4_any(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec),
-        Integrator::Dopri5 => super::dopri5::run(&mut lp, p, &mut y, &mut acc, &mut rec),
-    };
-    RunOutcome {
-        metrics: acc.finish(),
-        diverged_at_s,
-    }
-}
-
 /// Classical RK4 over `steps` steps of `dt`; t_k = k·dt as a product (docs/closed-loop.md#metrics). Returns the
 /// divergence time, if any.
-fn rk4(
+pub(super) fn rk4(
     lp: &mut Loop<'_>,
     steps: u64,
     dt: f64,
@@ -424,7 +368,7 @@ fn rk4(
 }
 
 /// The last sample, at t_n = steps·dt.
-fn finish(
+pub(super) fn finish(
     lp: &mut Loop<'_>,
     steps: u64,
     dt: f64,
@@ -444,6 +388,8 @@ fn finish(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::runner::RunOutcome;
+    use crate::runner::dispatch::rk4_any;
     use crate::runner::testkit::{assert_same_bits, scaled};
 
     /// One run by `rk4_any` (the fixed-size loop for n = 8, 12; the vectorised K X of the

@@ -14,9 +14,9 @@ use dobc::FixedObserver;
 use super::plant::{AtTime, PlantLanes};
 
 /// Strategy codes for the `S` parameter (as the scalar fixed kernel's).
-pub(super) const TDOBC: u8 = 0;
-pub(super) const ORACLE: u8 = 1;
-pub(super) const CAUSAL: u8 = 2;
+pub(in crate::runner) const TDOBC: u8 = 0;
+pub(in crate::runner) const ORACLE: u8 = 1;
+pub(in crate::runner) const CAUSAL: u8 = 2;
 
 /// Outputs of one evaluation that the sample needs.
 #[derive(Clone, Copy)]
@@ -26,7 +26,7 @@ pub(super) struct Signals<const N: usize, const W: usize> {
 }
 
 /// The batch's constants as arrays.
-pub(super) struct Kernel<'a, const N: usize, const NX: usize, const W: usize> {
+pub(in crate::runner) struct Kernel<'a, const N: usize, const NX: usize, const W: usize> {
     pub(super) plant: PlantLanes<'a, N, NX, W>,
     pub(super) obs: FixedObserver<N, NX>,
     pub(super) K: [[f64; NX]; N],

@@ -22,73 +22,37 @@
 //!
 //! Module layout: `plant` (the plant side of W lanes, shared with the sampled loop), `kernel`
 //! (the continuous right-hand side of W lanes), `rk4` (its integrator with the divergence
-//! mask), `dispatch` (CPU features, n and strategy).
+//! mask); the dispatch (CPU features, n and strategy) and the grouping of runs into batches are
+//! `runner/dispatch.rs`.
 
-mod dispatch;
 mod kernel;
 mod plant;
 mod rk4;
 
 use std::borrow::Cow;
-use std::fmt;
 
 use dobc::Observer;
 use train_model::TrainModel;
 
-pub use dispatch::BatchKernel;
+pub(in crate::runner) use kernel::{CAUSAL, Kernel, ORACLE, TDOBC};
 pub(in crate::runner) use plant::PlantLanes;
-pub(in crate::runner) use rk4::bad_sample;
+pub(in crate::runner) use rk4::{bad_sample, rk4};
 
-use super::{Prepared, RunOutcome, RunSpec};
+use super::{Prepared, RunSpec};
 use crate::disturbance::Disturbance;
 use crate::disturbance::lanes::DisturbanceLanes;
-use crate::isa::Isa;
 use crate::metrics::RecoveryWindow;
-use crate::scenario::Integrator;
-use kernel::Kernel;
-
-/// Why the runs of a design are not batched (they then take the scalar path).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Unbatched {
-    /// The scenario integrates with dopri5.
-    Dopri5,
-    /// No batched kernel for this number of units.
-    Units(usize),
-    /// The CPU lacks the instruction set (AVX2) of every batched kernel, or of the one asked for.
-    Cpu,
-    /// The design's instruction set ([`Prepared::isa`], `URT_ISA`) is below every batched
-    /// kernel's, or the one asked for.
-    Isa(Isa),
-    /// The observer has no fixed-size form.
-    Observer,
-}
-
-impl fmt::Display for Unbatched {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::Dopri5 => f.write_str("the dopri5 integrator is not batched"),
-            Self::Units(n) => write!(
-                f,
-                "n = {n} has no batched kernel (n ∈ {:?} have)",
-                dispatch::UNITS
-            ),
-            Self::Cpu => f.write_str("this CPU has no AVX2"),
-            Self::Isa(isa) => write!(f, "the instruction set is forced to {isa} (URT_ISA)"),
-            Self::Observer => f.write_str("the observer has no fixed-size form"),
-        }
-    }
-}
 
 /// One batch: the shared design and each lane's own disturbance.
-pub(super) struct Batch<'a> {
-    p: &'a Prepared,
+pub(in crate::runner) struct Batch<'a> {
+    pub(in crate::runner) p: &'a Prepared,
     obs: &'a Observer,
     model: Cow<'a, TrainModel>,
     rho_hat: Vec<f64>,
     /// The runs (1 ≤ len ≤ lanes).
-    specs: &'a [RunSpec],
+    pub(in crate::runner) specs: &'a [RunSpec],
     /// One per lane (padding lanes repeat the first run).
-    dists: Vec<Disturbance>,
+    pub(in crate::runner) dists: Vec<Disturbance>,
 }
 
 fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
@@ -100,7 +64,7 @@ fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
 impl<'a> Batch<'a> {
     /// The runs `specs` (1 ≤ len ≤ lanes, one strategy and one ρ override) as a batch of
     /// `lanes` lanes.
-    fn new(p: &'a Prepared, specs: &'a [RunSpec], lanes: usize) -> Self {
+    pub(in crate::runner) fn new(p: &'a Prepared, specs: &'a [RunSpec], lanes: usize) -> Self {
         let s = &p.scenario;
         let first = &specs[0];
         debug_assert!(
@@ -127,32 +91,32 @@ impl<'a> Batch<'a> {
         }
     }
 
-    fn n(&self) -> usize {
+    pub(in crate::runner) fn n(&self) -> usize {
         self.p.scenario.n()
     }
 
-    fn strategy(&self) -> dobc::Strategy {
+    pub(in crate::runner) fn strategy(&self) -> dobc::Strategy {
         self.obs.strategy()
     }
 
-    fn steps(&self) -> u64 {
+    pub(in crate::runner) fn steps(&self) -> u64 {
         self.p.steps
     }
 
-    fn dt(&self) -> f64 {
+    pub(in crate::runner) fn dt(&self) -> f64 {
         self.p.scenario.sim.dt_s
     }
 
-    fn recovery(&self) -> Option<RecoveryWindow> {
+    pub(in crate::runner) fn recovery(&self) -> Option<RecoveryWindow> {
         self.p.recovery
     }
 
-    fn used(&self) -> usize {
+    pub(in crate::runner) fn used(&self) -> usize {
         self.specs.len()
     }
 
     /// y(0) as the scalar loop's: X(0) = 0 and the observer's initial state.
-    fn initial(&self) -> Vec<f64> {
+    pub(in crate::runner) fn initial(&self) -> Vec<f64> {
         let n = self.n();
         let mut y = vec![0.0; 2 * n + self.obs.state_len()];
         self.obs.init(&vec![0.0; 2 * n], &mut y[2 * n..]);
@@ -160,7 +124,7 @@ impl<'a> Batch<'a> {
     }
 
     /// The kernel's arrays; None when the observer or the plant has no fixed form of size N.
-    fn kernel<const N: usize, const NX: usize, const W: usize>(
+    pub(in crate::runner) fn kernel<const N: usize, const NX: usize, const W: usize>(
         &self,
     ) -> Option<Kernel<'_, N, NX, W>> {
         if self.dists.len() != W {
@@ -190,95 +154,5 @@ impl<'a> Batch<'a> {
             inv_rho_hat: arr(&inv_rho_hat),
             rho_hat: arr(&self.rho_hat),
         })
-    }
-}
-
-impl Prepared {
-    /// The batched kernel [`Prepared::run_batch`] uses for this design on this CPU and its
-    /// instruction set ([`Prepared::isa`]), or why its runs are not batched.
-    pub fn batch_kernel(&self) -> Result<BatchKernel, Unbatched> {
-        self.batchable()?;
-        let mut on_cpu = BatchKernel::ALL.into_iter().filter(|k| k.supported());
-        let mut any = false;
-        on_cpu
-            .find(|k| {
-                any = true;
-                k.isa() <= self.isa
-            })
-            .ok_or(if any {
-                Unbatched::Isa(self.isa)
-            } else {
-                Unbatched::Cpu
-            })
-    }
-
-    fn batchable(&self) -> Result<(), Unbatched> {
-        let s = &self.scenario;
-        if s.sim.integrator != Integrator::Rk4 {
-            return Err(Unbatched::Dopri5);
-        }
-        let n = s.n();
-        if !dispatch::UNITS.contains(&n) {
-            return Err(Unbatched::Units(n));
-        }
-        Ok(())
-    }
-
-    /// Runs `specs` (no traces), batched where the design allows ([`Prepared::batch_kernel`]),
-    /// one by one on the scalar path otherwise. Outcome k equals `self.run(&specs[k], None)`
-    /// bit for bit; consecutive specs with the same strategy and ρ override share batches.
-    ///
-    /// # Panics
-    /// If a `spec.rho` is invalid, as [`Prepared::run`].
-    pub fn run_batch(&self, specs: &[RunSpec]) -> Vec<RunOutcome> {
-        match self.batch_kernel() {
-            Ok(k) => self
-                .run_batch_with(specs, k)
-                .unwrap_or_else(|_| self.run_scalar(specs)),
-            Err(_) => self.run_scalar(specs),
-        }
-    }
-
-    fn run_scalar(&self, specs: &[RunSpec]) -> Vec<RunOutcome> {
-        specs.iter().map(|s| self.run(s, None)).collect()
-    }
-
-    /// [`Prepared::run_batch`] on the given kernel (for comparing kernels): an error when the
-    /// design is not batched, the CPU lacks the kernel's instruction set or the design's
-    /// instruction set ([`Prepared::isa`]) is below it.
-    ///
-    /// # Panics
-    /// If a `spec.rho` is invalid, as [`Prepared::run`].
-    pub fn run_batch_with(
-        &self,
-        specs: &[RunSpec],
-        kernel: BatchKernel,
-    ) -> Result<Vec<RunOutcome>, Unbatched> {
-        self.batchable()?;
-        if !kernel.supported() {
-            return Err(Unbatched::Cpu);
-        }
-        if kernel.isa() > self.isa {
-            return Err(Unbatched::Isa(self.isa));
-        }
-        for spec in specs {
-            if let Err(e) = self.check_spec(spec) {
-                panic!("Prepared::run_batch: {e}");
-            }
-        }
-        let lanes = kernel.lanes();
-        let mut out = Vec::with_capacity(specs.len());
-        let mut rest = specs;
-        while let Some(first) = rest.first() {
-            let len = rest
-                .iter()
-                .take(lanes)
-                .take_while(|s| s.strategy == first.strategy && s.rho == first.rho)
-                .count();
-            let batch = Batch::new(self, &rest[..len], lanes);
-            out.extend(dispatch::run(&batch, kernel)?);
-            rest = &rest[len..];
-        }
-        Ok(out)
     }
 }

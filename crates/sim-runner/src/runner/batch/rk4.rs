@@ -106,7 +106,13 @@ fn reset<const W: usize, const D: usize>(
 /// RK4 of `used` ≤ W lanes from y(0) = `y0` (every lane), `steps` steps of `dt`, then the last
 /// sample at t_N = steps·dt; one outcome per used lane.
 #[inline(always)]
-pub(super) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8, const W: usize>(
+pub(in crate::runner) fn rk4<
+    const N: usize,
+    const NX: usize,
+    const D: usize,
+    const S: u8,
+    const W: usize,
+>(
     k: &Kernel<'_, N, NX, W>,
     y0: &[f64; D],
     steps: u64,

@@ -2,7 +2,7 @@
 //!
 //! Everything the right-hand side reads lives in fixed-size arrays (no bounds checks, no
 //! slice re-borrowing, every short loop unrolled), the observer is the dense
-//! [`FixedObserver`], and the strategy is a type parameter, so a stage has no branch on it.
+//! [`FixedObserver`](dobc::FixedObserver), and the strategy is a type parameter, so a stage has no branch on it.
 //! Reference, feed-forward and O(t) are computed once per distinct time: RK4 evaluates at
 //! t_k (= the previous step's t_{k+1}), twice at t_k + h/2 and at t_{k+1}.
 //!
@@ -11,198 +11,21 @@
 //! the unit tests of `dobc` and `train-model`; whole paper runs, seeded and with a ρ override,
 //! were compared against the slice path when this loop was written).
 
-use dobc::FixedObserver;
-use train_model::Reference;
-use train_model::model::FixedPlant;
-
 use super::{Loop, all_finite};
 use crate::metrics::MetricsAccumulator;
 use crate::metrics::units::MetricsUnits;
 use crate::trace::{TraceRecorder, TraceSample};
 
-/// Strategy codes for the `S` parameter.
-pub(super) const TDOBC: u8 = 0;
-pub(super) const ORACLE: u8 = 1;
-pub(super) const CAUSAL: u8 = 2;
-
-/// Per-time inputs: reference, u_e, O.
-#[derive(Clone, Copy)]
-struct AtTime<const N: usize> {
-    r: Reference,
-    u_e: [f64; N],
-    o: [f64; N],
-}
-
-/// Outputs of one evaluation that the sample needs.
-#[derive(Clone, Copy)]
-struct Signals<const N: usize> {
-    d_hat: [f64; N],
-    u: [f64; N],
-    d: [f64; N],
-    e: [f64; N],
-    power: f64,
-}
-
-impl<const N: usize> Signals<N> {
-    const ZERO: Self = Self {
-        d_hat: [0.0; N],
-        u: [0.0; N],
-        d: [0.0; N],
-        e: [0.0; N],
-        power: 0.0,
-    };
-}
-
-/// The run's constants as arrays. `AVX`: built by [`rk4_avx`], after the CPU was checked.
-struct Kernel<'l, 'a, const N: usize, const NX: usize, const AVX: bool> {
-    lp: &'l Loop<'a>,
-    plant: FixedPlant<'l, N>,
-    obs: FixedObserver<N, NX>,
-    K: [[f64; NX]; N],
-    a_v: [[f64; NX]; N],
-    /// K and the velocity rows of A column-major, for long trains (N >= [`COLUMNS_MIN_N`]).
-    KT: [[f64; N]; NX],
-    a_vT: [[f64; N]; NX],
-    /// The velocity rows of A as a chain ([`VelocityChain`]), when they are one (the train's are).
-    a_v_chain: Option<VelocityChain<N>>,
-    inv_rho_hat: [f64; N],
-    rho_hat: [f64; N],
-    rho: [f64; N],
-    masses: [f64; N],
-    offset: [f64; N],
-}
-
-fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
-    let mut a = [0.0; N];
-    a.copy_from_slice(&v[..N]);
-    a
-}
-
-/// From this many units on, the dense products K X and [A X]_v go column by column: the inner
-/// loop then runs over rows and vectorises, each row still summed over j in increasing order
-/// from 0.0 (so the bits are those of the row-by-row sums).
-const COLUMNS_MIN_N: usize = 8;
-
-/// `out[i] = Σ_j M[j][i]·x[j]` for a column-major M, each sum from 0.0 with j increasing.
-///
-/// Four columns per round: with one, LLVM keeps the column loop rolled, and its counter and
-/// branch are a third of the product's instructions at n = 12.
-#[inline(always)]
-fn mul_columns<const N: usize, const NX: usize>(M: &[[f64; N]; NX], x: &[f64; NX]) -> [f64; N] {
-    let mut out = [0.0; N];
-    let mut j = 0;
-    while j + 4 <= NX {
-        for c in j..j + 4 {
-            for i in 0..N {
-                out[i] += M[c][i] * x[c];
-            }
-        }
-        j += 4;
-    }
-    for c in j..NX {
-        for i in 0..N {
-            out[i] += M[c][i] * x[c];
-        }
-    }
-    out
-}
-
-/// The velocity rows of A when their only non-zeros are a_{i,i−1}, a_ii, a_{i,i+1} (positions)
-/// and a_{i,n+i} (speed), as they are for the train (couplers and Davis B term): [A X]_v then
-/// costs four products per row instead of 2n.
-///
-/// The row sums start from 0.0 and take the four terms in increasing j, as the dense row sum
-/// does, and they give its bits: the dense sum adds a term 0·X_j = ±0 for every other j, which
-/// leaves its partial sum unchanged (a sum started from +0.0 is never −0.0 under rounding to
-/// nearest, and x + (±0) = x for every other x) as long as X is finite. A non-finite X at a
-/// stage makes that stage's Ẋ non-finite anyway (Ẋ reads every X_j), so the step ends with a
-/// non-finite y and the divergence time is the same. The first row's x_{i−1} and the last
-/// row's x_{i+1} terms do not exist: their coefficient is −0.0 on a +0.0, a −0.0 that leaves
-/// every value as it is.
-#[derive(Clone, Copy)]
-struct VelocityChain<const N: usize> {
-    sub: [f64; N],
-    diag: [f64; N],
-    sup: [f64; N],
-    speed: [f64; N],
-}
-
-impl<const N: usize> VelocityChain<N> {
-    fn new<const NX: usize>(a_v: &[[f64; NX]; N]) -> Option<Self> {
-        let mut c = Self {
-            sub: [0.0; N],
-            diag: [0.0; N],
-            sup: [0.0; N],
-            speed: [0.0; N],
-        };
-        for (i, row) in a_v.iter().enumerate() {
-            for (j, &a) in row.iter().enumerate() {
-                match j {
-                    _ if j + 1 == i => c.sub[i] = a,
-                    _ if j == i => c.diag[i] = a,
-                    _ if j == i + 1 && j < N => c.sup[i] = a,
-                    _ if j == N + i => c.speed[i] = a,
-                    _ if a != 0.0 => return None,
-                    _ => {}
-                }
-            }
-        }
-        c.sub[0] = -0.0;
-        c.sup[N - 1] = -0.0;
-        Some(c)
-    }
-
-    /// `[A X]_v`, row i = ((((0.0 + sub·x_{i−1}) + diag·x_i) + sup·x_{i+1}) + speed·ṽ_i).
-    #[inline(always)]
-    fn mul<const NX: usize>(&self, X: &[f64; NX]) -> [f64; N] {
-        let mut prev = [0.0; N];
-        prev[1..].copy_from_slice(&X[..N - 1]);
-        let mut next = [0.0; N];
-        next[..N - 1].copy_from_slice(&X[1..N]);
-        let mut out = [0.0; N];
-        for i in 0..N {
-            out[i] = 0.0
-                + self.sub[i] * prev[i]
-                + self.diag[i] * X[i]
-                + self.sup[i] * next[i]
-                + self.speed[i] * X[N + i];
-        }
-        out
-    }
-}
-
 #[cfg(target_arch = "x86_64")]
 mod avx;
+mod kernel;
 
-fn transpose<const N: usize, const NX: usize>(a: &[[f64; NX]; N]) -> [[f64; N]; NX] {
-    let mut t = [[0.0; N]; NX];
-    for i in 0..N {
-        for j in 0..NX {
-            t[j][i] = a[i][j];
-        }
-    }
-    t
-}
-
-fn rows<const N: usize, const NX: usize>(v: &[f64]) -> [[f64; NX]; N] {
-    let mut a = [[0.0; NX]; N];
-    for (i, r) in a.iter_mut().enumerate() {
-        r.copy_from_slice(&v[i * NX..(i + 1) * NX]);
-    }
-    a
-}
+use kernel::{
+    AtTime, COLUMNS_MIN_N, Kernel, Signals, VelocityChain, arr, mul_columns, rows, transpose,
+};
+pub(in crate::runner) use kernel::{CAUSAL, ORACLE, TDOBC};
 
 impl<'l, 'a, const N: usize, const NX: usize, const AVX: bool> Kernel<'l, 'a, N, NX, AVX> {
-    #[inline(always)]
-    fn at(&self, t: f64) -> AtTime<N> {
-        let lp = self.lp;
-        let r = lp.profile.sample(t);
-        let u_e = self.plant.feedforward(r.v, r.a, lp.accel);
-        let mut o = [0.0; N];
-        lp.dist.eval(t, &mut o);
-        AtTime { r, u_e, o }
-    }
-
     /// dy/dt; `TRUTH` (samples): also the signals of the sample, into `sig` (left as it is
     /// otherwise). d and e are formed at every stage for the oracle, which needs e.
     #[inline(always)]
@@ -280,41 +103,6 @@ impl<'l, 'a, const N: usize, const NX: usize, const AVX: bool> Kernel<'l, 'a, N,
             };
         }
     }
-
-    /// The true d, e = d̂ − d and the traction power, from X, its derivative and the signals
-    /// of the evaluation.
-    #[inline(always)]
-    fn truth(
-        &self,
-        X: &[f64; NX],
-        dX: &[f64; NX],
-        w_m: &[f64; N],
-        d_hat: &[f64; N],
-        u: &[f64; N],
-        sv: &[f64; N],
-    ) -> ([f64; N], [f64; N], f64) {
-        let (mut d, mut e, mut power) = ([0.0; N], [0.0; N], 0.0);
-        let ax_cols = match &self.a_v_chain {
-            Some(c) => c.mul(X),
-            None if N >= COLUMNS_MIN_N => mul_columns(&self.a_vT, X),
-            None => [0.0; N],
-        };
-        for i in 0..N {
-            let ax = if self.a_v_chain.is_some() || N >= COLUMNS_MIN_N {
-                ax_cols[i]
-            } else {
-                let mut ax = 0.0;
-                for j in 0..NX {
-                    ax += self.a_v[i][j] * X[j];
-                }
-                ax
-            };
-            d[i] = self.masses[i] * (dX[N + i] - ax) - w_m[i];
-            e[i] = d_hat[i] - d[i];
-            power += self.rho[i] * u[i] * sv[i];
-        }
-        (d, e, power)
-    }
 }
 
 /// Below this magnitude, a sum of fewer than 10⁸ values cannot overflow, in any order.
@@ -376,7 +164,7 @@ fn sample<const N: usize, const NX: usize, const D: usize>(
 /// Classical RK4 as in [`super::rk4`], for `N` units, `NX = 2N`, `D = dim y` and strategy `S`.
 /// Leaves y at the last step reached; the divergence time if any. None when the observer has
 /// no fixed form (the caller then takes the slice path).
-pub(super) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8>(
+pub(in crate::runner) fn rk4<const N: usize, const NX: usize, const D: usize, const S: u8>(
     lp: &Loop<'_>,
     steps: u64,
     dt: f64,

@@ -17,7 +17,7 @@
 
 use std::arch::x86_64::*;
 
-use super::{AtTime, Kernel, ORACLE, Signals, TDOBC};
+use super::kernel::{AtTime, COLUMNS_MIN_N, Kernel, ORACLE, Signals, TDOBC};
 
 /// Rows up to 4 × this.
 pub(super) const MAX_REGISTERS: usize = 12;
@@ -25,7 +25,7 @@ pub(super) const MAX_REGISTERS: usize = 12;
 /// Whether the fixed-size loop for `n` units takes [`Kernel::rhs_avx`]: a long train
 /// (K X by columns) of whole registers (of the loop's sizes: 8, 12, 24, 48).
 pub(super) const fn blocked(n: usize) -> bool {
-    n >= super::COLUMNS_MIN_N && n.is_multiple_of(4) && n / 4 <= MAX_REGISTERS
+    n >= COLUMNS_MIN_N && n.is_multiple_of(4) && n / 4 <= MAX_REGISTERS
 }
 
 /// Elements `at .. at + 4` of `a`.
@@ -43,7 +43,7 @@ fn store<const L: usize>(a: &mut [f64; L], at: usize, v: __m256d) {
     unsafe { _mm256_storeu_pd(a[at..at + 4].as_mut_ptr(), v) }
 }
 
-/// [`super::mul_columns`] for N a multiple of 4, up to 4·[`MAX_REGISTERS`]: each lane
+/// [`super::kernel::mul_columns`] for N a multiple of 4, up to 4·[`MAX_REGISTERS`]: each lane
 /// holds one row's sum, from 0.0, one rounded multiply and one rounded add per term, j
 /// increasing (the scalar row's operations, so its bits).
 ///
@@ -203,7 +203,7 @@ impl<const N: usize, const NX: usize, const AVX: bool> Kernel<'_, '_, N, NX, AVX
     }
 
     /// [`Kernel::truth`] in registers when [A X]_v is a
-    /// [`VelocityChain`](super::VelocityChain) (the power is still summed one unit after
+    /// [`VelocityChain`](super::kernel::VelocityChain) (the power is still summed one unit after
     /// another, as there): d and e into `d` and `e`, the power returned.
     #[target_feature(enable = "avx")]
     #[inline]

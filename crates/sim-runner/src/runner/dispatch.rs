@@ -1,0 +1,341 @@
+//! Which loop and which compiled instance runs a design: [`Prepared::run`] (the sampled or
+//! the continuous loop, RK4 or dopri5, the fixed-size instance for the unit count and the
+//! strategy), and the batched runs ([`Prepared::run_batch`]: grouping runs into batches, the
+//! batched kernels [`BatchKernel`] and why a design is [`Unbatched`]).
+//!
+//! Above every loop: the loops import nothing from here.
+
+use std::fmt;
+
+use dobc::Strategy;
+
+use super::batch::{self, Batch};
+use super::closed_loop::{Loop, finish, fixed, rk4};
+use super::sampled::{self, lanes as sampled_lanes};
+use super::{Prepared, RunOutcome, RunSpec, dopri5};
+use crate::isa::Isa;
+use crate::metrics::MetricsAccumulator;
+use crate::scenario::Integrator;
+use crate::trace::TraceRecorder;
+
+impl Prepared {
+    /// Runs one strategy. `traces`: records the run's samples when given.
+    ///
+    /// # Panics
+    /// If `spec.rho` is invalid (wrong length or outside (0, 1]); check it first with
+    /// [`Prepared::check_spec`] (or use [`Prepared::with_rho`]).
+    pub fn run(&self, spec: &RunSpec, traces: Option<&mut TraceRecorder>) -> RunOutcome {
+        if let Err(e) = self.check_spec(spec) {
+            panic!("Prepared::run: {e}");
+        }
+        run(self, spec, traces)
+    }
+}
+
+/// Runs one strategy of a prepared scenario: the sampled loop when the scenario has a
+/// controller, sensors or actuators, else the continuous loop with its integrator.
+fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecorder>) -> RunOutcome {
+    if p.scenario.is_sampled() {
+        return sampled::run(p, spec, rec);
+    }
+    let mut lp = Loop::new(p, spec);
+    let mut acc = MetricsAccumulator::new(lp.n, p.recovery);
+    if let Some(r) = rec.as_deref_mut() {
+        r.start(spec.strategy.as_str(), lp.n, p.steps as usize + 1);
+    }
+    let mut y = lp.initial();
+    let dt = p.scenario.sim.dt_s;
+    let diverged_at_s = match p.scenario.sim.integrator {
+        Integrator::Rk4 => rk4_any(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec),
+        Integrator::Dopri5 => dopri5::run(&mut lp, p, &mut y, &mut acc, &mut rec),
+    };
+    RunOutcome {
+        metrics: acc.finish(),
+        diverged_at_s,
+    }
+}
+
+/// Fixed-step RK4: the fixed-size loop for small trains (unit count and strategy known at
+/// compile time), the slice loop otherwise.
+pub(super) fn rk4_any(
+    lp: &mut Loop<'_>,
+    steps: u64,
+    dt: f64,
+    y: &mut [f64],
+    acc: &mut MetricsAccumulator,
+    rec: &mut Option<&mut TraceRecorder>,
+) -> Option<f64> {
+    use fixed::{CAUSAL, ORACLE, TDOBC};
+    macro_rules! fixed {
+        ($($n:literal),*) => {
+            match (lp.n, lp.obs.strategy()) {
+                $(
+                    ($n, Strategy::Tdobc) => fixed::rk4::<$n, { 2 * $n }, { 3 * $n }, TDOBC>(lp, steps, dt, y, acc, rec),
+                    ($n, Strategy::IdobcOracle { .. }) => fixed::rk4::<$n, { 2 * $n }, { 3 * $n }, ORACLE>(lp, steps, dt, y, acc, rec),
+                    // The continuous loop has no samples to measure noise on: the robust
+                    // strategy is the causal one with its own c, δ, ℓ (docs/observer.md#robust).
+                    ($n, Strategy::IdobcCausal { .. } | Strategy::IdobcRobust { .. }) => fixed::rk4::<$n, { 2 * $n }, { 4 * $n }, CAUSAL>(lp, steps, dt, y, acc, rec),
+                )*
+                _ => None,
+            }
+        };
+    }
+    let fast = fixed!(2, 3, 4, 6, 8, 12, 24, 48);
+    match fast {
+        Some(Some(t)) => Some(t),
+        Some(None) => finish(lp, steps, dt, y, acc, rec),
+        None => rk4(lp, steps, dt, y, acc, rec),
+    }
+}
+
+/// Why the runs of a design are not batched (they then take the scalar path).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Unbatched {
+    /// The scenario integrates with dopri5.
+    Dopri5,
+    /// No batched kernel for this number of units.
+    Units(usize),
+    /// The CPU lacks the instruction set (AVX2) of every batched kernel, or of the one asked for.
+    Cpu,
+    /// The design's instruction set ([`Prepared::isa`], `URT_ISA`) is below every batched
+    /// kernel's, or the one asked for.
+    Isa(Isa),
+    /// The observer has no fixed-size form.
+    Observer,
+}
+
+impl fmt::Display for Unbatched {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Dopri5 => f.write_str("the dopri5 integrator is not batched"),
+            Self::Units(n) => write!(f, "n = {n} has no batched kernel (n ∈ {:?} have)", UNITS),
+            Self::Cpu => f.write_str("this CPU has no AVX2"),
+            Self::Isa(isa) => write!(f, "the instruction set is forced to {isa} (URT_ISA)"),
+            Self::Observer => f.write_str("the observer has no fixed-size form"),
+        }
+    }
+}
+
+impl Prepared {
+    /// The batched kernel [`Prepared::run_batch`] uses for this design on this CPU and its
+    /// instruction set ([`Prepared::isa`]), or why its runs are not batched.
+    pub fn batch_kernel(&self) -> Result<BatchKernel, Unbatched> {
+        self.batchable()?;
+        let mut on_cpu = BatchKernel::ALL.into_iter().filter(|k| k.supported());
+        let mut any = false;
+        on_cpu
+            .find(|k| {
+                any = true;
+                k.isa() <= self.isa
+            })
+            .ok_or(if any {
+                Unbatched::Isa(self.isa)
+            } else {
+                Unbatched::Cpu
+            })
+    }
+
+    fn batchable(&self) -> Result<(), Unbatched> {
+        let s = &self.scenario;
+        if s.sim.integrator != Integrator::Rk4 {
+            return Err(Unbatched::Dopri5);
+        }
+        let n = s.n();
+        if !UNITS.contains(&n) {
+            return Err(Unbatched::Units(n));
+        }
+        Ok(())
+    }
+
+    /// Runs `specs` (no traces), batched where the design allows ([`Prepared::batch_kernel`]),
+    /// one by one on the scalar path otherwise. Outcome k equals `self.run(&specs[k], None)`
+    /// bit for bit; consecutive specs with the same strategy and ρ override share batches.
+    ///
+    /// # Panics
+    /// If a `spec.rho` is invalid, as [`Prepared::run`].
+    pub fn run_batch(&self, specs: &[RunSpec]) -> Vec<RunOutcome> {
+        match self.batch_kernel() {
+            Ok(k) => self
+                .run_batch_with(specs, k)
+                .unwrap_or_else(|_| self.run_scalar(specs)),
+            Err(_) => self.run_scalar(specs),
+        }
+    }
+
+    fn run_scalar(&self, specs: &[RunSpec]) -> Vec<RunOutcome> {
+        specs.iter().map(|s| self.run(s, None)).collect()
+    }
+
+    /// [`Prepared::run_batch`] on the given kernel (for comparing kernels): an error when the
+    /// design is not batched, the CPU lacks the kernel's instruction set or the design's
+    /// instruction set ([`Prepared::isa`]) is below it.
+    ///
+    /// # Panics
+    /// If a `spec.rho` is invalid, as [`Prepared::run`].
+    pub fn run_batch_with(
+        &self,
+        specs: &[RunSpec],
+        kernel: BatchKernel,
+    ) -> Result<Vec<RunOutcome>, Unbatched> {
+        self.batchable()?;
+        if !kernel.supported() {
+            return Err(Unbatched::Cpu);
+        }
+        if kernel.isa() > self.isa {
+            return Err(Unbatched::Isa(self.isa));
+        }
+        for spec in specs {
+            if let Err(e) = self.check_spec(spec) {
+                panic!("Prepared::run_batch: {e}");
+            }
+        }
+        let lanes = kernel.lanes();
+        let mut out = Vec::with_capacity(specs.len());
+        let mut rest = specs;
+        while let Some(first) = rest.first() {
+            let len = rest
+                .iter()
+                .take(lanes)
+                .take_while(|s| s.strategy == first.strategy && s.rho == first.rho)
+                .count();
+            let batch = Batch::new(self, &rest[..len], lanes);
+            out.extend(run_batch(&batch, kernel)?);
+            rest = &rest[len..];
+        }
+        Ok(out)
+    }
+}
+
+/// The batched kernels: lanes per batch and the instruction set they are compiled for.
+///
+/// Every kernel gives the same bits as the scalar path; kernels differ in speed only. One is
+/// built: 4 lanes on AVX2. Eight lanes, as two AVX2 vectors ("2×4") or one AVX-512 vector, were
+/// measured slower on the paper case (`docs/performance.md#batched-runs`) and would add a
+/// minute of build time each, so they are not compiled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum BatchKernel {
+    /// 4 lanes, one AVX2 vector of f64 per signal component.
+    Avx2x4,
+}
+
+impl BatchKernel {
+    /// Every kernel built.
+    pub const ALL: [Self; 1] = [Self::Avx2x4];
+
+    /// The kernel of this process: the first this CPU runs within the process's instruction
+    /// set ([`Isa::current`], `URT_ISA`), or None (runs are then not batched; so too when
+    /// `URT_ISA` is invalid, which [`crate::prepare`] reports).
+    pub fn detect() -> Option<Self> {
+        let isa = Isa::current().ok()?;
+        Self::ALL
+            .into_iter()
+            .find(|k| k.isa() <= isa && k.supported())
+    }
+
+    /// The instruction set the kernel is compiled for.
+    pub fn isa(self) -> Isa {
+        match self {
+            Self::Avx2x4 => Isa::Avx2,
+        }
+    }
+
+    /// Lanes per batch.
+    pub fn lanes(self) -> usize {
+        match self {
+            Self::Avx2x4 => 4,
+        }
+    }
+
+    /// Whether this CPU runs the kernel (whatever the instruction set asked for).
+    pub fn supported(self) -> bool {
+        self.isa().supported()
+    }
+}
+
+impl fmt::Display for BatchKernel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Avx2x4 => "AVX2, 4 lanes",
+        })
+    }
+}
+
+/// Runs a batch of at most `kernel.lanes()` runs on `kernel` (which the caller has checked
+/// the CPU supports).
+fn run_batch(b: &Batch<'_>, kernel: BatchKernel) -> Result<Vec<RunOutcome>, Unbatched> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: `kernel.supported()` was checked by the caller (run_batch_with), so the CPU
+        // has the features each function is compiled for.
+        unsafe {
+            match kernel {
+                BatchKernel::Avx2x4 => by_size_avx2::<4>(b),
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (b, kernel);
+        Err(Unbatched::Cpu)
+    }
+}
+
+/// No fused multiply-add is enabled (and rustc contracts none without `mul_add` anyway), so
+/// every operation rounds as in the scalar build.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn by_size_avx2<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
+    by_size::<W>(b)
+}
+
+/// The unit counts with a batched kernel.
+const UNITS: [usize; 6] = [2, 3, 4, 6, 8, 12];
+
+#[inline(always)]
+fn by_size<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
+    if b.p.scenario.is_sampled() {
+        // The sampled loop's grid does not depend on the strategy (the observer runs in each
+        // lane's controller), so only n is a compile-time parameter.
+        macro_rules! sampled {
+            ($($n:literal),*) => {
+                match b.n() {
+                    $($n => Ok(sampled_lanes::run::<$n, { 2 * $n }, W>(b.p, b.specs, &b.dists)),)*
+                    n => Err(Unbatched::Units(n)),
+                }
+            };
+        }
+        return sampled!(2, 3, 4, 6, 8, 12);
+    }
+    macro_rules! sizes {
+        ($($n:literal),*) => {
+            match (b.n(), b.strategy()) {
+                $(
+                    ($n, Strategy::Tdobc) => go::<$n, { 2 * $n }, { 3 * $n }, { batch::TDOBC }, W>(b),
+                    ($n, Strategy::IdobcOracle { .. }) => go::<$n, { 2 * $n }, { 3 * $n }, { batch::ORACLE }, W>(b),
+                    // As the scalar continuous loop: the robust strategy is the causal kernel
+                    // with its own c, δ, ℓ (docs/observer.md#robust).
+                    ($n, Strategy::IdobcCausal { .. } | Strategy::IdobcRobust { .. }) => go::<$n, { 2 * $n }, { 4 * $n }, { batch::CAUSAL }, W>(b),
+                )*
+                (n, _) => Err(Unbatched::Units(n)),
+            }
+        };
+    }
+    sizes!(2, 3, 4, 6, 8, 12)
+}
+
+#[inline(always)]
+fn go<const N: usize, const NX: usize, const D: usize, const S: u8, const W: usize>(
+    b: &Batch<'_>,
+) -> Result<Vec<RunOutcome>, Unbatched> {
+    let k: batch::Kernel<'_, N, NX, W> = b.kernel().ok_or(Unbatched::Observer)?;
+    let y0: [f64; D] = b.initial().try_into().map_err(|_| Unbatched::Observer)?;
+    Ok(batch::rk4::<N, NX, D, S, W>(
+        &k,
+        &y0,
+        b.steps(),
+        b.dt(),
+        b.recovery(),
+        b.used(),
+    ))
+}
