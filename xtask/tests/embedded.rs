@@ -1,7 +1,9 @@
 //! `cargo xtask embedded` for real: the firmware of examples/firmware built for Cortex-M4F,
 //! Cortex-M7, RV32IMAC and wasm32 and run under QEMU and node; every f64 estimate must have the
 //! host's bits, for every strategy and both sizes, and each bare-metal target must give
-//! instruction counts, flash and stack figures.
+//! instruction counts, flash and stack figures. The f32 rows must have the host's f32 bits too,
+//! stay within the documented bound of the f64 observer, and the f32 causal step at m = 4 must
+//! take at most 2500 instructions on the Cortex-M4F.
 //!
 //! Needs what scripts/embedded/install.sh installs. Without it the test prints "skipped: …" and
 //! passes, except under CI=true, where a target that does not run fails the test.
@@ -14,6 +16,9 @@ use serde_json::Value;
 
 const TARGETS: [&str; 4] = ["cortex-m4f", "cortex-m7", "riscv32imac", "wasm32"];
 const STRATEGIES: [&str; 3] = ["tdobc", "causal", "robust"];
+/// The bound on `max |d̂_f32 − d̂_f64| / max |d|` that docs/embedding.md states for the error
+/// frame (crates/dobc/tests/f32_error.rs asserts it on the paper case and a 4-unit chain).
+const F32_BOUND: f64 = 1e-5;
 
 fn under_ci() -> bool {
     std::env::var("CI").is_ok_and(|v| v == "true")
@@ -41,51 +46,64 @@ fn every_target_runs_and_matches_the_host_bit_for_bit() {
     );
     let report: Value = serde_json::from_slice(&out.stdout).expect("--json prints JSON");
     let rows = report["targets"].as_array().expect("targets");
+    let find = |target: &str, float: &str, m: u64, strategy: &str| {
+        rows.iter()
+            .find(|r| {
+                r["target"] == target
+                    && r["float"] == float
+                    && r["m"] == m
+                    && r["strategy"] == strategy
+            })
+            .unwrap_or_else(|| panic!("no {float} row for {target} m={m} {strategy}"))
+    };
     for target in TARGETS {
         for m in [1, 4] {
             for strategy in STRATEGIES {
-                let row = rows
-                    .iter()
-                    .find(|r| {
-                        r["target"] == target
-                            && r["float"] == "f64"
-                            && r["m"] == m
-                            && r["strategy"] == strategy
-                    })
-                    .unwrap_or_else(|| panic!("no f64 row for {target} m={m} {strategy}"));
-                let what = format!("{target} f64 m={m} {strategy}: {row}");
-                assert_eq!(row["bits_match_host"], true, "{what}");
-                assert_eq!(row["max_rel_err_vs_f64"], 0.0, "{what}");
-                assert_eq!(row["settled"], true, "{what}");
-                assert!(row["flash_bytes"].as_u64().unwrap() > 0, "{what}");
-                if target != "wasm32" {
-                    let insns = row["instructions_per_step"].as_u64().unwrap();
-                    let [lo, hi] = [0, 1].map(|i| row["instructions_min_max"][i].as_u64().unwrap());
-                    assert!(lo > 0 && lo <= insns && insns <= hi, "{what}");
-                    assert!(row["stack_bytes"].as_u64().unwrap() > 0, "{what}");
-                    assert!(row["image_stack_bytes"].as_u64().unwrap() > 0, "{what}");
+                for float in ["f64", "f32"] {
+                    let row = find(target, float, m, strategy);
+                    let what = format!("{target} {float} m={m} {strategy}: {row}");
+                    assert_eq!(row["bits_match_host"], true, "{what}");
+                    let err = row["max_rel_err_vs_f64"].as_f64().unwrap();
+                    if float == "f64" {
+                        assert_eq!(err, 0.0, "{what}");
+                    } else {
+                        // docs/embedding.md#how-far-f32-is-from-f64: the f32 observer in the
+                        // error frame stays within 1e-5 of |d|, and it does differ from f64.
+                        assert!(err > 0.0 && err <= F32_BOUND, "{what}");
+                    }
+                    assert_eq!(row["settled"], true, "{what}");
+                    assert!(row["flash_bytes"].as_u64().unwrap() > 0, "{what}");
+                    if target != "wasm32" {
+                        let insns = row["instructions_per_step"].as_u64().unwrap();
+                        let [lo, hi] =
+                            [0, 1].map(|i| row["instructions_min_max"][i].as_u64().unwrap());
+                        assert!(lo > 0 && lo <= insns && insns <= hi, "{what}");
+                        assert!(row["stack_bytes"].as_u64().unwrap() > 0, "{what}");
+                        assert!(row["image_stack_bytes"].as_u64().unwrap() > 0, "{what}");
+                    }
                 }
             }
         }
     }
-    // The M7 does f64 in hardware and the M4F in software: the counts must show it (the
-    // M4F's causal m = 4 step is tens of times the M7's).
-    let insns = |target: &str| {
-        rows.iter()
-            .find(|r| {
-                r["target"] == target
-                    && r["float"] == "f64"
-                    && r["m"] == 4
-                    && r["strategy"] == "causal"
-            })
-            .and_then(|r| r["instructions_per_step"].as_u64())
+    // The Cortex-M4F's FPU is single precision: its f32 causal step at m = 4 must take at most
+    // 2500 instructions (the f64 one, in software, about 50 000).
+    let insns = |target: &str, float: &str| {
+        find(target, float, 4, "causal")["instructions_per_step"]
+            .as_u64()
             .unwrap()
     };
     assert!(
-        insns("cortex-m4f") > 10 * insns("cortex-m7"),
+        insns("cortex-m4f", "f32") <= 2500,
+        "M4F f32 causal m = 4: {} instructions per step",
+        insns("cortex-m4f", "f32")
+    );
+    // The M7 does f64 in hardware and the M4F in software: the counts must show it (the
+    // M4F's causal m = 4 step is tens of times the M7's).
+    assert!(
+        insns("cortex-m4f", "f64") > 10 * insns("cortex-m7", "f64"),
         "M4F {} against M7 {}",
-        insns("cortex-m4f"),
-        insns("cortex-m7")
+        insns("cortex-m4f", "f64"),
+        insns("cortex-m7", "f64")
     );
     assert!(report["min_image_flash_bytes"].as_u64().unwrap() > 0);
     real_part::used(

@@ -114,13 +114,22 @@ fn strategy_of(strategy: *const DobcStrategy) -> Result<dobc::Strategy, Failure>
     s.to_strategy()
 }
 
-/// Stores the new handle in `*out`; `*out` is set to NULL first so that it is NULL on error.
-fn create<'a>(
+/// What both constructors do: reads the strategy, the matrices (`src`) and `x0`, builds the
+/// observer of the size (m, nx), and stores the new handle in `*out`; `*out` is set to NULL
+/// first so that it is NULL on error.
+///
+/// # Safety
+/// As the constructors: `strategy` NULL or a `DobcStrategy`; `x0` NULL or `x0_len` readable
+/// doubles; `out` NULL or a writable `DobcObserver *`; `src` reads only what the caller
+/// promised.
+unsafe fn create<'a>(
     out: *mut *mut DobcObserver,
     m: usize,
     nx: usize,
     strategy: *const DobcStrategy,
-    src: impl FnOnce() -> Result<(Source<'a>, &'a [f64]), Failure>,
+    x0: *const f64,
+    x0_len: usize,
+    src: impl FnOnce() -> Result<Source<'a>, Failure>,
 ) -> DobcStatus {
     if out.is_null() {
         return fail(Failure::null("out"));
@@ -135,7 +144,9 @@ fn create<'a>(
     unsafe { out.write(std::ptr::null_mut()) };
     guard(|| {
         let strategy = strategy_of(strategy)?;
-        let (src, x0) = src()?;
+        let src = src()?;
+        // SAFETY: the caller's promise (see # Safety).
+        let x0 = unsafe { input("x0", x0, x0_len, None)? };
         let core = sizes::build(m, nx, strategy, &src, x0)?;
         let handle = Box::new(DobcObserver {
             core,
@@ -179,18 +190,17 @@ pub unsafe extern "C" fn dobc_observer_new_from_plant(
     x0_len: usize,
     out: *mut *mut DobcObserver,
 ) -> DobcStatus {
-    create(out, m, nx, strategy, || {
-        // SAFETY: the caller's promise, passed on (see # Safety).
-        unsafe {
-            let src = Source::Plant {
+    // SAFETY: the caller's promise, passed on (see # Safety).
+    unsafe {
+        create(out, m, nx, strategy, x0, x0_len, || {
+            Ok(Source::Plant {
                 A: input("A", A, A_len, None)?,
                 B: input("B", B, B_len, None)?,
                 L: input("L", L, L_len, None)?,
                 Bplus: input("Bplus", Bplus, Bplus_len, None)?,
-            };
-            Ok((src, input("x0", x0, x0_len, None)?))
-        }
-    })
+            })
+        })
+    }
 }
 
 /// Creates an observer from the matrices it multiplies, as stored: `L` (m×nx), `LB = L·B`
@@ -224,19 +234,18 @@ pub unsafe extern "C" fn dobc_observer_new_from_matrices(
     x0_len: usize,
     out: *mut *mut DobcObserver,
 ) -> DobcStatus {
-    create(out, m, nx, strategy, || {
-        // SAFETY: the caller's promise, passed on (see # Safety).
-        unsafe {
-            let src = Source::Matrices {
+    // SAFETY: the caller's promise, passed on (see # Safety).
+    unsafe {
+        create(out, m, nx, strategy, x0, x0_len, || {
+            Ok(Source::Matrices {
                 L: input("L", L, L_len, None)?,
                 LB: input("LB", LB, LB_len, None)?,
                 G: input("G", G, G_len, None)?,
                 H: input("H", H, H_len, None)?,
                 Bplus: input("Bplus", Bplus, Bplus_len, None)?,
-            };
-            Ok((src, input("x0", x0, x0_len, None)?))
-        }
-    })
+            })
+        })
+    }
 }
 
 /// Advances the observer by one sample: `dt` seconds with the measurement `x` (nx values),

@@ -12,39 +12,18 @@
 //! and the same `w_m`; it does not drive the plant, so the two estimates differ only by
 //! rounding.
 
+mod common;
+use common::{chain_A, chain_B, chain_L, noise, strategies, train_damping, train_mass};
 use dobc::{FixedDiscreteObserver, FixedMatrices, FixedObserver, Strategy};
 
 /// The length of every run [s].
 const DURATION: f64 = 30.0;
 /// Paper case, section 4: cruise speed of the trapezoid (v* of the linear model).
 const V_CRUISE: f64 = 17.718;
-const KAPPA: f64 = 8e4;
 const G: f64 = 9.8;
 
-fn strategies() -> [Strategy; 4] {
-    [
-        Strategy::Tdobc,
-        Strategy::IdobcOracle {
-            c: 2e4,
-            delta: 50.0,
-        },
-        Strategy::IdobcCausal {
-            c: 2e4,
-            delta: 50.0,
-            ell: 20.0,
-        },
-        Strategy::IdobcRobust {
-            c: 2e4,
-            delta: 50.0,
-            ell: 20.0,
-            noise_gain: 3.0,
-            noise_tau_s: 0.5,
-        },
-    ]
-}
-
-/// A chain of `N` units (`NX = 2N`, X = [x̃, ṽ]): masses, `A`, `B`, `L = 3·10⁴·[0, I]` and
-/// `B⁺ = [0, diag(m)]`.
+/// A chain of `N` units (`NX = 2N`, X = [x̃, ṽ]) as the other tests build it
+/// ([`common::chain_A`]): masses, `A`, `B`, `L = 3·10⁴·[0, I]` and `B⁺ = [0, diag(m)]`.
 struct Chain<const N: usize, const NX: usize> {
     mass: [f64; N],
     A: [[f64; NX]; NX],
@@ -54,31 +33,20 @@ struct Chain<const N: usize, const NX: usize> {
 impl<const N: usize, const NX: usize> Chain<N, NX> {
     /// `A = [[0, I], [−κM⁻¹T, −diag(b)]]` with `T` the path Laplacian.
     fn new(mass: [f64; N], damping: [f64; N]) -> Self {
-        let mut A = [[0.0; NX]; NX];
-        let mut B = [[0.0; N]; NX];
-        for i in 0..N {
-            A[i][N + i] = 1.0;
-            let deg = [i > 0, i + 1 < N].iter().filter(|&&b| b).count() as f64;
-            A[N + i][i] = -KAPPA * deg / mass[i];
-            if i > 0 {
-                A[N + i][i - 1] = KAPPA / mass[i];
-            }
-            if i + 1 < N {
-                A[N + i][i + 1] = KAPPA / mass[i];
-            }
-            A[N + i][N + i] = -damping[i];
-            B[N + i][i] = 1.0 / mass[i];
+        Self {
+            mass,
+            A: core::array::from_fn(|i| {
+                core::array::from_fn(|j| chain_A(N, i, j, |r| mass[r], |r| damping[r]))
+            }),
+            B: core::array::from_fn(|i| core::array::from_fn(|j| chain_B(N, i, j, |r| mass[r]))),
         }
-        Self { mass, A, B }
     }
 
     fn matrices(&self) -> FixedMatrices<N, NX> {
-        let mut L = [[0.0; NX]; N];
-        let mut Bplus = [[0.0; NX]; N];
-        for i in 0..N {
-            L[i][N + i] = 3e4;
-            Bplus[i][N + i] = self.mass[i];
-        }
+        let L = core::array::from_fn(|i| core::array::from_fn(|j| chain_L(N, i, j)));
+        let Bplus = core::array::from_fn(|i| {
+            core::array::from_fn(|j| if j == N + i { self.mass[i] } else { 0.0 })
+        });
         FixedMatrices::from_plant(&self.A, &self.B, &L, &Bplus)
     }
 
@@ -185,16 +153,6 @@ fn relative_error<const N: usize, const NX: usize>(
     worst / d_max
 }
 
-/// A deterministic sequence in (−1, 1).
-fn noise(k: usize, i: usize) -> f64 {
-    let mut x = (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (i as u64 + 1).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    x ^= x >> 31;
-    x = x.wrapping_mul(0x94D0_49BB_1331_11EB);
-    x ^= x >> 29;
-    (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-}
-
 /// The paper case: n = 3, masses (9.58, 9.56, 9.58)·10⁴ kg, `b = 0.0622`, and the front
 /// unit's linearised drag `2·M·c·v*/m₁` (`c = 0.00187`).
 fn paper() -> Chain<3, 6> {
@@ -204,12 +162,11 @@ fn paper() -> Chain<3, 6> {
     Chain::new(mass, [b + 2.0 * total * 0.00187 * V_CRUISE / mass[0], b, b])
 }
 
-/// Four units: the masses and damping of the dobc tests' train-like chain.
+/// Four units: the dobc tests' train-like chain ([`common::chain_plant`]`(4)`).
 fn four_units() -> Chain<4, 8> {
-    let mass = core::array::from_fn(|i| 9.5e4 + 1e3 * (i % 3) as f64);
     Chain::new(
-        mass,
-        core::array::from_fn(|i| 0.0622 + if i == 0 { 0.01 } else { 0.0 }),
+        core::array::from_fn(train_mass),
+        core::array::from_fn(train_damping),
     )
 }
 

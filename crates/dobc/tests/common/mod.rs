@@ -1,7 +1,9 @@
 //! Shared helpers of the integration tests: a plain RK4 and random-free matrix builders.
+//! Everything but [`chain_plant`] (faer matrices) is available without the `std` feature.
 #![allow(dead_code)]
 
 use dobc::Strategy;
+#[cfg(feature = "std")]
 use faer::Mat;
 
 /// One classical RK4 step of `ẏ = f(t, y)` in place; `s` is scratch of length `5·y.len()`.
@@ -40,45 +42,76 @@ pub fn norm(x: &[f64]) -> f64 {
     x.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 
-/// Train-like structure of any size, built by hand: L = l_b·[0, I], B = [0; M⁻¹],
-/// A = [[0, I], [−κM⁻¹T, −diag(b)]].
-pub fn chain_plant(n: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
-    let mass = |i: usize| 9.5e4 + 1e3 * (i % 3) as f64;
-    let kappa = 8e4;
-    let A = Mat::from_fn(2 * n, 2 * n, |i, j| {
-        if i < n {
-            if j == i + n { 1.0 } else { 0.0 }
+/// The coupling stiffness of the chain plants [N/m].
+pub const KAPPA: f64 = 8e4;
+/// The observer gain of the chain plants: `L = L_GAIN·[0, I]`.
+pub const L_GAIN: f64 = 3e4;
+
+/// Unit `i`'s mass in the train-like chain [kg].
+pub fn train_mass(i: usize) -> f64 {
+    9.5e4 + 1e3 * (i % 3) as f64
+}
+
+/// Unit `i`'s damping in the train-like chain [1/s] (the front unit carries the drag).
+pub fn train_damping(i: usize) -> f64 {
+    0.0622 + if i == 0 { 0.01 } else { 0.0 }
+}
+
+/// Entry `(i, j)` of `A = [[0, I], [−κM⁻¹T, −diag(b)]]` for a chain of `n` units (`T` the path
+/// Laplacian), with the masses `mass(r)` and dampings `damping(r)`.
+pub fn chain_A(
+    n: usize,
+    i: usize,
+    j: usize,
+    mass: impl Fn(usize) -> f64,
+    damping: impl Fn(usize) -> f64,
+) -> f64 {
+    if i < n {
+        return if j == i + n { 1.0 } else { 0.0 };
+    }
+    let r = i - n;
+    if j < n {
+        let deg = if n == 1 {
+            0.0
+        } else if r == 0 || r == n - 1 {
+            1.0
         } else {
-            let r = i - n;
-            if j < n {
-                let deg = if n == 1 {
-                    0.0
-                } else if r == 0 || r == n - 1 {
-                    1.0
-                } else {
-                    2.0
-                };
-                let t = if j == r {
-                    deg
-                } else if j + 1 == r || r + 1 == j {
-                    -1.0
-                } else {
-                    0.0
-                };
-                -kappa * t / mass(r)
-            } else if j - n == r {
-                -0.0622 - if r == 0 { 0.01 } else { 0.0 }
-            } else {
-                0.0
-            }
-        }
+            2.0
+        };
+        let t = if j == r {
+            deg
+        } else if j + 1 == r || r + 1 == j {
+            -1.0
+        } else {
+            0.0
+        };
+        -KAPPA * t / mass(r)
+    } else if j - n == r {
+        -damping(r)
+    } else {
+        0.0
+    }
+}
+
+/// Entry `(i, j)` of `B = [0; M⁻¹]` for a chain of `n` units.
+pub fn chain_B(n: usize, i: usize, j: usize, mass: impl Fn(usize) -> f64) -> f64 {
+    if i == j + n { 1.0 / mass(j) } else { 0.0 }
+}
+
+/// Entry `(i, j)` of `L = L_GAIN·[0, I]` for a chain of `n` units.
+pub fn chain_L(n: usize, i: usize, j: usize) -> f64 {
+    if j == i + n { L_GAIN } else { 0.0 }
+}
+
+/// Train-like structure of any size, built by hand: L = l_b·[0, I], B = [0; M⁻¹],
+/// A = [[0, I], [−κM⁻¹T, −diag(b)]] ([`chain_A`] with [`train_mass`], [`train_damping`]).
+#[cfg(feature = "std")]
+pub fn chain_plant(n: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
+    let A = Mat::from_fn(2 * n, 2 * n, |i, j| {
+        chain_A(n, i, j, train_mass, train_damping)
     });
-    let B = Mat::from_fn(
-        2 * n,
-        n,
-        |i, j| if i == j + n { 1.0 / mass(j) } else { 0.0 },
-    );
-    let L = Mat::from_fn(n, 2 * n, |i, j| if j == i + n { 3e4 } else { 0.0 });
+    let B = Mat::from_fn(2 * n, n, |i, j| chain_B(n, i, j, train_mass));
+    let L = Mat::from_fn(n, 2 * n, |i, j| chain_L(n, i, j));
     (A, B, L)
 }
 

@@ -4,6 +4,10 @@
 //! routines and the runtime take. The smallest, `img-causal-m1`, is the smallest useful image
 //! of docs/embedding.md.
 //!
+//! The `f32` images (`img-*-f32`) run the same loop in `f32` throughout: the observer from
+//! [`FixedObserver::from_f64`](dobc::FixedObserver::from_f64) and the plant rounded to `f32`
+//! ([`Plant::to`]), as a firmware for a single-precision FPU would.
+//!
 //! The result goes out through the exit status alone (semihosting): 255 when the observer did
 //! not settle on the disturbance, otherwise `ceil(stack / 64)` (1..=254), where `stack` is the
 //! whole program's stack in bytes (from the initial stack pointer down to the deepest word
@@ -11,18 +15,18 @@
 #![no_std]
 #![allow(non_snake_case)]
 
-use dobc::FixedDiscreteObserver;
+use dobc::{FixedDiscreteObserver, Real};
 use dobc_fw_board as board;
 use dobc_fw_reference::{DT, Kind, Plant, SETTLED_TOL, STEPS};
 
 /// Bytes of stack per unit of the exit status.
 pub const STACK_UNIT: usize = 64;
 
-/// Runs the loop and exits (see the crate's documentation).
-pub fn image<const M: usize, const NX: usize>(plant: &Plant<M, NX>, kind: Kind) -> ! {
+/// Runs the loop in `T` and exits (see the crate's documentation).
+pub fn image<const M: usize, const NX: usize, T: Real>(plant: &Plant<M, NX>, kind: Kind) -> ! {
     let lo = board::stack_floor();
     let sp = board::paint_below_sp(lo);
-    let settled = closed_loop(plant, kind);
+    let settled = closed_loop::<M, NX, T>(plant, kind);
     // Everything above the painted range is in use (this frame, the runtime's start), and
     // below it down to the deepest word the loop wrote.
     let stack = board::stack_top() - (sp - board::stack_used(lo, sp));
@@ -33,17 +37,19 @@ pub fn image<const M: usize, const NX: usize>(plant: &Plant<M, NX>, kind: Kind) 
 }
 
 #[inline(never)]
-fn closed_loop<const M: usize, const NX: usize>(plant: &Plant<M, NX>, kind: Kind) -> bool {
-    let Ok(obs) = plant.observer(kind) else {
+fn closed_loop<const M: usize, const NX: usize, T: Real>(plant: &Plant<M, NX>, kind: Kind) -> bool {
+    let Ok(obs) = plant.observer_in::<T>(kind) else {
         return false;
     };
-    let mut X = [0.0; NX];
+    let sim = plant.to::<T>();
+    let dt = T::from_f64(DT);
+    let mut X = [T::ZERO; NX];
     let mut ob = FixedDiscreteObserver::new(obs, &X);
-    let mut err = 0.0f64;
+    let mut err = T::ZERO;
     for k in 0..STEPS {
         let d_hat = ob.estimate(&X);
-        let d = plant.d(k, STEPS);
-        let (mut w, mut u) = ([0.0; M], [0.0; M]);
+        let d = sim.d(k, STEPS);
+        let (mut w, mut u) = ([T::ZERO; M], [T::ZERO; M]);
         for i in 0..M {
             w[i] = -d_hat[i];
             u[i] = w[i] + d[i];
@@ -51,8 +57,8 @@ fn closed_loop<const M: usize, const NX: usize>(plant: &Plant<M, NX>, kind: Kind
                 err = err.max((d_hat[i] - d[i]).abs());
             }
         }
-        ob.step(DT, &X, &w, None);
-        plant.rk4(&mut X, &u, DT);
+        ob.step(dt, &X, &w, None);
+        sim.rk4(&mut X, &u, dt);
     }
-    err < SETTLED_TOL
+    err < T::from_f64(SETTLED_TOL)
 }

@@ -10,12 +10,18 @@
 //!
 //! Everything is IEEE `+ − × ÷` in a fixed order (no FMA, no libm; the noise is formed from
 //! integers exactly), so every target must produce the same bits.
+//!
+//! The `f32` rows ([`run_f32`]) run the same loop, driven by the `f64` observer as above, with
+//! an `f32` observer beside it fed the same samples rounded to `f32` (as
+//! `crates/dobc/tests/f32_error.rs` does): its estimates differ from the `f64` ones by rounding
+//! alone, and the run records `max |d̂_f32 − d̂_f64| / max |d|` (docs/embedding.md, section
+//! "How far f32 is from f64"). Its bits must be the host's too: `f32` arithmetic is IEEE as well.
 #![no_std]
 #![allow(non_snake_case)]
 // Index loops, as dobc writes its kernels: the order of the operations is the point.
 #![allow(clippy::needless_range_loop)]
 
-use dobc::{FixedDiscreteObserver, FixedMatrices, FixedObserver, ObserverError, Strategy};
+use dobc::{FixedDiscreteObserver, FixedMatrices, FixedObserver, ObserverError, Real, Strategy};
 
 /// The sampling period, s.
 pub const DT: f64 = 1e-3;
@@ -77,21 +83,22 @@ impl Kind {
     }
 }
 
-/// A linear plant `Ẋ = A X + B (w + d)` with the observer's gain `L` and `B⁺`.
+/// A linear plant `Ẋ = A X + B (w + d)` with the observer's gain `L` and `B⁺`, in `f64` (the
+/// reference) or, for the `f32` images, rounded to `f32` ([`Plant::to`]).
 #[derive(Debug, Clone)]
-pub struct Plant<const M: usize, const NX: usize> {
+pub struct Plant<const M: usize, const NX: usize, T: Real = f64> {
     /// State matrix.
-    pub A: [[f64; NX]; NX],
+    pub A: [[T; NX]; NX],
     /// Input matrix (the disturbance is matched).
-    pub B: [[f64; M]; NX],
+    pub B: [[T; M]; NX],
     /// Observer gain.
-    pub L: [[f64; NX]; M],
+    pub L: [[T; NX]; M],
     /// A left inverse of `B`.
-    pub Bplus: [[f64; NX]; M],
+    pub Bplus: [[T; NX]; M],
     /// The disturbance over the first half of a run.
-    pub d0: [f64; M],
+    pub d0: [T; M],
     /// The disturbance over the second half.
-    pub d1: [f64; M],
+    pub d1: [T; M],
 }
 
 /// `ẋ = v, m v̇ = −k x − b v + w + d` with m = 2, k = 1, b = 3 and `L·B = 4`.
@@ -144,19 +151,57 @@ impl<const M: usize, const NX: usize> Plant<M, NX> {
     /// The observer of `kind` for this plant, with its matrices formed by
     /// [`FixedMatrices::from_plant`].
     pub fn observer(&self, kind: Kind) -> Result<FixedObserver<M, NX>, ObserverError> {
+        self.observer_in(kind)
+    }
+
+    /// The same observer in `f32` ([`FixedObserver::from_f64`]: the `f64` matrices and gains
+    /// rounded once).
+    pub fn observer_f32(&self, kind: Kind) -> Result<FixedObserver<M, NX, f32>, ObserverError> {
+        self.observer_in(kind)
+    }
+
+    /// The observer of `kind` in `T` ([`FixedObserver::from_f64`]; for `f64` that is
+    /// [`FixedObserver::new`]).
+    pub fn observer_in<T: Real>(
+        &self,
+        kind: Kind,
+    ) -> Result<FixedObserver<M, NX, T>, ObserverError> {
         let mats = FixedMatrices::from_plant(&self.A, &self.B, &self.L, &self.Bplus);
-        FixedObserver::new(kind.strategy(), &mats)
+        FixedObserver::from_f64(kind.strategy(), &mats)
+    }
+
+    /// The plant with every entry rounded to `T` once.
+    pub fn to<T: Real>(&self) -> Plant<M, NX, T> {
+        Plant {
+            A: self.A.map(|r| r.map(T::from_f64)),
+            B: self.B.map(|r| r.map(T::from_f64)),
+            L: self.L.map(|r| r.map(T::from_f64)),
+            Bplus: self.Bplus.map(|r| r.map(T::from_f64)),
+            d0: self.d0.map(T::from_f64),
+            d1: self.d1.map(T::from_f64),
+        }
+    }
+}
+
+impl<const M: usize, const NX: usize, T: Real> Plant<M, NX, T> {
+    /// `max_i |d_i|` over a run (both halves).
+    pub fn d_max(&self) -> T {
+        let mut m = T::ZERO;
+        for i in 0..M {
+            m = m.max(self.d0[i].abs()).max(self.d1[i].abs());
+        }
+        m
     }
 
     /// The disturbance at sample `k` of a run of `steps`.
-    pub fn d(&self, k: u32, steps: u32) -> [f64; M] {
+    pub fn d(&self, k: u32, steps: u32) -> [T; M] {
         if k < steps / 2 { self.d0 } else { self.d1 }
     }
 
-    fn f(&self, X: &[f64; NX], u: &[f64; M]) -> [f64; NX] {
-        let mut dx = [0.0; NX];
+    fn f(&self, X: &[T; NX], u: &[T; M]) -> [T; NX] {
+        let mut dx = [T::ZERO; NX];
         for i in 0..NX {
-            let mut s = 0.0;
+            let mut s = T::ZERO;
             for j in 0..NX {
                 s += self.A[i][j] * X[j];
             }
@@ -169,20 +214,22 @@ impl<const M: usize, const NX: usize> Plant<M, NX> {
     }
 
     /// One classical RK4 step of `Ẋ = A X + B u` with `u` held.
-    pub fn rk4(&self, X: &mut [f64; NX], u: &[f64; M], dt: f64) {
-        let at = |h: f64, k: &[f64; NX]| {
+    pub fn rk4(&self, X: &mut [T; NX], u: &[T; M], dt: T) {
+        let at = |h: T, k: &[T; NX]| {
             let mut y = *X;
             for i in 0..NX {
                 y[i] += h * k[i];
             }
             y
         };
+        let (half, two) = (T::from_f64(0.5), T::from_f64(2.0));
         let k1 = self.f(X, u);
-        let k2 = self.f(&at(0.5 * dt, &k1), u);
-        let k3 = self.f(&at(0.5 * dt, &k2), u);
+        let k2 = self.f(&at(half * dt, &k1), u);
+        let k3 = self.f(&at(half * dt, &k2), u);
         let k4 = self.f(&at(dt, &k3), u);
+        let h6 = dt / T::from_f64(6.0);
         for i in 0..NX {
-            X[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            X[i] += h6 * (k1[i] + two * k2[i] + two * k3[i] + k4[i]);
         }
     }
 }
@@ -219,10 +266,10 @@ impl BitsHash {
         BitsHash(0xcbf2_9ce4_8422_2325)
     }
 
-    /// Adds the bits of each value.
-    pub fn add(&mut self, v: &[f64]) {
+    /// Adds the bits of each value (an `f32` as the `f64` it converts to exactly).
+    pub fn add<T: Real>(&mut self, v: &[T]) {
         for x in v {
-            self.0 = (self.0 ^ x.to_bits()).wrapping_mul(0x0000_0100_0000_01b3);
+            self.0 = (self.0 ^ x.to_f64().to_bits()).wrapping_mul(0x0000_0100_0000_01b3);
         }
     }
 }
@@ -235,17 +282,20 @@ impl Default for BitsHash {
 
 /// What a run leaves for the comparison.
 #[derive(Debug, Clone)]
-pub struct Outcome<const M: usize> {
+pub struct Outcome<const M: usize, T: Real = f64> {
     /// The hash of every estimate, in order: `estimate(X_meas)` before and `step`'s result after
     /// each sample's step.
     pub hash: BitsHash,
     /// The last estimate.
-    pub d_hat: [f64; M],
+    pub d_hat: [T; M],
     /// `max |d̂ − d|` over the last tenth of the run.
     pub settled_err: f64,
+    /// `f32` runs: `max |d̂_f32 − d̂_f64|` over every estimate of the run and every channel,
+    /// over [`Plant::d_max`]; 0 for `f64` runs.
+    pub rel_err: f64,
 }
 
-impl<const M: usize> Outcome<M> {
+impl<const M: usize, T: Real> Outcome<M, T> {
     /// The observer settled on the disturbance ([`SETTLED_TOL`]).
     pub fn settled(&self) -> bool {
         self.settled_err < SETTLED_TOL
@@ -295,28 +345,111 @@ pub fn run<const M: usize, const NX: usize>(
             hash,
             d_hat,
             settled_err,
+            rel_err: 0.0,
         },
         ob,
     ))
 }
 
-/// The part of a report line that the host compares: `m=.. strategy=.. float=f64 hash=..
-/// d_hat=..,.. settled_err=..`, every float as its bits in hexadecimal (so that no target's
-/// float formatting is involved).
-pub fn write_row<const M: usize>(
+/// `worst` and `max_i |a_i − b_i|`, the larger.
+fn max_diff<const M: usize>(worst: f64, a: &[f32; M], b: &[f64; M]) -> f64 {
+    let mut w = worst;
+    for i in 0..M {
+        w = w.max((a[i] as f64 - b[i]).abs());
+    }
+    w
+}
+
+/// The `f32` row of `kind`: the loop of [`run`], driven by the `f64` observer, with the `f32`
+/// observer ([`Plant::observer_f32`]) fed the same measurements and `w_m`, each rounded to
+/// `f32`. `step` advances the `f32` observer (`ob.step(dt, X, w_m, None)`). The outcome's hash
+/// and estimates are the `f32` observer's, and its `rel_err` is its distance to the `f64`
+/// observer over the whole run (every `estimate` and `step` result), relative to the largest
+/// `|d|`.
+pub fn run_f32<const M: usize, const NX: usize>(
+    plant: &Plant<M, NX>,
+    kind: Kind,
+    steps: u32,
+    mut step: impl FnMut(&mut FixedDiscreteObserver<M, NX, f32>, f32, &[f32; NX], &[f32; M]) -> [f32; M],
+) -> Result<(Outcome<M, f32>, FixedDiscreteObserver<M, NX, f32>), ObserverError> {
+    let mut X = [0.0; NX];
+    let mut ob = FixedDiscreteObserver::new(plant.observer(kind)?, &X);
+    let mut ob32 = FixedDiscreteObserver::new(plant.observer_f32(kind)?, &[0.0f32; NX]);
+    let mut noise = Noise::new(0x5eed_0000 + M as u64);
+    let mut hash = BitsHash::new();
+    let (mut settled_err, mut worst) = (0.0f64, 0.0f64);
+    let mut Xm = [0.0; NX];
+    let mut Xm32 = [0.0f32; NX];
+    for k in 0..steps {
+        for i in 0..NX {
+            Xm[i] = X[i] + noise.sample();
+            Xm32[i] = Xm[i] as f32;
+        }
+        let d_hat = ob.estimate(&Xm);
+        let d_hat32 = ob32.estimate(&Xm32);
+        hash.add(&d_hat32);
+        worst = max_diff(worst, &d_hat32, &d_hat);
+        let d = plant.d(k, steps);
+        if k >= steps - steps / 10 {
+            for i in 0..M {
+                settled_err = settled_err.max((d_hat32[i] as f64 - d[i]).abs());
+            }
+        }
+        let mut w = [0.0; M];
+        let mut w32 = [0.0f32; M];
+        let mut u = [0.0; M];
+        for i in 0..M {
+            w[i] = -d_hat[i];
+            w32[i] = w[i] as f32;
+            u[i] = w[i] + d[i];
+        }
+        let next = ob.step(DT, &Xm, &w, None);
+        let next32 = step(&mut ob32, DT as f32, &Xm32, &w32);
+        hash.add(&next32);
+        worst = max_diff(worst, &next32, &next);
+        plant.rk4(&mut X, &u, DT);
+    }
+    let d_hat = ob32.d_hat();
+    Ok((
+        Outcome {
+            hash,
+            d_hat,
+            settled_err,
+            rel_err: worst / plant.d_max(),
+        },
+        ob32,
+    ))
+}
+
+/// The part of a report line that the host compares: `m=.. strategy=.. float=f64|f32 hash=..
+/// d_hat=..,.. settled_err=.. rel_err=..`, every float as the bits of its `f64` value in
+/// hexadecimal (so that no target's float formatting is involved; an `f32` converts to `f64`
+/// exactly).
+pub fn write_row<const M: usize, T: Real>(
     out: &mut impl core::fmt::Write,
     kind: Kind,
-    o: &Outcome<M>,
+    o: &Outcome<M, T>,
 ) -> core::fmt::Result {
     write!(
         out,
-        "m={} strategy={} float=f64 hash={:016x} d_hat=",
+        "m={} strategy={} float={} hash={:016x} d_hat=",
         M,
         kind.name(),
+        T::NAME,
         o.hash.0
     )?;
     for (i, v) in o.d_hat.iter().enumerate() {
-        write!(out, "{}{:016x}", if i == 0 { "" } else { "," }, v.to_bits())?;
+        write!(
+            out,
+            "{}{:016x}",
+            if i == 0 { "" } else { "," },
+            v.to_f64().to_bits()
+        )?;
     }
-    write!(out, " settled_err={:016x}", o.settled_err.to_bits())
+    write!(
+        out,
+        " settled_err={:016x} rel_err={:016x}",
+        o.settled_err.to_bits(),
+        o.rel_err.to_bits()
+    )
 }

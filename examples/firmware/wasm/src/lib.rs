@@ -1,5 +1,6 @@
 //! The reference rows of dobc's embedded check (dobc_fw_reference) as a WebAssembly module:
-//! `run_row(i)` runs row `i` (0..`rows()`: TDOBC, causal, robust at m = 1, then at m = 4) and
+//! `run_row(i)` runs row `i` (0..`rows()`: TDOBC, causal, robust at m = 1, then at m = 4, in
+//! `f64`, then the same six with the `f32` observer, dobc_fw_reference::run_f32) and
 //! leaves its report line at `report_ptr()`, `report_len()` bytes long. `run.mjs` runs it in
 //! node and prints the lines as the firmware does (without instruction counts: wasm has none).
 #![no_std]
@@ -44,7 +45,7 @@ fn report() -> &'static mut Report {
 /// The number of rows.
 #[unsafe(no_mangle)]
 pub extern "C" fn rows() -> u32 {
-    6
+    12
 }
 
 /// Runs row `i`: 1 when its observer settled on the disturbance, 0 when it did not, 2 when it
@@ -67,29 +68,39 @@ pub extern "C" fn run_row(i: u32) -> u32 {
             kind,
             reference::run(&reference::chain4(), kind, STEPS, step),
         ),
+        2 => write(
+            r,
+            kind,
+            reference::run_f32(&reference::mass_spring(), kind, STEPS, step),
+        ),
+        3 => write(
+            r,
+            kind,
+            reference::run_f32(&reference::chain4(), kind, STEPS, step),
+        ),
         _ => 2,
     }
 }
 
 #[allow(non_snake_case)]
-fn step<const M: usize, const NX: usize>(
-    ob: &mut dobc::FixedDiscreteObserver<M, NX>,
-    dt: f64,
-    X: &[f64; NX],
-    w_m: &[f64; M],
-) -> [f64; M] {
+fn step<const M: usize, const NX: usize, T: dobc::Real>(
+    ob: &mut dobc::FixedDiscreteObserver<M, NX, T>,
+    dt: T,
+    X: &[T; NX],
+    w_m: &[T; M],
+) -> [T; M] {
     ob.step(dt, X, w_m, None)
 }
 
-fn write<const M: usize, T>(
+fn write<const M: usize, F: dobc::Real, O>(
     r: &mut Report,
     kind: Kind,
-    run: Result<(Outcome<M>, T), dobc::ObserverError>,
+    run: Result<(Outcome<M, F>, O), dobc::ObserverError>,
 ) -> u32 {
     let Ok((o, _)) = run else {
         return 2;
     };
-    let observer = core::mem::size_of::<T>();
+    let observer = core::mem::size_of::<O>();
     if reference::write_row(r, kind, &o).is_err() || write!(r, " observer={observer}").is_err() {
         return 2;
     }

@@ -57,7 +57,8 @@ pub struct JsonRow {
     /// Every estimate of the run has the host's bits (hash of all, last estimate, settled error).
     pub bits_match_host: bool,
     /// f64 rows: `max_i |d̂_i − d̂_host,i| / max_i |d_i|` of the last estimate (0 when the bits
-    /// match); f32 rows: the same against the f64 observer over the whole run.
+    /// match); f32 rows: `max |d̂_f32 − d̂_f64| / max |d|` over every estimate of the run, the
+    /// `f64` observer fed the same samples (docs/embedding.md#how-far-f32-is-from-f64).
     pub max_rel_err_vs_f64: f64,
     /// Flash of the row's no-print image (bare metal), or of the wasm module (all rows).
     pub flash_bytes: u64,
@@ -78,6 +79,8 @@ pub struct JsonRow {
 pub struct MinImage {
     /// Target.
     pub target: &'static str,
+    /// `f64` or `f32` (observer and simulated plant).
+    pub float: &'static str,
     /// Flash, bytes.
     pub flash_bytes: u64,
     /// Static RAM, bytes.
@@ -91,10 +94,13 @@ pub struct MinImage {
 pub struct Report {
     /// One row per target, float, m and strategy.
     pub targets: Vec<JsonRow>,
-    /// Flash of the smallest useful image on the Cortex-M4F (`img-causal-m1`).
+    /// Flash of the smallest useful image on the Cortex-M4F: the smaller of `img-causal-m1`
+    /// (`f64`) and `img-causal-m1-f32`.
     pub min_image_flash_bytes: Option<u64>,
     /// That image's figures.
     pub min_image: Option<MinImage>,
+    /// Both causal m = 1 images of every bare-metal target.
+    pub min_images: Vec<MinImage>,
     /// Samples per run.
     pub steps: u32,
     /// `rustup` or `debian`.
@@ -109,44 +115,64 @@ pub struct Report {
     pub errors: Vec<String>,
 }
 
-/// The host's rows: the same reference loop through the workspace's dobc.
+/// The host's rows: the same reference loops through the workspace's dobc, `f64` then `f32`.
 fn host_rows() -> Vec<Row> {
+    fn row<const M: usize, T: dobc::Real>(kind: Kind, o: &reference::Outcome<M, T>) -> Row {
+        Row {
+            m: M,
+            strategy: kind.name().to_string(),
+            float: T::NAME.into(),
+            hash: o.hash.0,
+            d_hat: o.d_hat.iter().map(|v| v.to_f64().to_bits()).collect(),
+            settled_err: o.settled_err.to_bits(),
+            rel_err: o.rel_err.to_bits(),
+            insns: None,
+            stack: None,
+            observer: None,
+        }
+    }
     fn rows<const M: usize, const NX: usize>(plant: &Plant<M, NX>, out: &mut Vec<Row>) {
         for kind in Kind::ALL {
             let run = reference::run(plant, kind, STEPS, |ob, dt, X, w| ob.step(dt, X, w, None));
-            let Ok((o, _)) = run else {
-                continue;
-            };
-            out.push(Row {
-                m: M,
-                strategy: kind.name().to_string(),
-                float: "f64".into(),
-                hash: o.hash.0,
-                d_hat: o.d_hat.iter().map(|v| v.to_bits()).collect(),
-                settled_err: o.settled_err.to_bits(),
-                insns: None,
-                stack: None,
-                observer: None,
-            });
+            if let Ok((o, _)) = run {
+                out.push(row(kind, &o));
+            }
+        }
+    }
+    fn rows_f32<const M: usize, const NX: usize>(plant: &Plant<M, NX>, out: &mut Vec<Row>) {
+        for kind in Kind::ALL {
+            let run =
+                reference::run_f32(plant, kind, STEPS, |ob, dt, X, w| ob.step(dt, X, w, None));
+            if let Ok((o, _)) = run {
+                out.push(row(kind, &o));
+            }
         }
     }
     let mut out = Vec::new();
     rows(&reference::mass_spring(), &mut out);
     rows(&reference::chain4(), &mut out);
+    rows_f32(&reference::mass_spring(), &mut out);
+    rows_f32(&reference::chain4(), &mut out);
     out
 }
 
-/// `max_i |d_i|` of the plant with `m` channels over the second half (the last estimate's).
+/// `max_i |d_i|` of the plant with `m` channels (both halves of a run).
 fn d_scale(m: usize) -> f64 {
-    let d1: &[f64] = if m == 1 {
-        &reference::mass_spring().d1
+    if m == 1 {
+        reference::mass_spring().d_max()
     } else {
-        &reference::chain4().d1
-    };
-    d1.iter().fold(0.0, |a: f64, v| a.max(v.abs()))
+        reference::chain4().d_max()
+    }
 }
 
+/// `f64` rows: `max_i |d̂_i − d̂_host,i| / max |d|` of the last estimate (0 when the bits
+/// match). `f32` rows: the run's own distance to the `f64` observer ([`reference::run_f32`]),
+/// which is the distance to the host's `f64` observer since the target's `f64` rows have the
+/// host's bits (and the host computes the same figure: `bits_match_host` compares it).
 fn rel_err(row: &Row, host: &Row) -> f64 {
+    if row.float == "f32" {
+        return f64::from_bits(row.rel_err);
+    }
     let scale = d_scale(row.m);
     row.d_hat
         .iter()
@@ -203,12 +229,22 @@ fn check_tools(targets: &[Target]) -> Result<(), CliError> {
     }
 }
 
+/// What one no-print image gave.
+struct Image {
+    strategy: &'static str,
+    m: usize,
+    float: &'static str,
+    flash: u64,
+    ram: u64,
+    stack: u64,
+    settled: bool,
+}
+
 /// What one target gave.
 struct TargetResult {
     core: String,
     rows: Vec<Row>,
-    /// Per image: (strategy, m, flash, static RAM, stack, settled).
-    images: Vec<(&'static str, usize, u64, u64, u64, bool)>,
+    images: Vec<Image>,
     /// Size of the wasm module.
     module_bytes: Option<u64>,
     all_settled: bool,
@@ -225,12 +261,12 @@ fn run_target(t: &Target, base: &Path) -> Result<TargetResult, String> {
         let images: Vec<_> = IMAGES
             .iter()
             .filter(|_| !is_wasm)
-            .map(|&(bin, strategy, m)| {
+            .map(|&(bin, strategy, m, float)| {
                 let path = t.out_dir(base).join(bin);
                 s.spawn(move || -> Result<_, String> {
                     let sizes = elf::sizes(&path)?;
                     let (status, _) = t.run(&path, RUN_TIMEOUT)?;
-                    Ok((bin, strategy, m, sizes, status))
+                    Ok((bin, strategy, m, float, sizes, status))
                 })
             })
             .collect();
@@ -251,13 +287,21 @@ fn run_target(t: &Target, base: &Path) -> Result<TargetResult, String> {
     }
     let mut images = Vec::new();
     for run in image_runs {
-        let (bin, strategy, m, sizes, status) = run?;
+        let (bin, strategy, m, float, sizes, status) = run?;
         let (stack, settled) = match status {
             1..=254 => (status as u64 * STACK_UNIT, true),
             255 => (0, false),
             s => return Err(format!("{bin} exited with {s}, expected 1..=255")),
         };
-        images.push((strategy, m, sizes.flash, sizes.ram, stack, settled));
+        images.push(Image {
+            strategy,
+            m,
+            float,
+            flash: sizes.flash,
+            ram: sizes.ram,
+            stack,
+            settled,
+        });
     }
     let module_bytes = if is_wasm {
         Some(std::fs::metadata(&bench).map_err(|e| e.to_string())?.len())
@@ -295,6 +339,7 @@ pub fn main(args: EmbeddedArgs) -> Result<(), CliError> {
         targets: Vec::new(),
         min_image_flash_bytes: None,
         min_image: None,
+        min_images: Vec::new(),
         steps: STEPS,
         route: tc.route.name(),
         rustc: tc.version.clone(),
@@ -335,14 +380,17 @@ pub fn main(args: EmbeddedArgs) -> Result<(), CliError> {
                 .iter()
                 .find(|h| h.m == row.m && h.strategy == row.strategy && h.float == row.float);
             let bits = h.is_some_and(|h| {
-                h.hash == row.hash && h.d_hat == row.d_hat && h.settled_err == row.settled_err
+                h.hash == row.hash
+                    && h.d_hat == row.d_hat
+                    && h.settled_err == row.settled_err
+                    && h.rel_err == row.rel_err
             });
             ok &= bits;
             let image = r
                 .images
                 .iter()
-                .find(|i| i.0 == row.strategy && i.1 == row.m);
-            ok &= image.is_none_or(|i| i.5);
+                .find(|i| i.strategy == row.strategy && i.m == row.m && i.float == row.float);
+            ok &= image.is_none_or(|i| i.settled);
             report.targets.push(JsonRow {
                 target: t.name,
                 float: row.float.clone(),
@@ -352,24 +400,35 @@ pub fn main(args: EmbeddedArgs) -> Result<(), CliError> {
                 instructions_min_max: row.insns.map(|i| [i[1], i[2]]),
                 bits_match_host: bits,
                 max_rel_err_vs_f64: h.map_or(f64::INFINITY, |h| rel_err(row, h)),
-                flash_bytes: image.map(|i| i.2).or(r.module_bytes).unwrap_or(0),
+                flash_bytes: image.map(|i| i.flash).or(r.module_bytes).unwrap_or(0),
                 stack_bytes: row.stack,
-                image_static_ram_bytes: image.map(|i| i.3),
-                image_stack_bytes: image.map(|i| i.4),
+                image_static_ram_bytes: image.map(|i| i.ram),
+                image_stack_bytes: image.map(|i| i.stack),
                 observer_bytes: row.observer,
-                settled: r.all_settled && image.is_none_or(|i| i.5),
+                settled: r.all_settled && image.is_none_or(|i| i.settled),
             });
         }
-        if t.name == "cortex-m4f"
-            && let Some(i) = r.images.iter().find(|i| i.0 == "causal" && i.1 == 1)
+        for i in r
+            .images
+            .iter()
+            .filter(|i| i.strategy == "causal" && i.m == 1)
         {
-            report.min_image_flash_bytes = Some(i.2);
-            report.min_image = Some(MinImage {
+            let min = MinImage {
                 target: t.name,
-                flash_bytes: i.2,
-                static_ram_bytes: i.3,
-                stack_bytes: i.4,
-            });
+                float: i.float,
+                flash_bytes: i.flash,
+                static_ram_bytes: i.ram,
+                stack_bytes: i.stack,
+            };
+            let smaller = report
+                .min_image
+                .as_ref()
+                .is_none_or(|m| m.flash_bytes > i.flash);
+            if t.name == "cortex-m4f" && smaller {
+                report.min_image_flash_bytes = Some(i.flash);
+                report.min_image = Some(min.clone());
+            }
+            report.min_images.push(min);
         }
     }
     let missing_rows = targets.len() * host.len() > report.targets.len();
@@ -455,11 +514,15 @@ fn table(r: &Report) -> String {
             opt(row.observer_bytes),
         );
     }
-    if let Some(m) = &r.min_image {
+    let _ = writeln!(
+        s,
+        "smallest useful images (one causal observer, m = 1, the closed loop with a simulated plant, no printing, opt-level z):"
+    );
+    for m in &r.min_images {
         let _ = writeln!(
             s,
-            "smallest useful image (causal, m = 1, no printing, opt-level z) on {}: {} B flash, {} B static RAM, {} B stack",
-            m.target, m.flash_bytes, m.static_ram_bytes, m.stack_bytes
+            "  {} {}: {} B flash, {} B static RAM, {} B stack",
+            m.target, m.float, m.flash_bytes, m.static_ram_bytes, m.stack_bytes
         );
     }
     for (t, b, run) in &r.seconds {

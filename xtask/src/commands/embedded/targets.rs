@@ -89,14 +89,20 @@ pub const TARGETS: [Target; 4] = [
     },
 ];
 
-/// The no-print images (examples/firmware/images): (binary, strategy, m).
-pub const IMAGES: [(&str, &str, usize); 6] = [
-    ("img-tdobc-m1", "tdobc", 1),
-    ("img-causal-m1", "causal", 1),
-    ("img-robust-m1", "robust", 1),
-    ("img-tdobc-m4", "tdobc", 4),
-    ("img-causal-m4", "causal", 4),
-    ("img-robust-m4", "robust", 4),
+/// The no-print images (examples/firmware/images): (binary, strategy, m, float).
+pub const IMAGES: [(&str, &str, usize, &str); 12] = [
+    ("img-tdobc-m1", "tdobc", 1, "f64"),
+    ("img-causal-m1", "causal", 1, "f64"),
+    ("img-robust-m1", "robust", 1, "f64"),
+    ("img-tdobc-m4", "tdobc", 4, "f64"),
+    ("img-causal-m4", "causal", 4, "f64"),
+    ("img-robust-m4", "robust", 4, "f64"),
+    ("img-tdobc-m1-f32", "tdobc", 1, "f32"),
+    ("img-causal-m1-f32", "causal", 1, "f32"),
+    ("img-robust-m1-f32", "robust", 1, "f32"),
+    ("img-tdobc-m4-f32", "tdobc", 4, "f32"),
+    ("img-causal-m4-f32", "causal", 4, "f32"),
+    ("img-robust-m4-f32", "robust", 4, "f32"),
 ];
 
 /// Bytes of stack per unit of an image's exit status (examples/firmware/images).
@@ -247,6 +253,8 @@ pub struct Row {
     pub d_hat: Vec<u64>,
     /// The bits of the settled error.
     pub settled_err: u64,
+    /// The bits of `max |d̂_f32 − d̂_f64| / max |d|` over the run (`f32` rows; 0 for `f64`).
+    pub rel_err: u64,
     /// Guest instructions per step: mean, min, max (bare-metal targets).
     pub insns: Option<[u64; 3]>,
     /// Stack of one step call, bytes (bare-metal targets).
@@ -294,6 +302,7 @@ impl Row {
                 .map(hex)
                 .collect::<Result<_, _>>()?,
             settled_err: hex(get("settled_err")?)?,
+            rel_err: hex(get("rel_err")?)?,
             insns,
             stack: opt_int("stack")?,
             observer: opt_int("observer")?,
@@ -325,17 +334,24 @@ mod tests {
     fn parses_a_row() {
         let r = Row::parse(
             "m=4 strategy=causal float=f64 hash=139ad18eb1228f20 d_hat=bfd3313069a7bcbe,3feccca82c55033d \
-             settled_err=3f27443a4a5f8000 insns_mean=51738 insns_min=49327 insns_max=53085 stack=996 observer=1528",
+             settled_err=3f27443a4a5f8000 rel_err=3ea60d6549955555 insns_mean=51738 insns_min=49327 insns_max=53085 stack=996 observer=1528",
         )
         .unwrap();
         assert_eq!(r.m, 4);
         assert_eq!(r.hash, 0x139ad18eb1228f20);
         assert_eq!(r.d_hat, vec![0xbfd3313069a7bcbe, 0x3feccca82c55033d]);
+        assert_eq!(
+            f64::from_bits(r.rel_err),
+            f64::from_bits(0x3ea60d6549955555)
+        );
         assert_eq!(r.insns, Some([51738, 49327, 53085]));
         assert_eq!((r.stack, r.observer), (Some(996), Some(1528)));
-        let wasm = Row::parse("m=1 strategy=tdobc float=f64 hash=1 d_hat=2 settled_err=3 observer=440 wall_ns_per_row=9").unwrap();
+        let wasm = Row::parse("m=1 strategy=tdobc float=f64 hash=1 d_hat=2 settled_err=3 rel_err=0 observer=440 wall_ns_per_row=9").unwrap();
         assert_eq!((wasm.insns, wasm.stack), (None, None));
-        assert!(Row::parse("m=1 strategy=tdobc float=f64 hash=zz d_hat=2 settled_err=3").is_err());
+        assert!(
+            Row::parse("m=1 strategy=tdobc float=f64 hash=zz d_hat=2 settled_err=3 rel_err=0")
+                .is_err()
+        );
         assert!(Row::parse("m=1 strategy=tdobc").is_err());
     }
 }

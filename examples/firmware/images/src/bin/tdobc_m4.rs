@@ -7,5 +7,5 @@ use panic_halt as _;
 #[cfg_attr(target_arch = "arm", cortex_m_rt::entry)]
 #[cfg_attr(target_arch = "riscv32", riscv_rt::entry)]
 fn main() -> ! {
-    dobc_fw_images::image(&dobc_fw_reference::chain4(), dobc_fw_reference::Kind::Tdobc)
+    dobc_fw_images::image::<_, _, f64>(&dobc_fw_reference::chain4(), dobc_fw_reference::Kind::Tdobc)
 }
