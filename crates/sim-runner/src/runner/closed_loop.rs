@@ -414,6 +414,52 @@ mod tests {
         }
     }
 
+    /// Whether the fixed-size loop has a form for this run's observer at `n` units (otherwise
+    /// `rk4_any` takes the slice loop, and a comparison would compare it with itself).
+    fn has_fixed_form(p: &Prepared, k: StrategyKind, n: usize) -> bool {
+        let obs = &p.observers[k.index()];
+        match n {
+            2 => obs.fixed::<2, 4>().is_some(),
+            3 => obs.fixed::<3, 6>().is_some(),
+            4 => obs.fixed::<4, 8>().is_some(),
+            6 => obs.fixed::<6, 12>().is_some(),
+            _ => false,
+        }
+    }
+
+    /// Short trains: the fixed-size loop (n = 2, 3, 4, 6; with AVX on the AVX2 path, portable
+    /// under `URT_ISA=scalar`) gives the slice loop's outcome bit for bit, for every strategy,
+    /// with the scenario's draw and with a seed and a ρ override. A short run through the
+    /// disturbance onset.
+    #[test]
+    fn short_train_fixed_loop_is_the_slice_loop_bit_for_bit() {
+        for n in [2, 3, 4, 6] {
+            let p = scaled(n, 1.0, 65.0, 500.0, serde_json::json!({}));
+            let mut rho = vec![0.9; n];
+            rho[n / 2] = 0.7;
+            for k in StrategyKind::ALL {
+                assert!(has_fixed_form(&p, k, n), "n = {n}, {k}: no fixed-size form");
+                let specs = [
+                    RunSpec::new(k),
+                    RunSpec {
+                        strategy: k,
+                        seed: Some(3),
+                        rho: Some(rho.clone()),
+                    },
+                ];
+                for spec in specs {
+                    let fixed = run_with(&p, &spec, false);
+                    assert!(fixed.diverged_at_s.is_none(), "n = {n}, {spec:?}");
+                    assert_same_bits(
+                        &fixed,
+                        &run_with(&p, &spec, true),
+                        &format!("n = {n}, {spec:?}"),
+                    );
+                }
+            }
+        }
+    }
+
     /// Long trains: the fast paths give the plain slice loop's outcome bit for bit, for every
     /// strategy, with the scenario's draw and with a seed and a ρ override; n = 8, 12, 24, 48
     /// take the fixed-size loop (with AVX, its right-hand side in registers; 48 is two blocks
