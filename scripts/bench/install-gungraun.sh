@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what the instruction-count suite (benches/benches/instructions.rs,
 # `cargo xtask bench --instructions`) needs beyond the Rust toolchain:
-# - valgrind: Debian's package (apt-get; needs root or sudo), when `valgrind` is not on PATH;
+# - valgrind: Debian's package (scripts/lib/apt.sh: root or sudo), when `valgrind` is not on
+#   PATH;
 # - gungraun-runner: `cargo install` from crates.io, of the version benches/Cargo.toml pins
 #   (the runner and the library must match), when the installed one differs.
 # About 2 minutes on a fresh machine (the runner compiles), nothing when both are present.
@@ -18,22 +19,8 @@ fi
 if command -v valgrind >/dev/null 2>&1; then
     echo "install-gungraun: $(valgrind --version) already present"
 else
-    if ! command -v apt-get >/dev/null 2>&1; then
-        echo "install-gungraun: valgrind missing and apt-get not found; install valgrind by hand" >&2
-        exit 1
-    fi
-    SUDO=""
-    if [ "$(id -u)" -ne 0 ]; then
-        if command -v sudo >/dev/null 2>&1; then
-            SUDO="sudo -n"
-        else
-            echo "install-gungraun: valgrind missing; must run as root (or with sudo) to install it" >&2
-            exit 1
-        fi
-    fi
-    export DEBIAN_FRONTEND=noninteractive
-    $SUDO apt-get install -y --no-install-recommends valgrind >/dev/null \
-        || { $SUDO apt-get update -qq && $SUDO apt-get install -y --no-install-recommends valgrind >/dev/null; }
+    . scripts/lib/apt.sh
+    apt_install install-gungraun valgrind >/dev/null
     echo "install-gungraun: installed $(valgrind --version)"
 fi
 

@@ -13,8 +13,8 @@
 # - --no-compile: no .pyc for the whole of numpy; Python compiles what the test imports.
 # - With a pip for python3 already installed (Debian's python3-pip, pyenv), the venv is made
 #   without pip and filled by that pip (--python), which skips ensurepip.
-# - apt-get (only when python3 or its venv module is missing) refreshes its lists only when
-#   the package is unknown.
+# - apt-get (only when python3 or its venv module is missing; scripts/lib/apt.sh) refreshes
+#   its lists only when the package is unknown.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 venv=${FMPY_VENV:-target/fmpy-venv}
@@ -28,20 +28,8 @@ if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$packages" ] &&
     exit 0
 fi
 
-apt_install() {
-    if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null; then
-        echo "error: $* missing and not root with apt-get (Debian: apt-get install $*)" >&2
-        exit 1
-    fi
-    export DEBIAN_FRONTEND=noninteractive
-    local lock=(-o DPkg::Lock::Timeout=600)
-    if ! apt-cache policy "$@" 2>/dev/null | grep -q 'Candidate: [0-9]'; then
-        apt-get "${lock[@]}" update -qq
-    fi
-    apt-get "${lock[@]}" install -y -qq --no-install-recommends "$@" >/dev/null
-}
-
-command -v python3 >/dev/null || apt_install python3 python3-venv
+. scripts/lib/apt.sh
+command -v python3 >/dev/null || apt_install "fmpy setup" python3 python3-venv >/dev/null
 rm -rf "$venv"
 mkdir -p "$(dirname "$venv")"
 pip_args=(install --quiet --disable-pip-version-check --no-deps --no-compile $packages)
@@ -51,7 +39,7 @@ if python3 -m pip --version >/dev/null 2>&1 && python3 -m venv --without-pip "$v
 else
     rm -rf "$venv"
     # Debian's python3 has no ensurepip without python3-venv.
-    python3 -m venv "$venv" 2>/dev/null || { rm -rf "$venv"; apt_install python3-venv; python3 -m venv "$venv"; }
+    python3 -m venv "$venv" 2>/dev/null || { rm -rf "$venv"; apt_install "fmpy setup" python3-venv >/dev/null; python3 -m venv "$venv"; }
     "$venv/bin/python" -m pip "${pip_args[@]}"
     how="the venv's pip"
 fi

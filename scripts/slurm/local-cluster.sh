@@ -39,11 +39,10 @@ have_slurm() { command -v slurmctld >/dev/null && command -v slurmd >/dev/null &
 install() {
     need_root
     if have_slurm; then return 0; fi
-    command -v apt-get >/dev/null || die "apt-get not found: install slurmctld, slurmd, slurm-client and munge by hand"
     say "installing slurmctld slurmd slurm-client munge"
-    export DEBIAN_FRONTEND=noninteractive
-    apt-get update -qq
-    apt-get install -y -qq -o DPkg::Lock::Timeout=300 slurmctld slurmd slurm-client munge >/dev/null
+    . "$(dirname "$0")/../lib/apt.sh"
+    apt_install --recommends local-cluster slurmctld slurmd slurm-client munge >/dev/null ||
+        die "apt-get could not install slurmctld, slurmd, slurm-client and munge"
 }
 
 node_state() { timeout 10 sinfo -h -N -o '%T' 2>/dev/null | head -1; }
