@@ -12,7 +12,7 @@
 //! holds its counts beside the medians criterion stored last, and `<target>/bench/index.html`
 //! plots every bench's counts over `bench/history.jsonl` ([`super::dashboard`]).
 
-use super::instructions::{self, Entry, InstructionRow, IsaRun};
+use super::instructions::{self, Counts, Entry, InstructionRow, IsaRun};
 use crate::error::CliError;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -334,17 +334,44 @@ pub fn main(args: BenchArgs) -> Result<(), CliError> {
     };
     if args.instructions && !args.summary_only {
         let valgrind = instructions::tools()?;
+        instructions::build_suite()?;
+        // Every instruction set at the same time: counts do not depend on the load, and the
+        // suites' long benches (MinGain) would otherwise leave a core idle at each one's end.
+        let isas = instructions::isas();
+        let results: Vec<Result<Counts, CliError>> = std::thread::scope(|s| {
+            let handles: Vec<_> = isas
+                .iter()
+                .map(|(isa, value)| {
+                    s.spawn(move || {
+                        eprintln!("== instruction counts, ISA {isa}: started");
+                        let t0 = std::time::Instant::now();
+                        let counts = instructions::run_suite(value.as_deref())?;
+                        eprintln!(
+                            "== ISA {isa}: {} benches in {:.1} s",
+                            counts.len(),
+                            t0.elapsed().as_secs_f64()
+                        );
+                        Ok(counts)
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join().unwrap_or_else(|_| {
+                        Err(CliError::Failure(
+                            "an instruction-count run panicked".into(),
+                        ))
+                    })
+                })
+                .collect()
+        });
         let mut runs = Vec::new();
-        for (isa, value) in instructions::isas() {
-            eprintln!("== instruction counts, ISA {isa}");
-            let t0 = std::time::Instant::now();
-            let counts = instructions::run_suite(value.as_deref())?;
-            eprintln!(
-                "== ISA {isa}: {} benches in {:.1} s",
-                counts.len(),
-                t0.elapsed().as_secs_f64()
-            );
-            runs.push(IsaRun { isa, counts });
+        for ((isa, _), counts) in isas.into_iter().zip(results) {
+            runs.push(IsaRun {
+                isa,
+                counts: counts?,
+            });
         }
         let last = LastInstructions {
             machine: machine(),
@@ -465,6 +492,17 @@ fn finish(
         outln!("wrote {}", out_dir.join(name).display());
     }
     if args.check {
+        for run in runs {
+            if instructions::last_of(history, &run.isa).is_none() {
+                outln!(
+                    "warning: {} has no entry for instruction set {}: its counts are not gated \
+                     (record one: URT_ISA={} cargo xtask bench --instructions --record --note WHY)",
+                    history_file.display(),
+                    run.isa,
+                    run.isa
+                );
+            }
+        }
         let bad = instructions::regressions(runs, history);
         if !bad.is_empty() {
             return Err(CliError::Failure(format!(

@@ -89,15 +89,27 @@ pub fn render(
     page.table(&t);
     if !instruction_rows.is_empty() {
         page.section("this-run", "This run's instruction counts");
-        let mut t = Table::new(["bench", "ISA", "instructions", "recorded", "change"]);
+        let mut t = Table::new([
+            "bench",
+            "ISA",
+            "instructions",
+            "recorded",
+            "change",
+            "first entry",
+            "change",
+        ]);
+        let count = |n: Option<u64>| n.map_or_else(|| "–".into(), |n| n.to_string());
+        let change =
+            |c: Option<f64>| c.map_or_else(|| "–".into(), |c| format!("{:+.2} %", 100.0 * c));
         for r in instruction_rows {
             t.row([
                 r.id.clone(),
                 r.isa.clone(),
                 r.instructions.to_string(),
-                r.recorded.map_or_else(|| "–".into(), |n| n.to_string()),
-                r.change
-                    .map_or_else(|| "–".into(), |c| format!("{:+.2} %", 100.0 * c)),
+                count(r.recorded),
+                change(r.change),
+                count(r.first),
+                change(r.change_first),
             ]);
         }
         page.table(&t);

@@ -103,14 +103,36 @@ pub fn tools() -> Result<String, CliError> {
     }
 }
 
-/// Runs the suite with `URT_ISA` set to `isa` (or left alone for None) and returns its counts.
-pub fn run_suite(isa: Option<&str>) -> Result<Counts, CliError> {
+/// `cargo bench --workspace --bench instructions` plus `extra`, run from the workspace root.
+fn cargo_bench(extra: &[&str]) -> Command {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(cargo);
     cmd.current_dir(crate::paths::workspace_root())
         // --workspace: features resolved as for `cargo test --workspace` (`-p urt-benches`
         // resolves others, which rebuilds the dependencies).
-        .args(["bench", "--workspace", "--bench", "instructions", "--"])
+        .args(["bench", "--workspace", "--bench", "instructions"])
+        .args(extra);
+    cmd
+}
+
+/// Builds the suite once (`--no-run`), so that the runs of [`run_suite`], which may go at the
+/// same time, find it built and do not wait for each other's build.
+pub fn build_suite() -> Result<(), CliError> {
+    let status = cargo_bench(&["--no-run"])
+        .status()
+        .map_err(|e| CliError::Failure(format!("cannot run cargo bench: {e}")))?;
+    if !status.success() {
+        return Err(CliError::Failure(format!(
+            "building the instruction-count suite failed ({status})"
+        )));
+    }
+    Ok(())
+}
+
+/// Runs the suite with `URT_ISA` set to `isa` (or left alone for None) and returns its counts.
+pub fn run_suite(isa: Option<&str>) -> Result<Counts, CliError> {
+    let mut cmd = cargo_bench(&["--"]);
+    cmd
         // Counts do not depend on the load, so the benches may share the cores.
         .args(["--output-format=json", "--parallel=auto"])
         .stderr(std::process::Stdio::inherit());
@@ -194,6 +216,12 @@ pub fn last_of<'a>(history: &'a [Entry], isa: &str) -> Option<&'a Entry> {
     history.iter().rev().find(|e| e.isa == isa)
 }
 
+/// The history's first entry of instruction set `isa`: issue 19's reference (each bench at most
+/// 1.03 × its count there), shown beside the gate's comparison.
+pub fn first_of<'a>(history: &'a [Entry], isa: &str) -> Option<&'a Entry> {
+    history.iter().find(|e| e.isa == isa)
+}
+
 /// One bench against the last recorded count of its instruction set.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct InstructionRow {
@@ -207,6 +235,10 @@ pub struct InstructionRow {
     pub recorded: Option<u64>,
     /// `instructions / recorded − 1`.
     pub change: Option<f64>,
+    /// The count of this bench in the history's first entry of this instruction set.
+    pub first: Option<u64>,
+    /// `instructions / first − 1`.
+    pub change_first: Option<f64>,
 }
 
 /// The rows of `runs` against the history.
@@ -214,14 +246,18 @@ pub fn rows(runs: &[IsaRun], history: &[Entry]) -> Vec<InstructionRow> {
     let mut rows = Vec::new();
     for run in runs {
         let last = last_of(history, &run.isa);
+        let first_entry = first_of(history, &run.isa);
         for (id, &n) in &run.counts {
             let recorded = last.and_then(|e| e.counts.get(id).copied());
+            let first = first_entry.and_then(|e| e.counts.get(id).copied());
             rows.push(InstructionRow {
                 id: id.clone(),
                 isa: run.isa.clone(),
                 instructions: n,
                 recorded,
                 change: recorded.map(|r| n as f64 / r as f64 - 1.0),
+                first,
+                change_first: first.map(|r| n as f64 / r as f64 - 1.0),
             });
         }
     }
@@ -271,21 +307,28 @@ pub fn markdown(rows: &[InstructionRow], history: &str) -> String {
     let _ = writeln!(
         out,
         "## Instruction counts (callgrind)\n\nChange against the last entry of `{history}` for \
-         the same instruction set; `--check` fails above +{:.0} %.\n",
+         the same instruction set; `--check` fails above +{:.0} %. The last column: against \
+         that instruction set's first entry.\n",
         100.0 * MAX_INCREASE
     );
-    let _ = writeln!(out, "| bench | ISA | instructions | recorded | change |");
-    let _ = writeln!(out, "|---|---|---:|---:|---:|");
+    let _ = writeln!(
+        out,
+        "| bench | ISA | instructions | recorded | change | first entry | change |"
+    );
+    let _ = writeln!(out, "|---|---|---:|---:|---:|---:|---:|");
+    let count = |n: Option<u64>| n.map_or_else(|| "–".into(), |n| n.to_string());
+    let change = |c: Option<f64>| c.map_or_else(|| "–".into(), |c| format!("{:+.2} %", 100.0 * c));
     for r in rows {
         let _ = writeln!(
             out,
-            "| `{}` | {} | {} | {} | {} |",
+            "| `{}` | {} | {} | {} | {} | {} | {} |",
             r.id,
             r.isa,
             r.instructions,
-            r.recorded.map_or_else(|| "–".into(), |n| n.to_string()),
-            r.change
-                .map_or_else(|| "–".into(), |c| format!("{:+.2} %", 100.0 * c))
+            count(r.recorded),
+            change(r.change),
+            count(r.first),
+            change(r.change_first)
         );
     }
     out
@@ -427,6 +470,35 @@ mod tests {
             ["b [avx2]: recorded in the history, missing from this run"]
         );
         assert!(regressions(&[run("other", &[("a", 9)])], &history).is_empty());
+    }
+
+    #[test]
+    fn rows_show_the_last_and_the_first_entry_of_the_same_isa() {
+        let history = [
+            entry("avx2", &[("a", 100)]),
+            entry("scalar", &[("a", 400)]),
+            entry("avx2", &[("a", 200), ("b", 10)]),
+        ];
+        let rows = rows(
+            &[
+                run("avx2", &[("a", 206), ("b", 10)]),
+                run("scalar", &[("a", 404)]),
+            ],
+            &history,
+        );
+        let a = &rows[0];
+        assert_eq!((a.recorded, a.first), (Some(200), Some(100)), "{a:?}");
+        assert!(
+            (a.change.unwrap() - 0.03).abs() < 1e-12
+                && (a.change_first.unwrap() - 1.06).abs() < 1e-12
+        );
+        // A bench added after the first entry has no first count.
+        assert_eq!((rows[1].recorded, rows[1].first), (Some(10), None));
+        let s = &rows[2];
+        assert_eq!(
+            (s.isa.as_str(), s.recorded, s.first),
+            ("scalar", Some(400), Some(400))
+        );
     }
 
     #[test]
