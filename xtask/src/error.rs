@@ -48,7 +48,9 @@ impl From<SimError> for CliError {
             | SimError::Isa(_)
             | SimError::Invalid { .. } => CliError::Input(m),
             SimError::Synthesis(ref s) => CliError::Failure(format!("{m}{}", synthesis_hint(s))),
-            SimError::Verify(_) | SimError::Io { .. } => CliError::Failure(m),
+            SimError::Verify(_) | SimError::SampledLoop { .. } | SimError::Io { .. } => {
+                CliError::Failure(m)
+            }
         }
     }
 }

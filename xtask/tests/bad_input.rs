@@ -422,8 +422,19 @@ fn merge_of_mismatched_shards_is_refused() {
 
 #[test]
 fn infeasible_synthesis_exits_1_and_writes_nothing() {
-    // A strictness margin far above what the LMI can meet.
-    let s = scenario_with("infeasible", |s| s["synthesis"]["margin"] = json!(1e3));
+    // A strictness margin far above what the LMI can meet; the drive-aware LMI too.
+    let plain = scenario_with("infeasible", |s| s["synthesis"]["margin"] = json!(1e3));
+    let aware = scenario_with("infeasible-drive", |s| {
+        s["synthesis"]["margin"] = json!(1e3);
+        s["controller"] = json!({"period_s": 0.01, "delay_samples": 1,
+                                 "drive_model": {"time_constant_s": 0.3, "delay_s": 0.05}});
+    });
+    for s in [plain, aware] {
+        infeasible_exits_1(&s);
+    }
+}
+
+fn infeasible_exits_1(s: &Path) {
     let p = s.to_str().unwrap();
     for args in [
         vec!["run", p, "--out", "{out}"],
@@ -605,6 +616,32 @@ fn drive_model() {
     });
     with("use-unknown", "controller.drive_model.use[1]", |s| {
         s["controller"] = dm(json!({"time_constant_s": 0.3, "use": ["observer", "lead"]}))
+    });
+    // The drive-aware gain's predictor has one horizon: per-unit dead times are refused with it.
+    with(
+        "gain-dead-times",
+        "controller.drive_model.delay_s[1]",
+        |s| s["controller"] = dm(json!({"time_constant_s": 0.3, "delay_s": [0.1, 0.05, 0.1]})),
+    );
+    with(
+        "gain-range-empty",
+        "controller.drive_model.robust_time_constant_s",
+        |s| {
+            s["controller"] =
+                dm(json!({"time_constant_s": 0.3, "robust_time_constant_s": [0.6, 0.1]}))
+        },
+    );
+    with(
+        "gain-range-outside",
+        "controller.drive_model.time_constant_s",
+        |s| {
+            s["controller"] =
+                dm(json!({"time_constant_s": 0.3, "robust_time_constant_s": [0.4, 0.6]}))
+        },
+    );
+    with("gain-K-shape", "synthesis.K[0]", |s| {
+        s["controller"] = dm(json!({"time_constant_s": 0.3}));
+        s["synthesis"]["K"] = json!([[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0]]);
     });
 }
 

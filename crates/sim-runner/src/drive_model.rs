@@ -27,6 +27,11 @@ pub struct DriveModelParams {
     /// Which parts use the model: any of [`USES`] (default: all of them).
     #[serde(default, rename = "use", skip_serializing_if = "Option::is_none")]
     pub uses: Option<Vec<String>>,
+    /// \[lo, hi\] \[s\]: the drive-aware gain is designed robust over every τ̂ in this interval
+    /// (shared by all units; two LMI vertices per plant vertex), which must hold each unit's τ̂.
+    /// Absent: the gain is designed for τ̂ alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust_time_constant_s: Option<[f64; 2]>,
 }
 
 /// Which parts of the controller use the drive model.
@@ -122,19 +127,47 @@ impl DriveModelParams {
                 }
             }
         }
+        if let Some([lo, hi]) = self.robust_time_constant_s {
+            const RANGE: &str = "controller.drive_model.robust_time_constant_s";
+            if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi) {
+                return Err(bad(
+                    RANGE.into(),
+                    format!("[{lo}, {hi}]"),
+                    "[lo, hi] with 0 < lo <= hi (finite, s)".into(),
+                ));
+            }
+            for (path, &v) in self.time_constant_s.entries(TAU) {
+                if v < lo || v > hi {
+                    return Err(bad(
+                        path,
+                        v.to_string(),
+                        format!("a time constant inside {RANGE} = [{lo}, {hi}]"),
+                    ));
+                }
+            }
+            if !self.uses().gain {
+                return Err(bad(
+                    RANGE.into(),
+                    format!("[{lo}, {hi}]"),
+                    "absent unless \"gain\" is used (only the gain's design reads it)".into(),
+                ));
+            }
+        }
         if self.uses().gain {
-            // Refused rather than ignored: a K that silently stays the drive-blind one would
-            // make comparisons lie (docs/scenario.md#drive-model).
-            return Err(bad(
-                "controller.drive_model.use".into(),
-                match &self.uses {
-                    Some(_) => "a list with \"gain\"".into(),
-                    None => "absent (all of them, \"gain\" included)".into(),
-                },
-                "\"observer\" and/or \"feedforward\": the drive-aware gain is not built \
-                 into this version yet"
-                    .into(),
-            ));
+            // The predictor looks Δ = d·T_s + L̂ ahead for every unit at once: a unit with a
+            // shorter dead time would need commands not yet computed
+            // (docs/synthesis.md#drive-aware).
+            let l0 = self.delay(0);
+            if let Some(i) = (1..n).find(|&i| self.delay(i) != l0) {
+                return Err(bad(
+                    format!("{DELAY}[{i}]"),
+                    self.delay(i).to_string(),
+                    format!(
+                        "the same dead time for every unit ({l0} s, as unit 0) when \"gain\" is \
+                         used: the predictor of the drive-aware gain has one horizon"
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -218,10 +251,25 @@ mod tests {
                 r#"{"time_constant_s": 0.3, "use": ["observer", "observer"]}"#,
                 "controller.drive_model.use[1]",
             ),
-            (r#"{"time_constant_s": 0.3}"#, "controller.drive_model.use"),
             (
-                r#"{"time_constant_s": 0.3, "use": ["gain"]}"#,
-                "controller.drive_model.use",
+                r#"{"time_constant_s": 0.3, "delay_s": [0.1, 0.05]}"#,
+                "controller.drive_model.delay_s[1]",
+            ),
+            (
+                r#"{"time_constant_s": 0.3, "robust_time_constant_s": [0.4, 0.6]}"#,
+                "controller.drive_model.time_constant_s",
+            ),
+            (
+                r#"{"time_constant_s": 0.3, "robust_time_constant_s": [0, 0.6]}"#,
+                "controller.drive_model.robust_time_constant_s",
+            ),
+            (
+                r#"{"time_constant_s": 0.3, "robust_time_constant_s": [0.6, 0.1]}"#,
+                "controller.drive_model.robust_time_constant_s",
+            ),
+            (
+                r#"{"time_constant_s": 0.3, "use": ["observer"], "robust_time_constant_s": [0.1, 0.6]}"#,
+                "controller.drive_model.robust_time_constant_s",
             ),
         ] {
             let e = params(json)

@@ -3,13 +3,10 @@
 //! closed-loop eigenvalues, the certificate's margins), every figure inline with a caption, and
 //! the scenario as run. Built with [`crate::html`]; written by [`crate::outputs::write_outputs`].
 
-use lmi_synth::PlantVertex;
-use train_model::TrainModel;
-
 use crate::html::{Page, Table};
 use crate::plot::Figure;
 use crate::report::{PAPER_TABLE3, PAPER_TABLE4, Report, paper_row};
-use crate::runner::{StrategyKind, certificate_data};
+use crate::runner::StrategyKind;
 
 /// The synthesis certificate re-checked in f64 from the scenario's own model: eigenvalues of
 /// A + BρK at v* and, when an LMI was solved, the margins of Theorem 2 (paper eq. 23).
@@ -42,32 +39,18 @@ pub struct LmiMargins {
 /// Recomputes the checks of the report's gain (as `cargo xtask synth` prints them). An error
 /// is a message: the page shows it in place of the summary.
 pub fn certificate_summary(report: &Report) -> Result<CertificateSummary, String> {
-    let s = &report.scenario;
-    let syn = &report.synthesis;
-    let model = TrainModel::new(&s.train, &s.track, &s.rho()).map_err(|e| e.to_string())?;
-    let em = model.error_model(syn.v_star_mps);
-    let vertex = PlantVertex {
-        A: em.A.clone(),
-        B_rho: em.B_rho(&syn.rho_hat),
-    };
-    let K = syn.K.to_faer();
-    let gain = lmi_synth::verify(std::slice::from_ref(&vertex), K.as_ref())
-        .map_err(|e| format!("verification: {e}"))?;
+    let check = crate::runner::recheck(&report.scenario, &report.synthesis)?;
+    let gain = check.gain;
     let mut passed = gain.stable;
-    let mut lmi = None;
-    if let (Some(H1), Some(H2), Some(H3), Some(lambda)) = (&syn.H1, &syn.H2, &syn.H3, syn.lambda) {
-        let data = certificate_data(s, &em, vertex, lambda);
-        let v =
-            lmi_synth::verify_certificate(&data, &H1.to_faer(), &H2.to_faer(), &H3.to_faer(), &K)
-                .map_err(|e| format!("verification: {e}"))?;
+    let lmi = check.certificate.map(|v| {
         passed &= v.passed;
-        lmi = Some(LmiMargins {
+        LmiMargins {
             omega_max_eig: v.omega_max_eig,
             omega_tolerance: v.omega_tolerance,
             H1_min_eig: v.H1_min_eig,
             H2_min_eig: v.H2_min_eig,
-        });
-    }
+        }
+    });
     Ok(CertificateSummary {
         eigs: gain.eigs.into_iter().next().unwrap_or_default(),
         max_real_eig: gain.closed_loop_max_real_eig,

@@ -13,6 +13,7 @@ mod batch;
 mod closed_loop;
 mod dispatch;
 mod dopri5;
+mod drive_gain;
 mod error;
 mod gain;
 mod sampled;
@@ -29,8 +30,9 @@ use crate::metrics::{Metrics, RecoveryWindow};
 use crate::scenario::Scenario;
 
 pub use dispatch::{BatchKernel, Unbatched};
+pub use drive_gain::DriveGainReport;
 pub use error::SimError;
-pub use gain::{SynthesisReport, certificate_data};
+pub use gain::{Recheck, SynthesisReport, certificate_data, recheck};
 pub use sampled::standalone::SampledController;
 
 /// The observer strategies (docs/observer.md#strategies).
@@ -126,7 +128,7 @@ pub struct Prepared {
     profile: Profile,
     error_model: ErrorModel,
     rho_hat: Vec<f64>,
-    /// K row-major (n × 2n).
+    /// K row-major (n × 2n; n × 3n for the drive-aware gain).
     K: Vec<f64>,
     observers: [dobc::Observer; 4],
     synthesis: SynthesisReport,
@@ -139,6 +141,8 @@ pub struct Prepared {
     /// controller's own delay included (the observer's w_m is then the modelled force);
     /// each run starts from a copy.
     drive_observer: Option<dobc::DriveModel>,
+    /// `controller.drive_model` with `"gain"`: the predictive law of the drive-aware K.
+    drive_law: Option<drive_gain::DriveLaw>,
 }
 
 /// Prepares a (validated) scenario: builds the model and profile, synthesizes K (or takes
@@ -202,9 +206,20 @@ fn build(
     let error_model = model.error_model(v_star);
     let rho_hat = rho_hat_of(&scenario, &rho);
     let L = gain::observer_gain(n, scenario.observer.l_b);
-    let (synthesis, K) = match reuse {
+    let (mut synthesis, K) = match reuse {
         Some((s, K)) => (s.clone(), K.to_vec()),
         None => gain::controller_gain(&scenario, &error_model, &L, &rho_hat, v_star)?,
+    };
+    let drive_law = match scenario.drive_gain() {
+        Some(d) => {
+            let (law, horizon, radius) = drive_gain::law(&scenario, d, &error_model, &rho_hat, &K)?;
+            if let Some(r) = synthesis.drive.as_mut() {
+                r.horizon_s = horizon;
+                r.sampled_loop_spectral_radius = radius;
+            }
+            Some(law)
+        }
+        None => None,
     };
     let o = &scenario.observer;
     let strategies = [
@@ -274,6 +289,7 @@ fn build(
         breakpoints,
         isa,
         drive_observer,
+        drive_law,
     })
 }
 
@@ -309,7 +325,7 @@ impl Prepared {
         &self.synthesis
     }
 
-    /// The controller gain K, row-major n × 2n.
+    /// The controller gain K, row-major n × 2n (n × 3n for the drive-aware gain).
     pub fn gain(&self) -> &[f64] {
         &self.K
     }

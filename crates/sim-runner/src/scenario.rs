@@ -392,6 +392,24 @@ impl Scenario {
         self.train.n()
     }
 
+    /// `controller.drive_model` when its `use` has `"gain"`: K is then the drive-aware gain
+    /// (n × 3n on [X; F], with the predictor; docs/synthesis.md#drive-aware).
+    pub fn drive_gain(&self) -> Option<&DriveModelParams> {
+        self.controller
+            .as_ref()
+            .and_then(|c| c.drive_model.as_ref())
+            .filter(|d| d.uses().gain)
+    }
+
+    /// Columns of K: 3n for the drive-aware gain ([`Scenario::drive_gain`]), else 2n.
+    pub fn gain_columns(&self) -> usize {
+        if self.drive_gain().is_some() {
+            3 * self.n()
+        } else {
+            2 * self.n()
+        }
+    }
+
     /// Physical ρ (all 1 when not given).
     pub fn rho(&self) -> Vec<f64> {
         self.faults
@@ -464,7 +482,7 @@ impl Scenario {
             return Err(invalid("synthesis.v_star_mps", v, "a finite speed >= 0"));
         }
         if let Some(K) = &sy.K {
-            check_gain(K, n)?;
+            check_gain(K, n, self.gain_columns())?;
         }
         let s = &self.sim;
         let t = profile.duration();
@@ -560,20 +578,25 @@ impl Scenario {
 }
 
 /// Checks a user-given gain: n rows of 2n finite numbers (field `synthesis.K`).
-pub fn check_gain(K: &[Vec<f64>], n: usize) -> Result<(), ScenarioError> {
+pub fn check_gain(K: &[Vec<f64>], n: usize, cols: usize) -> Result<(), ScenarioError> {
+    let shape = if cols == 3 * n {
+        "n × 3n: the drive-aware gain on [X; F]"
+    } else {
+        "n × 2n"
+    };
     if K.len() != n {
         return Err(invalid(
             "synthesis.K",
             format!("{} rows", K.len()),
-            format!("{n} rows of {} numbers (n × 2n)", 2 * n),
+            format!("{n} rows of {cols} numbers ({shape})"),
         ));
     }
     for (i, row) in K.iter().enumerate() {
-        if row.len() != 2 * n {
+        if row.len() != cols {
             return Err(invalid(
                 format!("synthesis.K[{i}]"),
                 format!("a row of {} numbers", row.len()),
-                format!("{} numbers (n × 2n)", 2 * n),
+                format!("{cols} numbers ({shape})"),
             ));
         }
         for (j, v) in row.iter().enumerate() {

@@ -64,6 +64,31 @@ const DRIVE_AWARE: &str = r#", "controller": { "period_s": 0.01, "delay_samples"
         "position": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } },
     "actuators": { "max_traction_n": 300000, "max_brake_n": 400000, "rate_n_per_s": 3000000,
         "time_constant_s": 0.1, "delay_s": 0.01 }"#;
+/// [`DRIVE_AWARE`] with the drive-aware gain too (`"gain"`: K n × 3n on [X; F] and the
+/// predictive law over the common dead time).
+const DRIVE_GAIN: &str = r#", "controller": { "period_s": 0.01, "delay_samples": 1,
+        "drive_model": { "time_constant_s": [0.1, 0.12, 0.1], "delay_s": 0.01 } },
+    "sensors": {
+        "speed": { "kind": "noisy", "noise_std_mps": 0.01, "bias_mps": 0.001, "quantum_mps": 0.0005 },
+        "position": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } },
+    "actuators": { "max_traction_n": 300000, "max_brake_n": 400000, "rate_n_per_s": 3000000,
+        "time_constant_s": 0.1, "delay_s": 0.01 }"#;
+
+/// [`scenario`] with the min-gain objective at decay rate 1/s, which the drive-aware LMI
+/// solves on this train (two_stage is the template's).
+fn drive_gain_scenario() -> Scenario {
+    let mut v = serde_json::to_value(scenario(
+        "[95800, 95600, 95800]",
+        NOISY,
+        SEGMENTS,
+        DRIVE_GAIN,
+    ))
+    .expect("serializes");
+    v["synthesis"] = serde_json::json!({ "objective":
+        { "kind": "min_gain", "decay_rate": 1.0, "h1_min": 1e-3 } });
+    serde_json::from_value(v).expect("test scenario parses")
+}
+
 /// A 4 ms controller with noisy speeds and a direct drive (no lag, no dead time).
 const SENSED: &str = r#", "controller": { "period_s": 0.004 },
     "sensors": { "speed": { "kind": "noisy", "noise_std_mps": 0.02 } }"#;
@@ -96,6 +121,7 @@ fn designs() -> &'static [Prepared] {
             scenario(m, NOISY, SEGMENTS, &format!("{ATO_LOOP}{ODOMETRY}")),
             scenario(m, SINE, "", &format!("{ATO_LOOP}{EDGE_TIMED}")),
             scenario(m, NOISY, SEGMENTS, DRIVE_AWARE),
+            drive_gain_scenario(),
         ]
         .iter()
         .map(|s| prepare(s).expect("test design prepares"))
@@ -199,7 +225,7 @@ proptest! {
     /// ρ overrides.
     #[test]
     fn batched_equals_scalar(
-        design in 0usize..9,
+        design in 0usize..10,
         strategy in 0usize..4,
         first in 0u64..1_000_000,
         count in 1usize..12,
@@ -337,6 +363,35 @@ fn drive_model_runs_batch_bit_for_bit() {
         );
         assert!(out.iter().all(|o| o.diverged_at_s.is_none()), "{s}");
     }
+}
+
+/// The design with the drive-aware gain: every strategy batched bit for bit, K is n × 3n, and
+/// the gain changes the runs (against the same drive model without `"gain"`).
+#[test]
+fn drive_gain_runs_batch_bit_for_bit() {
+    let p = &designs()[9];
+    assert_eq!(p.gain().len(), 27, "K is n × 3n");
+    let d = p.synthesis().drive.as_ref().expect("drive-aware synthesis");
+    assert!(d.sampled_loop_spectral_radius < 1.0);
+    let without = &designs()[8];
+    for s in StrategyKind::ALL {
+        let out = check(p, &specs(s, &[1, 2, 3, 4, 5], None));
+        assert_ne!(
+            bits(&out[0]),
+            bits(&without.run(&specs(s, &[1], None)[0], None)),
+            "{s}: the gain is used"
+        );
+        assert!(out.iter().all(|o| o.diverged_at_s.is_none()), "{s}");
+    }
+    // A ρ override (the law is the prepared one, ρ̂ follows ρ in the observer and eq. 20).
+    check(
+        p,
+        &specs(
+            StrategyKind::IdobcCausal,
+            &[3, 4, 5],
+            Some(vec![1.0, 0.8, 0.6]),
+        ),
+    );
 }
 
 /// A real sweep (two fault vectors, every strategy, 7 seeds: partial batches) batched on 2

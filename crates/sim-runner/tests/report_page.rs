@@ -243,3 +243,42 @@ fn drive_and_overlay_figures() {
     let page = report_page::index_html(&rep, &figs);
     assert!(page.contains("tdobc_drive"));
 }
+
+/// The run page re-checks the drive-aware gain (n × 3n on [X; F]) in f64: the closed loop at
+/// the augmented vertices and Theorem 2's certificate in its design coordinates; a reported
+/// certificate that was tampered with fails.
+#[test]
+fn drive_aware_gain_is_rechecked_on_the_augmented_model() {
+    let s = short_scenario_with(
+        None,
+        Some(serde_json::json!({ "period_s": 0.02, "delay_samples": 1,
+            "drive_model": { "time_constant_s": 0.2, "delay_s": 0.04 } })),
+    );
+    let prepared = prepare(&s).expect("prepare drive-aware");
+    let (mut rep, _) = report::run_report(&prepared, false).expect("run");
+    assert_eq!(rep.synthesis.K.rows()[0].len(), 9, "K is n × 3n");
+    let d = rep.synthesis.drive.clone().expect("drive-aware report");
+    assert!(d.sampled_loop_spectral_radius < 1.0 && (d.horizon_s - 0.06).abs() < 1e-12);
+    let c = report_page::certificate_summary(&rep).expect("re-check");
+    let m = c.lmi.expect("an LMI was solved");
+    assert!(c.passed && m.omega_max_eig < -m.omega_tolerance, "{m:?}");
+    assert_eq!(c.eigs.len(), 9, "eigenvalues of A_a + B_a K");
+    assert_eq!(
+        c.max_real_eig.to_bits(),
+        rep.synthesis.closed_loop_max_real_eig.to_bits()
+    );
+    // A destabilising K (the sign flipped): the re-check fails.
+    let rows: Vec<Vec<f64>> = rep
+        .synthesis
+        .K
+        .rows()
+        .into_iter()
+        .map(|r| r.into_iter().map(|x| -x).collect())
+        .collect();
+    rep.synthesis.K = lmi_synth::Matrix::from_rows(rows).expect("K");
+    assert!(
+        !report_page::certificate_summary(&rep)
+            .expect("re-check")
+            .passed
+    );
+}

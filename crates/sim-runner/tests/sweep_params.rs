@@ -180,3 +180,50 @@ fn cases_share_k_per_design_and_equal_a_fresh_prepare() {
         }
     }
 }
+
+/// The drive-aware gain reads the controller's period, delay and drive model: with `"gain"`
+/// they are part of the design (one K and predictive law each), without it the whole
+/// `controller` block is not (one K for every period). Checked against fresh preparations.
+#[test]
+fn the_drive_aware_gain_is_never_shared_across_drive_designs() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/metro-b6-drive-aware.json");
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    v["controller"]["drive_model"]["use"] = json!(["observer", "gain", "feedforward"]);
+    v["synthesis"] = json!({"objective": {"kind": "min_gain", "decay_rate": 2.0, "h1_min": 1e-3}});
+    let base = Scenario::from_json_str(&v.to_string()).unwrap();
+    let prepared = prepare(&base).unwrap();
+    assert_eq!(prepared.gain().len(), 27, "n × 3n");
+    let axes = vec![
+        sweep::parse_set("controller.period_s=0.02,0.01").unwrap(),
+        sweep::parse_set("controller.drive_model.time_constant_s=0.3,0.2").unwrap(),
+        sweep::parse_set("observer.c=2e4,1e4").unwrap(),
+    ];
+    let points = Points::new(&base, axes).unwrap();
+    let rho = vec![vec![1.0; 3]];
+    let cases = sweep::prepare_cases(&prepared, &points, &rho, 2)
+        .unwrap()
+        .unwrap();
+    assert_eq!(cases.designs, 4, "period × τ̂; c is not read");
+    for p in 0..points.count() {
+        let fresh = prepare(&points.scenario(p).unwrap()).unwrap();
+        let case = &cases.prepared[p as usize];
+        assert_eq!(case.gain(), fresh.gain(), "point {p}");
+        assert_eq!(case.synthesis(), fresh.synthesis(), "point {p}");
+    }
+    let delay = sweep::parse_set("controller.delay_samples=1,2").unwrap();
+    let s = Points::new(&base, vec![delay])
+        .unwrap()
+        .scenario(1)
+        .unwrap();
+    assert_ne!(sweep::design_key(&s), sweep::design_key(&base));
+    // Without "gain" the controller block is not part of the design.
+    v["controller"]["drive_model"]["use"] = json!(["observer", "feedforward"]);
+    let blind = Scenario::from_json_str(&v.to_string()).unwrap();
+    let axis = sweep::parse_set("controller.drive_model.time_constant_s=0.3,0.2").unwrap();
+    let s = Points::new(&blind, vec![axis])
+        .unwrap()
+        .scenario(1)
+        .unwrap();
+    assert_eq!(sweep::design_key(&s), sweep::design_key(&blind));
+}

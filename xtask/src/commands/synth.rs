@@ -3,10 +3,7 @@
 
 use crate::error::CliError;
 use crate::print;
-use lmi_synth::PlantVertex;
-use sim_runner::runner::certificate_data;
 use std::path::PathBuf;
-use train_model::TrainModel;
 
 /// Arguments of `synth`.
 #[derive(clap::Args, Debug)]
@@ -36,7 +33,7 @@ pub fn main(args: SynthArgs) -> Result<(), CliError> {
     outln!(
         "scenario {:?}: K ({n}x{}) from {}",
         s.name,
-        2 * n,
+        s.gain_columns(),
         if syn.status == "given" {
             "synthesis.K (as given)"
         } else {
@@ -55,23 +52,33 @@ pub fn main(args: SynthArgs) -> Result<(), CliError> {
     );
 
     // Verification in f64, recomputed here from the model (independent of the solver's own check).
-    let model = TrainModel::new(&s.train, &s.track, &s.rho())
-        .map_err(|e| CliError::Input(e.to_string()))?;
-    let em = model.error_model(syn.v_star_mps);
-    let vertex = PlantVertex {
-        A: em.A.clone(),
-        B_rho: em.B_rho(&syn.rho_hat),
+    let check = sim_runner::runner::recheck(&s, syn).map_err(CliError::Failure)?;
+    let gain = check.gain;
+    let closed = if let Some(d) = &syn.drive {
+        outln!(
+            "drive-aware gain on [X; F]: tau_hat vertices {:?} s, predictor horizon {:.6} s, sampled loop spectral radius {:.6}",
+            d.tau_vertices_s,
+            d.horizon_s,
+            d.sampled_loop_spectral_radius
+        );
+        "A_a + B_a K"
+    } else {
+        "A + B_rho K"
     };
-    let K = syn.K.to_faer();
-    let gain = lmi_synth::verify(std::slice::from_ref(&vertex), K.as_ref())
-        .map_err(|e| CliError::Failure(format!("verification: {e}")))?;
-    let eigs: Vec<String> = gain.eigs[0]
-        .iter()
-        .map(|[re, im]| format!("{re:.4e}{im:+.4e}i"))
-        .collect();
-    outln!("eig(A + B_rho K): {}", eigs.join(", "));
+    for (v, e) in gain.eigs.iter().enumerate() {
+        let eigs: Vec<String> = e
+            .iter()
+            .map(|[re, im]| format!("{re:.4e}{im:+.4e}i"))
+            .collect();
+        let at = if gain.eigs.len() > 1 {
+            format!(" at vertex {v}")
+        } else {
+            String::new()
+        };
+        outln!("eig({closed}){at}: {}", eigs.join(", "));
+    }
     outln!(
-        "max Re eig(A + B_rho K) = {:.6e} ({})",
+        "max Re eig({closed}) = {:.6e} ({})",
         gain.closed_loop_max_real_eig,
         if gain.stable {
             "Hurwitz"
@@ -80,11 +87,7 @@ pub fn main(args: SynthArgs) -> Result<(), CliError> {
         }
     );
     let mut passed = gain.stable;
-    if let (Some(H1), Some(H2), Some(H3), Some(lambda)) = (&syn.H1, &syn.H2, &syn.H3, syn.lambda) {
-        let data = certificate_data(&s, &em, vertex, lambda);
-        let v =
-            lmi_synth::verify_certificate(&data, &H1.to_faer(), &H2.to_faer(), &H3.to_faer(), &K)
-                .map_err(|e| CliError::Failure(format!("verification: {e}")))?;
+    if let Some(v) = check.certificate {
         outln!(
             "certificate: max eig(Omega) = {:.6e} (must be < -{:.1e}), min eig(H1) = {:.6e}, min eig(H2) = {:.6e}",
             v.omega_max_eig,

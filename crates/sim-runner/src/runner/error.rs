@@ -24,6 +24,15 @@ pub enum SimError {
     /// The check of a given gain failed.
     #[error("synthesis.K: {0}")]
     Verify(#[from] lmi_synth::VerifyError),
+    /// The drive-aware gain's predictive law does not stabilise the sampled loop on its own
+    /// design model (docs/synthesis.md#drive-aware).
+    #[error(
+        "the drive-aware gain's sampled loop is unstable on its design model (spectral radius {radius:.6}, needs < 1)"
+    )]
+    SampledLoop {
+        /// The spectral radius found.
+        radius: f64,
+    },
     /// `URT_ISA` names no instruction set, or one this CPU lacks.
     #[error(transparent)]
     Isa(#[from] IsaError),

@@ -11,7 +11,7 @@ use crate::scenario::Scenario;
 /// report.json's `"synthesis"` (docs/report.md#report-json).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SynthesisReport {
-    /// The gain used (n rows of 2n).
+    /// The gain used (n rows of 2n; of 3n for the drive-aware gain, [`SynthesisReport::drive`]).
     pub K: Matrix,
     /// λ of the certificate (None for a given K).
     pub lambda: Option<f64>,
@@ -32,6 +32,11 @@ pub struct SynthesisReport {
     pub v_star_mps: f64,
     /// The controller's ρ̂ the gain was designed for.
     pub rho_hat: Vec<f64>,
+    /// The drive-aware gain's design (`controller.drive_model` with `"gain"`): K is then
+    /// n × 3n on [X; F], H1, H2, H3 are in the design coordinates [X; F/f], and
+    /// `closed_loop_max_real_eig` is max Re eig(A_a + B_a K) over the τ̂ vertices.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drive: Option<super::drive_gain::DriveGainReport>,
 }
 
 /// L = l_b·[0_n, I_n] (n × 2n).
@@ -62,6 +67,75 @@ pub fn certificate_data(
     }
 }
 
+/// A reported gain checked again in f64 ([`recheck`]).
+#[derive(Clone, Debug)]
+pub struct Recheck {
+    /// The closed loop at every vertex of the design (one, or one per τ̂ of the drive-aware
+    /// gain).
+    pub gain: lmi_synth::GainVerification,
+    /// Theorem 2's certificate (when the report carries one).
+    pub certificate: Option<lmi_synth::Verification>,
+}
+
+/// Recomputes the f64 checks of `syn`, the synthesis report of scenario `s` (as
+/// `cargo xtask synth` and the run page show them): Re eig of the closed loop at the design's
+/// vertices and, when H1, H2, H3 and λ are given, Ω ≺ 0, H1 ≻ 0, H2 ≻ 0. For the drive-aware
+/// gain the vertices are the augmented ones (A_a, B_a) at the τ̂ of `syn.drive`, and the
+/// certificate is checked in its design coordinates (K̄ = K·diag(1, f)).
+pub fn recheck(s: &Scenario, syn: &SynthesisReport) -> Result<Recheck, String> {
+    let model =
+        train_model::TrainModel::new(&s.train, &s.track, &s.rho()).map_err(|e| e.to_string())?;
+    let em = model.error_model(syn.v_star_mps);
+    let plant = PlantVertex {
+        A: em.A.clone(),
+        B_rho: em.B_rho(&syn.rho_hat),
+    };
+    let K = syn.K.to_faer();
+    let vertices = match &syn.drive {
+        Some(d) => {
+            lmi_synth::drive::drive_vertices(std::slice::from_ref(&plant), &d.tau_vertices_s, 256)
+                .map_err(|e| format!("drive-aware vertices: {e}"))?
+        }
+        None => vec![plant.clone()],
+    };
+    let gain =
+        lmi_synth::verify(&vertices, K.as_ref()).map_err(|e| format!("verification: {e}"))?;
+    let certificate = match (&syn.H1, &syn.H2, &syn.H3, syn.lambda) {
+        (Some(H1), Some(H2), Some(H3), Some(lambda)) => {
+            let (data, Kc) = match &syn.drive {
+                Some(d) => {
+                    let n = s.n();
+                    let LB = &observer_gain(n, s.observer.l_b) * &em.B;
+                    let data = lmi_synth::drive::drive_theorem2_data(
+                        em.B.as_ref(),
+                        LB.as_ref(),
+                        &vertices,
+                        lambda,
+                    );
+                    let f = &d.force_scale;
+                    let Kbar = Mat::from_fn(n, 3 * n, |i, j| {
+                        K[(i, j)] * if j < 2 * n { 1.0 } else { f[j - 2 * n] }
+                    });
+                    (data, Kbar)
+                }
+                None => (certificate_data(s, &em, plant, lambda), K.clone()),
+            };
+            Some(
+                lmi_synth::verify_certificate(
+                    &data,
+                    &H1.to_faer(),
+                    &H2.to_faer(),
+                    &H3.to_faer(),
+                    &Kc,
+                )
+                .map_err(|e| format!("verification: {e}"))?,
+            )
+        }
+        _ => None,
+    };
+    Ok(Recheck { gain, certificate })
+}
+
 /// K from Theorem 2 at the single vertex (A(v*), B·diag(ρ̂)), or `synthesis.K` as given.
 pub(crate) fn controller_gain(
     s: &Scenario,
@@ -70,12 +144,29 @@ pub(crate) fn controller_gain(
     rho_hat: &[f64],
     v_star: f64,
 ) -> Result<(SynthesisReport, Vec<f64>), SimError> {
-    let vertices = [PlantVertex {
-        A: em.A.clone(),
-        B_rho: em.B_rho(rho_hat),
-    }];
+    let drive = s.drive_gain();
+    let (taus, vertices) = match drive {
+        Some(d) => {
+            let (t, v) = super::drive_gain::vertices(d, em, rho_hat)?;
+            (Some(t), v)
+        }
+        None => (
+            None,
+            vec![PlantVertex {
+                A: em.A.clone(),
+                B_rho: em.B_rho(rho_hat),
+            }],
+        ),
+    };
+    // Filled in by the caller once the predictive law is checked.
+    let drive_report = taus.map(|t| super::drive_gain::DriveGainReport {
+        tau_vertices_s: t,
+        force_scale: super::drive_gain::scale(em),
+        horizon_s: 0.0,
+        sampled_loop_spectral_radius: f64::NAN,
+    });
     if let Some(rows) = &s.synthesis.K {
-        crate::scenario::check_gain(rows, s.n())?;
+        crate::scenario::check_gain(rows, s.n(), s.gain_columns())?;
         let K = Matrix::from_rows(rows.clone()).map_err(|e| SimError::Invalid {
             field: "synthesis.K".into(),
             value: format!("row {}", e.row),
@@ -94,6 +185,7 @@ pub(crate) fn controller_gain(
                 H3: None,
                 v_star_mps: v_star,
                 rho_hat: rho_hat.to_vec(),
+                drive: drive_report,
             },
             flat,
         ));
@@ -109,7 +201,10 @@ pub(crate) fn controller_gain(
         opts.objective = o.clone();
     }
     let LB = L * &em.B;
-    let syn = lmi_synth::synthesize(em.B.as_ref(), LB.as_ref(), &vertices, &opts)?;
+    let syn = match drive {
+        Some(_) => super::drive_gain::synthesize(em, &LB, &vertices, &opts)?,
+        None => lmi_synth::synthesize(em.B.as_ref(), LB.as_ref(), &vertices, &opts)?,
+    };
     let flat = syn.K.rows().into_iter().flatten().collect();
     Ok((
         SynthesisReport {
@@ -122,6 +217,7 @@ pub(crate) fn controller_gain(
             H3: syn.H3,
             v_star_mps: v_star,
             rho_hat: rho_hat.to_vec(),
+            drive: drive_report,
         },
         flat,
     ))

@@ -53,6 +53,7 @@ use crate::actuators::{ActuatorsParams, Drive, Limiter};
 use crate::disturbance::Disturbance;
 use crate::drive_model::DriveModelParams;
 use crate::metrics::{DeploymentAccumulator, MetricsAccumulator};
+use crate::runner::drive_gain::DriveLaw;
 use crate::sensors::{Sensors, SensorsParams};
 use crate::trace::{TraceRecorder, TraceSample};
 
@@ -190,6 +191,13 @@ struct Controller<'a, const N: usize, const NX: usize> {
     drive: Option<DriveModel>,
     /// F̂ at the latest sample (the command sent without a drive model).
     f_hat: Vec<f64>,
+    /// `controller.drive_model` with `"gain"`: the predictive law, and the model of the force
+    /// F̃ of the feedback part ũ of the command (fed ũ = u_lim − u_ff of each sample).
+    law: Option<&'a DriveLaw>,
+    fb: Option<DriveModel>,
+    /// The feed-forward part u_ff = (u_e − d̂)/ρ̂ of the command, and ũ.
+    u_ff_part: Vec<f64>,
+    u_fb: Vec<f64>,
 }
 
 impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
@@ -264,6 +272,10 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
             u_ff: zero(),
             drive: p.drive_observer.clone(),
             f_hat: zero(),
+            law: p.drive_law.as_ref(),
+            fb: p.drive_law.as_ref().map(|l| l.model.clone()),
+            u_ff_part: zero(),
+            u_fb: zero(),
         }
     }
 
@@ -308,17 +320,71 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
             }
             None => u_e,
         };
-        for i in 0..n {
-            let row = &self.K[i * nx..(i + 1) * nx];
-            let mut kx = 0.0;
-            for c in 0..nx {
-                kx += row[c] * self.X_m[c];
+        match (self.law, &self.fb) {
+            (Some(law), Some(fb)) => {
+                // ũ[k] = K·Φ_Δ·[X_m; F̃] + Σ_j K·Ψ_j·ũ[k−j] (the predictive law,
+                // docs/synthesis.md#drive-aware); F̃ and the ũ history are at rest at k = 0.
+                let nz = 3 * n;
+                let f_fb = fb.force();
+                for i in 0..n {
+                    let row = &law.K_z[i * nz..(i + 1) * nz];
+                    let mut kz = 0.0;
+                    for c in 0..nx {
+                        kz += row[c] * self.X_m[c];
+                    }
+                    for c in 0..n {
+                        kz += row[nx + c] * f_fb[c];
+                    }
+                    self.u_fb[i] = kz;
+                }
+                for j in 0..law.history {
+                    let past = fb.command(j);
+                    let Kj = &law.K_past[j * n * n..(j + 1) * n * n];
+                    for i in 0..n {
+                        let row = &Kj[i * n..(i + 1) * n];
+                        let mut kp = 0.0;
+                        for c in 0..n {
+                            kp += row[c] * past[c];
+                        }
+                        self.u_fb[i] += kp;
+                    }
+                }
+                for i in 0..n {
+                    self.u_ff_part[i] = (u_law[i] - self.d_hat[i]) * self.inv_rho_hat[i];
+                    self.u[i] = self.u_ff_part[i] + self.u_fb[i];
+                }
             }
-            self.u[i] = (u_law[i] - self.d_hat[i]) * self.inv_rho_hat[i] + kx;
+            _ => {
+                for i in 0..n {
+                    let row = &self.K[i * nx..(i + 1) * nx];
+                    let mut kx = 0.0;
+                    for c in 0..nx {
+                        kx += row[c] * self.X_m[c];
+                    }
+                    self.u[i] = (u_law[i] - self.d_hat[i]) * self.inv_rho_hat[i] + kx;
+                }
+            }
         }
         self.u_raw.copy_from_slice(&self.u);
         self.limiter
             .apply(&mut self.u, &self.v_m, self.period, &mut self.sat);
+        if let Some(fb) = &mut self.fb {
+            // What the drive really gets, less the feed-forward part: the feedback part whose
+            // force F̃ the law predicts (the limiter's cut counts as feedback; a controller
+            // that does not know its limits believes its command unlimited).
+            let seen = if self.knows_limits {
+                &self.u
+            } else {
+                &self.u_raw
+            };
+            for i in 0..n {
+                self.u_fb[i] = seen[i] - self.u_ff_part[i];
+            }
+            if k == 0 {
+                fb.start(&self.u_fb);
+            }
+            fb.step(&self.u_fb);
+        }
         let slot = k % (delay + 1);
         if k == 0 {
             for c in 0..=delay {
@@ -693,14 +759,13 @@ mod tests {
         fixed_equals_slice::<12, 24>(&deployed(12, 1.0));
     }
 
-    /// The deployed loop of [`deployed`] whose controller models its drive (`use` as given).
+    /// The deployed loop of [`deployed`] whose controller models its drive (`use` as given;
+    /// with `"gain"`, K is synthesized on the augmented model instead of the given PD gain).
     fn drive_aware(n: usize, uses: serde_json::Value) -> Prepared {
-        scaled(
-            n,
-            1.0,
-            75.0,
-            600.0,
-            serde_json::json!({
+        let gain = uses
+            .as_array()
+            .is_some_and(|u| u.iter().any(|x| x == "gain"));
+        let mut extra = serde_json::json!({
                 "controller": {"period_s": 0.01, "delay_samples": 1,
                                "drive_model": {"time_constant_s": 0.1, "delay_s": 0.015,
                                                "use": uses}},
@@ -711,8 +776,11 @@ mod tests {
                 },
                 "actuators": {"max_traction_n": 400000, "max_brake_n": 400000,
                               "rate_n_per_s": 3000000, "time_constant_s": 0.1, "delay_s": 0.01}
-            }),
-        )
+        });
+        if gain {
+            extra["synthesis"] = serde_json::json!({"objective": {"kind": "min_gain", "decay_rate": 2.0, "h1_min": 1e-3}});
+        }
+        scaled(n, 1.0, 75.0, 600.0, extra)
     }
 
     #[test]
@@ -720,6 +788,12 @@ mod tests {
         let all = serde_json::json!(["observer", "feedforward"]);
         fixed_equals_slice::<3, 6>(&drive_aware(3, all.clone()));
         fixed_equals_slice::<8, 16>(&drive_aware(8, all));
+        let gain = serde_json::json!(["observer", "gain", "feedforward"]);
+        let p = drive_aware(3, gain);
+        assert_eq!(p.K.len(), 3 * 3 * 3, "the drive-aware K is n × 3n");
+        let outs = fixed_equals_slice::<3, 6>(&p);
+        assert!(outs.iter().all(|o| o.diverged_at_s.is_none()));
+        fixed_equals_slice::<4, 8>(&drive_aware(4, serde_json::json!(["gain"])));
     }
 
     /// A drive model that nothing uses changes nothing, bit for bit; each use changes the run.
@@ -742,6 +816,7 @@ mod tests {
         for uses in [
             serde_json::json!(["observer"]),
             serde_json::json!(["feedforward"]),
+            serde_json::json!(["gain"]),
         ] {
             let p = drive_aware(3, uses.clone());
             let o = p.run(&RunSpec::new(StrategyKind::Tdobc), None);

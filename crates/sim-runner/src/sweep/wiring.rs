@@ -193,8 +193,25 @@ pub const NOT_READ_BY_SYNTHESIS: [&str; 18] = [
 
 /// The part of `scenario` that its K depends on, as canonical JSON: the scenario with defaults
 /// ([`expanded_json`]) without the fields of [`NOT_READ_BY_SYNTHESIS`] nor `sim.trace_stride`.
+/// The drive-aware gain (`controller.drive_model` with `"gain"`) also reads the controller's
+/// period, delay and drive model (τ̂, L̂, the robust interval): those then stay in the key
+/// (as `"drive_gain"`), so that its K and predictive law serve only that design. Without
+/// `"gain"` the key is as before.
 pub fn design_key(scenario: &Scenario) -> String {
     let mut v = expanded_json(scenario);
+    let drive_gain = scenario.drive_gain().map(|d| {
+        let c = scenario
+            .controller
+            .as_ref()
+            .expect("a drive model is in a controller");
+        serde_json::json!({
+            "period_s": c.period_s,
+            "delay_samples": c.delay_samples,
+            "time_constant_s": d.time_constant_s,
+            "delay_s": d.delay_s,
+            "robust_time_constant_s": d.robust_time_constant_s,
+        })
+    });
     for path in NOT_READ_BY_SYNTHESIS.iter().chain(&["sim.trace_stride"]) {
         let mut cur = &mut v;
         let parts: Vec<&str> = path.split('.').collect();
@@ -211,6 +228,9 @@ pub fn design_key(scenario: &Scenario) -> String {
                 None => break,
             }
         }
+    }
+    if let (Some(g), Some(map)) = (drive_gain, v.as_object_mut()) {
+        map.insert("drive_gain".into(), g);
     }
     serde_json::to_string(&v).expect("JSON always serializes")
 }
