@@ -63,14 +63,12 @@ phases_summary() {
     echo "== .ci/run took $((SECONDS - CI_T0)) s wall"
 }
 
-# slowest_tests LOG: the ten slowest tests of a `cargo test -- -Z unstable-options --report-time`
-# log ("test NAME ... ok <1.234s>"), with the test binary each ran in.
+# slowest_tests LOG: the ten slowest test binaries of a `cargo test` log, from each one's
+# "Running ..." (or "Doc-tests ...") line and its "test result: ... finished in N.NNs" line.
 slowest_tests() {
-    echo "== the ten slowest tests (s, test binary, test)"
+    echo "== the ten slowest test binaries (s, binary)"
     awk '/^ *Running / { bin = ($2 == "unittests" ? $3 " " $4 : $2 " " $3) }
          /^ *Doc-tests / { bin = "doc-tests of " $2 }
-         /^test .* <[0-9.]+s>$/ { t = $NF; gsub(/[<>s]/, "", t); name = $0
-                                  sub(/^test /, "", name); sub(/ \.\.\. .*$/, "", name)
-                                  printf "%9.2f  %s  %s\n", t, bin, name }' "$1" |
+         /^test result: .* finished in [0-9.]+s/ { t = $NF; sub(/s$/, "", t); printf "%9.2f  %s\n", t, bin }' "$1" |
         sort -rn | head -n 10
 }
