@@ -55,6 +55,91 @@ fn metro_b6_commands_are_the_runs_bit_for_bit() {
     }
 }
 
+/// With the drive model in the observer (w_m from F̂) and in the feed-forward (asked of the
+/// drive L̂ + d·T_s ahead): the replay gives the run's commands and estimates bit for bit.
+#[test]
+fn metro_b6_drive_aware_commands_are_the_runs_bit_for_bit() {
+    let s = scenario("metro-b6-drive-aware.json");
+    let uses = s
+        .controller
+        .as_ref()
+        .and_then(|c| c.drive_model.as_ref())
+        .expect("a drive model")
+        .uses();
+    assert!(uses.observer && uses.feedforward && !uses.gain, "{uses:?}");
+    let p = prepare(&s).unwrap();
+    let samples = (p.steps() / p.scenario().period_steps() + 1) as usize;
+    for k in [
+        StrategyKind::Tdobc,
+        StrategyKind::IdobcCausal,
+        StrategyKind::IdobcRobust,
+    ] {
+        assert_eq!(replay(&p, k), samples);
+    }
+}
+
+/// The drive model matters to the replay: metro-b6's recorded measurements fed to the
+/// drive-aware controller give other commands (so the bit-for-bit replay above is not the
+/// drive-blind controller's by accident).
+#[test]
+fn the_drive_model_changes_the_commands() {
+    let blind = prepare(&scenario("metro-b6.json")).unwrap();
+    let aware = prepare(&scenario("metro-b6-drive-aware.json")).unwrap();
+    let k = StrategyKind::IdobcRobust;
+    let mut rec = TraceRecorder::new(1_000_000).with_controller_samples();
+    blind.run(&RunSpec::new(k), Some(&mut rec));
+    let rec = rec.take().controller.expect("controller samples recorded");
+    let (mut a, mut b) = (
+        SampledController::new(&blind, k).unwrap(),
+        SampledController::new(&aware, k).unwrap(),
+    );
+    let n = a.n();
+    let mut differ = 0;
+    for s in 0..rec.t.len() {
+        let row = s * n..(s + 1) * n;
+        a.sample(&rec.x_m[row.clone()], &rec.v_m[row.clone()]);
+        b.sample(&rec.x_m[row.clone()], &rec.v_m[row]);
+        differ += (a.command() != b.command()) as usize;
+        a.advance();
+        b.advance();
+    }
+    assert!(
+        differ > rec.t.len() / 2,
+        "{differ} of {} samples differ",
+        rec.t.len()
+    );
+}
+
+/// metro-b6-drive-aware with every use of the drive model, the drive-aware gain included (K of
+/// n × 3n on [X; F̃] and the predictive law), designed as `tests/sweep_params.rs` designs it.
+fn drive_gain_scenario() -> Scenario {
+    let path = format!(
+        "{}/../../scenarios/metro-b6-drive-aware.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    v["controller"]["drive_model"]["use"] = serde_json::json!(["observer", "gain", "feedforward"]);
+    v["synthesis"] =
+        serde_json::json!({"objective": {"kind": "min_gain", "decay_rate": 2.0, "h1_min": 1e-3}});
+    Scenario::from_json_str(&v.to_string()).unwrap()
+}
+
+/// With the drive-aware gain too: the replay gives the run's commands and estimates bit for bit.
+#[test]
+fn metro_b6_drive_gain_commands_are_the_runs_bit_for_bit() {
+    let p = prepare(&drive_gain_scenario()).unwrap();
+    assert_eq!(p.gain().len(), 3 * 3 * 3, "K is n × 3n");
+    let samples = (p.steps() / p.scenario().period_steps() + 1) as usize;
+    for k in [
+        StrategyKind::Tdobc,
+        StrategyKind::IdobcCausal,
+        StrategyKind::IdobcRobust,
+    ] {
+        assert_eq!(replay(&p, k), samples);
+    }
+}
+
 #[test]
 fn a_snapshot_taken_before_a_sample_gives_it_again() {
     let p = prepare(&scenario("metro-b6.json")).unwrap();

@@ -2,11 +2,13 @@
 //! (`crates/fmu`, docs/fmu.md) runs at each communication point.
 //!
 //! It is the loops' own [`Controller`] (observer, eq. 20 with K, the controller's limiter, the
-//! delay line), the slice form with the slice observer. Its sensors are not used: the measured
-//! positions and speeds come in. The reference and the feed-forward u_e are computed at
-//! t_k = (k·m)·dt, with m grid steps per sample, exactly as the loops compute them at that grid
-//! point, so that given a run's measurements the commands and estimates are that run's, bit for
-//! bit (`tests/standalone.rs`).
+//! delay line and, with `controller.drive_model`, the modelled drive: the observer's w_m from
+//! the modelled force F̂, the feed-forward asked of the drive ahead of time and the drive-aware
+//! gain with its predictive law), the slice form with the slice observer. Its sensors are not
+//! used: the measured positions and speeds come in. The reference and the feed-forward u_e
+//! are computed at t_k = (k·m)·dt, with m grid steps per sample, exactly as the loops compute
+//! them at that grid point, so that given a run's measurements the commands and estimates are
+//! that run's, bit for bit (`tests/standalone.rs`).
 
 use std::borrow::Cow;
 
