@@ -26,8 +26,20 @@ pub struct Description<'a> {
     pub x0: &'a [f64],
     /// ρ̂ (n).
     pub rho_hat: &'a [f64],
-    /// K row-major (n × 2n).
+    /// K row-major (n × 2n, or n × 3n with the drive-aware gain).
     pub K: &'a [f64],
+    /// `controller.drive_model`, when the scenario has one.
+    pub drive: Option<DriveDescription>,
+}
+
+/// The controller's model of its drive, as exported (constants of the FMU).
+pub struct DriveDescription {
+    /// τ̂ per unit \[s\].
+    pub tau_s: Vec<f64>,
+    /// L̂ per unit \[s\].
+    pub delay_s: Vec<f64>,
+    /// What uses it, e.g. "observer, feedforward".
+    pub uses: String,
 }
 
 /// XML attribute text with `& < > "` escaped.
@@ -55,7 +67,8 @@ fn refs(it: impl Iterator<Item = u32>) -> String {
 impl Description<'_> {
     /// The model description document.
     pub fn xml(&self) -> String {
-        let l = Layout::new(self.n);
+        let l = Layout::new(self.n, self.K.len() / self.n, self.drive.is_some());
+        let cols = l.gain_columns();
         let n = self.n;
         let mut x = String::new();
         let w = &mut x;
@@ -67,10 +80,22 @@ impl Description<'_> {
             esc(&format!("urt-dobc sampled controller: {}", self.scenario)),
             esc(&format!(
                 "The sampled DOBC tracking controller of scenario {} ({} observer, eq. 20 with the \
-                 gain K, the controller's limiter, {} sample(s) of command delay), period {} s. \
+                 gain K, the controller's limiter, {} sample(s) of command delay{}), period {} s. \
                  Inputs: measured positions and speeds; outputs: traction commands and \
                  disturbance estimates.",
-                self.scenario, self.strategy, self.delay_samples, self.period_s
+                self.scenario,
+                self.strategy,
+                self.delay_samples,
+                self.drive.as_ref().map_or(String::new(), |d| format!(
+                    "; its drive modelled as a lag drive_tau_hat after a dead time \
+                     drive_delay_hat, used by: {}",
+                    if d.uses.is_empty() {
+                        "nothing"
+                    } else {
+                        &d.uses
+                    }
+                )),
+                self.period_s
             )),
             env!("CARGO_PKG_VERSION"),
             esc(self.token),
@@ -154,11 +179,39 @@ impl Description<'_> {
                 ),
                 Var::Gain(i, j) => (
                     format!(
-                        r#"causality="local" variability="constant" unit="{}" start="{}""#,
-                        if j < n { "N/m" } else { "N.s/m" },
-                        self.K[i * 2 * n + j]
+                        r#"causality="local" variability="constant"{} start="{}""#,
+                        match j {
+                            _ if j < n => r#" unit="N/m""#,
+                            _ if j < 2 * n => r#" unit="N.s/m""#,
+                            _ => "",
+                        },
+                        self.K[i * cols + j]
                     ),
-                    "controller gain (eq. 20), fixed at export".into(),
+                    if j < 2 * n {
+                        "controller gain (eq. 20), fixed at export".into()
+                    } else {
+                        "drive-aware gain on the modelled force of the feedback part (N per N), fixed at export".into()
+                    },
+                ),
+                Var::DriveLag(i) => (
+                    format!(
+                        r#"causality="local" variability="constant" unit="s" start="{}""#,
+                        self.drive.as_ref().map_or(f64::NAN, |d| d.tau_s[i])
+                    ),
+                    format!(
+                        "the controller's modelled lag of unit {}'s drive (controller.drive_model.time_constant_s)",
+                        i + 1
+                    ),
+                ),
+                Var::DriveDelay(i) => (
+                    format!(
+                        r#"causality="local" variability="constant" unit="s" start="{}""#,
+                        self.drive.as_ref().map_or(f64::NAN, |d| d.delay_s[i])
+                    ),
+                    format!(
+                        "the controller's modelled dead time of unit {}'s drive, after the delay_samples (controller.drive_model.delay_s)",
+                        i + 1
+                    ),
                 ),
             };
             let _ = writeln!(

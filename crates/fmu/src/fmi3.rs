@@ -272,6 +272,33 @@ pub unsafe extern "C" fn fmi3Reset(instance: *mut c_void) -> Fmi3Status {
     with(instance, "fmi3Reset", Instance::reset)
 }
 
+/// fmi3GetFloat64 and fmi3SetFloat64: the checks both make, then `f` with the value references.
+/// Refused: a null array with entries, and as many values as value references not given (every
+/// variable is a scalar). `f` gets the references and makes the values' slice itself (mutable
+/// for Get, shared for Set).
+///
+/// # Safety
+/// `vrs` is null or points at `nvr` value references.
+unsafe fn float64(
+    instance: *mut c_void,
+    what: &'static str,
+    vrs: *const Vr,
+    nvr: usize,
+    n_values: usize,
+    f: impl FnOnce(&mut Instance, &[Vr]) -> Result<(), Refusal>,
+) -> Fmi3Status {
+    with(instance, what, |i| {
+        if nvr != n_values {
+            return Err(format!(
+                "{what}: {nvr} value references and {n_values} values (all variables are scalars)"
+            ));
+        }
+        // SAFETY: the caller's contract.
+        let vrs = unsafe { slice(vrs, nvr, what)? };
+        f(i, vrs)
+    })
+}
+
 /// fmi3GetFloat64.
 ///
 /// # Safety
@@ -284,16 +311,12 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     values: *mut f64,
     n_values: usize,
 ) -> Fmi3Status {
-    with(instance, "fmi3GetFloat64", |i| {
-        // SAFETY: the caller's contract.
-        let (vrs, values) = unsafe {
-            (
-                slice(vrs, nvr, "fmi3GetFloat64 valueReferences")?,
-                slice_mut(values, n_values, "fmi3GetFloat64 values")?,
-            )
-        };
-        i.get(vrs, values)
-    })
+    // SAFETY: the caller's contract.
+    unsafe {
+        float64(instance, "fmi3GetFloat64", vrs, nvr, n_values, |i, vrs| {
+            i.get(vrs, slice_mut(values, n_values, "fmi3GetFloat64 values")?)
+        })
+    }
 }
 
 /// fmi3SetFloat64.
@@ -308,16 +331,12 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     values: *const f64,
     n_values: usize,
 ) -> Fmi3Status {
-    with(instance, "fmi3SetFloat64", |i| {
-        // SAFETY: the caller's contract.
-        let (vrs, values) = unsafe {
-            (
-                slice(vrs, nvr, "fmi3SetFloat64 valueReferences")?,
-                slice(values, n_values, "fmi3SetFloat64 values")?,
-            )
-        };
-        i.set(vrs, values)
-    })
+    // SAFETY: the caller's contract.
+    unsafe {
+        float64(instance, "fmi3SetFloat64", vrs, nvr, n_values, |i, vrs| {
+            i.set(vrs, slice(values, n_values, "fmi3SetFloat64 values")?)
+        })
+    }
 }
 
 /// fmi3DoStep: one controller period (see [`Instance::do_step`]); never returns early,

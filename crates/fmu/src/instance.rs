@@ -13,6 +13,7 @@
 use std::mem::ManuallyDrop;
 use std::ptr::NonNull;
 
+use sim_runner::drive_model::DriveModelParams;
 use sim_runner::{Prepared, SampledController, StrategyKind};
 
 use crate::layout::{Layout, Var};
@@ -83,10 +84,11 @@ impl Instance {
         };
         let s = p.scenario();
         let n = s.n();
+        let drive = s.controller.as_ref().and_then(|c| c.drive_model.as_ref());
         let mut start_inputs: Vec<f64> = (0..n).map(|i| -(i as f64 * s.train.spacing_m)).collect();
         start_inputs.resize(2 * n, 0.0);
         Ok(Self {
-            layout: Layout::new(n),
+            layout: Layout::new(n, s.gain_columns(), drive.is_some()),
             mode: Mode::Instantiated,
             strategy,
             start_time: 0.0,
@@ -103,6 +105,12 @@ impl Instance {
     fn prepared(&self) -> &Prepared {
         // SAFETY: see `new`; valid until Drop.
         unsafe { self.prepared.as_ref() }
+    }
+
+    /// `controller.drive_model` (present exactly when the layout has the drive variables).
+    fn drive_model(&self) -> Option<&DriveModelParams> {
+        let c = self.prepared().scenario().controller.as_ref();
+        c.and_then(|c| c.drive_model.as_ref())
     }
 
     /// The current point's sample, computed from the inputs if not yet.
@@ -149,36 +157,57 @@ impl Instance {
         Ok(())
     }
 
-    /// fmi3SetFloat64: inputs only (every other variable is an output, a constant or time).
-    pub fn set(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Refusal> {
-        if vrs.len() != values.len() {
+    /// The variables of `vrs` for `what` (fmi3GetFloat64 or fmi3SetFloat64), all checked
+    /// before anything changes: as many values as references, every reference known, and
+    /// `refuse` (why a variable may not be accessed now) None for each.
+    fn variables(
+        &self,
+        what: &str,
+        vrs: &[u32],
+        n_values: usize,
+        refuse: impl Fn(Var) -> Option<String>,
+    ) -> Result<Vec<Var>, Refusal> {
+        if vrs.len() != n_values {
             return Err(format!(
-                "fmi3SetFloat64: {} value references and {} values (all variables are scalars)",
-                vrs.len(),
-                values.len()
+                "{what}: {} value references and {n_values} values (all variables are scalars)",
+                vrs.len()
             ));
         }
+        vrs.iter()
+            .map(|&vr| {
+                let v = self
+                    .layout
+                    .var(vr)
+                    .ok_or_else(|| format!("{what}: unknown value reference {vr}"))?;
+                match refuse(v) {
+                    Some(why) => Err(format!(
+                        "{what}: value reference {vr} ({}) {why}",
+                        self.layout.name(v)
+                    )),
+                    None => Ok(v),
+                }
+            })
+            .collect()
+    }
+
+    /// fmi3SetFloat64: inputs only (every other variable is an output, a constant or time).
+    pub fn set(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Refusal> {
         if self.mode == Mode::Terminated {
             return Err("fmi3SetFloat64 after fmi3Terminate".into());
         }
         let n = self.layout.n();
-        // Check every reference before changing anything.
-        let mut slots = Vec::with_capacity(vrs.len());
-        for &vr in vrs {
-            match self.layout.var(vr) {
-                Some(Var::PositionIn(i)) => slots.push(i),
-                Some(Var::SpeedIn(i)) => slots.push(n + i),
-                Some(v) => {
-                    return Err(format!(
-                        "fmi3SetFloat64: value reference {vr} ({}) is not an input",
-                        self.layout.name(v)
-                    ));
-                }
-                None => return Err(format!("fmi3SetFloat64: unknown value reference {vr}")),
+        let slot = |v| match v {
+            Var::PositionIn(i) => Some(i),
+            Var::SpeedIn(i) => Some(n + i),
+            _ => None,
+        };
+        let vars = self.variables("fmi3SetFloat64", vrs, values.len(), |v| {
+            slot(v).is_none().then(|| "is not an input".into())
+        })?;
+        for (v, &x) in vars.into_iter().zip(values) {
+            if let Some(s) = slot(v) {
+                self.inputs[s] = x;
             }
-        }
-        for (&s, &x) in slots.iter().zip(values) {
-            self.inputs[s] = x;
         }
         self.ctl.pending = None;
         Ok(())
@@ -186,31 +215,15 @@ impl Instance {
 
     /// fmi3GetFloat64.
     pub fn get(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), Refusal> {
-        if vrs.len() != values.len() {
-            return Err(format!(
-                "fmi3GetFloat64: {} value references and room for {} values (all variables are scalars)",
-                vrs.len(),
-                values.len()
-            ));
-        }
         let n = self.layout.n();
-        let mut vars = Vec::with_capacity(vrs.len());
-        for &vr in vrs {
-            let v = self
-                .layout
-                .var(vr)
-                .ok_or_else(|| format!("fmi3GetFloat64: unknown value reference {vr}"))?;
-            if matches!(v, Var::Command(_) | Var::Estimate(_))
-                && matches!(self.mode, Mode::Instantiated | Mode::Terminated)
-            {
-                return Err(format!(
-                    "fmi3GetFloat64: output {} in {:?} mode (from fmi3EnterInitializationMode on)",
-                    self.layout.name(v),
-                    self.mode
-                ));
-            }
-            vars.push(v);
-        }
+        let mode = self.mode;
+        let vars = self.variables("fmi3GetFloat64", vrs, values.len(), |v| {
+            (matches!(v, Var::Command(_) | Var::Estimate(_))
+                && matches!(mode, Mode::Instantiated | Mode::Terminated))
+            .then(|| {
+                format!("is an output, read in {mode:?} mode (from fmi3EnterInitializationMode on)")
+            })
+        })?;
         let time = self.time();
         for (v, out) in vars.into_iter().zip(values.iter_mut()) {
             *out = match v {
@@ -221,7 +234,9 @@ impl Instance {
                 Var::Estimate(i) => self.pending().d_hat()[i],
                 Var::Period => self.ctl.committed.period_s(),
                 Var::RhoHat(i) => self.prepared().rho_hat()[i],
-                Var::Gain(i, j) => self.prepared().gain()[i * 2 * n + j],
+                Var::Gain(i, j) => self.prepared().gain()[i * self.layout.gain_columns() + j],
+                Var::DriveLag(i) => self.drive_model().map_or(f64::NAN, |d| d.tau(i)),
+                Var::DriveDelay(i) => self.drive_model().map_or(f64::NAN, |d| d.delay(i)),
             };
         }
         Ok(())

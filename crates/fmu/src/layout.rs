@@ -2,8 +2,10 @@
 //! description (what the importer reads) and the instance (what it answers).
 //!
 //! For n units, in value-reference order: `time`; inputs `x_m[i]`, `v_m[i]`; outputs `u[i]`,
-//! `d_hat[i]`; constants `period_s`, `rho_hat[i]`, `K[i,j]` (i = 1..n, j = 1..2n, 1-based as in
-//! the structured naming convention). docs/fmu.md#variables lists them with their units.
+//! `d_hat[i]`; constants `period_s`, `rho_hat[i]`, `K[i,j]` (i = 1..n, j = 1..2n, or 1..3n
+//! with the drive-aware gain; 1-based as in the structured naming convention) and, when the scenario has `controller.drive_model`,
+//! `drive_tau_hat[i]` and `drive_delay_hat[i]`. docs/fmu.md#variables lists them with their
+//! units.
 
 /// One variable of the FMU (indices 0-based).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -22,20 +24,34 @@ pub enum Var {
     Period,
     /// The controller's belief ρ̂_i of unit i's actuator health (constant, 1).
     RhoHat(usize),
-    /// K\[i, j\] (constant): N/m for j < n (positions), N·s/m for j ≥ n (speeds).
+    /// K\[i, j\] (constant): N/m for j < n (positions), N·s/m for n ≤ j < 2n (speeds), no unit
+    /// for j ≥ 2n (the drive-aware gain's columns on the modelled force F̃, N per N).
     Gain(usize, usize),
+    /// The controller's modelled drive lag τ̂_i of unit i \[s\] (constant).
+    DriveLag(usize),
+    /// The controller's modelled drive dead time L̂_i of unit i \[s\] (constant).
+    DriveDelay(usize),
 }
 
 /// The variables of an FMU for n units.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Layout {
     n: usize,
+    /// Columns of K: 2n, or 3n with the drive-aware gain.
+    cols: usize,
+    drive: bool,
 }
 
 impl Layout {
-    /// The layout for `n` units.
-    pub fn new(n: usize) -> Self {
-        Self { n }
+    /// The layout for `n` units, a K with `cols` columns (2n, or 3n with the drive-aware gain);
+    /// `drive`: the controller has a drive model (τ̂, L̂ per unit).
+    pub fn new(n: usize, cols: usize, drive: bool) -> Self {
+        Self { n, cols, drive }
+    }
+
+    /// Columns of K.
+    pub fn gain_columns(&self) -> usize {
+        self.cols
     }
 
     /// Number of units.
@@ -46,7 +62,13 @@ impl Layout {
     /// Number of variables (value references 0..count).
     pub fn count(&self) -> usize {
         let n = self.n;
-        1 + 4 * n + 1 + n + 2 * n * n
+        self.gains_end() + if self.drive { 2 * n } else { 0 }
+    }
+
+    /// One past the last gain's value reference.
+    fn gains_end(&self) -> usize {
+        let n = self.n;
+        2 + 5 * n + n * self.cols
     }
 
     /// The value reference of `v`.
@@ -60,7 +82,9 @@ impl Layout {
             Var::Estimate(i) => 1 + 3 * n + i,
             Var::Period => 1 + 4 * n,
             Var::RhoHat(i) => 2 + 4 * n + i,
-            Var::Gain(i, j) => 2 + 5 * n + i * 2 * n + j,
+            Var::Gain(i, j) => 2 + 5 * n + i * self.cols + j,
+            Var::DriveLag(i) => self.gains_end() + i,
+            Var::DriveDelay(i) => self.gains_end() + n + i,
         };
         r as u32
     }
@@ -77,11 +101,13 @@ impl Layout {
             _ if r < 1 + 4 * n => Var::Estimate(r - 1 - 3 * n),
             _ if r == 1 + 4 * n => Var::Period,
             _ if r < 2 + 5 * n => Var::RhoHat(r - 2 - 4 * n),
-            _ if r < self.count() => {
+            _ if r < self.gains_end() => {
                 let g = r - 2 - 5 * n;
-                Var::Gain(g / (2 * n), g % (2 * n))
+                Var::Gain(g / self.cols, g % self.cols)
             }
-            _ => return None,
+            _ if r >= self.count() => return None,
+            _ if r < self.gains_end() + n => Var::DriveLag(r - self.gains_end()),
+            _ => Var::DriveDelay(r - self.gains_end() - n),
         })
     }
 
@@ -101,6 +127,8 @@ impl Layout {
             Var::Period => "period_s".into(),
             Var::RhoHat(i) => format!("rho_hat[{}]", i + 1),
             Var::Gain(i, j) => format!("K[{},{}]", i + 1, j + 1),
+            Var::DriveLag(i) => format!("drive_tau_hat[{}]", i + 1),
+            Var::DriveDelay(i) => format!("drive_delay_hat[{}]", i + 1),
         }
     }
 }
@@ -111,8 +139,14 @@ mod tests {
 
     #[test]
     fn value_references_are_dense_and_invert() {
-        for n in [1, 3, 12] {
-            let l = Layout::new(n);
+        for (n, c, drive) in [
+            (1, 2, false),
+            (3, 2, false),
+            (12, 2, false),
+            (1, 2, true),
+            (3, 3, true),
+        ] {
+            let l = Layout::new(n, c * n, drive);
             let vars: Vec<Var> = l.all().collect();
             assert_eq!(vars.len(), l.count());
             for (r, v) in vars.iter().enumerate() {
@@ -120,9 +154,16 @@ mod tests {
             }
             assert_eq!(l.var(l.count() as u32), None);
             assert_eq!(
-                l.var(l.vr(Var::Gain(n - 1, 2 * n - 1))),
-                Some(Var::Gain(n - 1, 2 * n - 1))
+                l.var(l.vr(Var::Gain(n - 1, c * n - 1))),
+                Some(Var::Gain(n - 1, c * n - 1))
             );
+            let last = if drive {
+                Var::DriveDelay(n - 1)
+            } else {
+                Var::Gain(n - 1, c * n - 1)
+            };
+            assert_eq!(vars.last(), Some(&last), "n = {n}");
+            assert_eq!(l.count(), 2 + 5 * n + c * n * n + 2 * n * drive as usize);
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use sim_runner::{Prepared, SampledController, SimError, StrategyKind};
 
-use crate::description::Description;
+use crate::description::{Description, DriveDescription};
 use crate::resources::{CONTROLLER_FILE, ControllerFile, SCENARIO_FILE};
 use crate::zip::{self, Entry, ZipError};
 
@@ -71,6 +71,26 @@ fn description_xml(p: &Prepared, strategy: StrategyKind, c: &ControllerFile) -> 
         x0: &x0,
         rho_hat: p.rho_hat(),
         K: p.gain(),
+        drive: s
+            .controller
+            .as_ref()
+            .and_then(|c| c.drive_model.as_ref())
+            .map(|d| {
+                let u = d.uses();
+                let uses: Vec<&str> = [
+                    ("observer", u.observer),
+                    ("gain", u.gain),
+                    ("feedforward", u.feedforward),
+                ]
+                .into_iter()
+                .filter_map(|(name, on)| on.then_some(name))
+                .collect();
+                DriveDescription {
+                    tau_s: (0..n).map(|i| d.tau(i)).collect(),
+                    delay_s: (0..n).map(|i| d.delay(i)).collect(),
+                    uses: uses.join(", "),
+                }
+            }),
     }
     .xml()
 }
@@ -120,6 +140,40 @@ pub fn archive(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The drive model's τ̂ and L̂ are constants of the FMU exactly when the scenario has one.
+    #[test]
+    fn the_drive_model_is_declared() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/");
+        for (file, drive) in [
+            ("metro-b6.json", false),
+            ("metro-b6-drive-aware.json", true),
+        ] {
+            let text = std::fs::read_to_string(format!("{dir}{file}")).unwrap();
+            let p =
+                sim_runner::prepare(&sim_runner::Scenario::from_json_str(&text).unwrap()).unwrap();
+            let k = StrategyKind::IdobcRobust;
+            let xml = description_xml(&p, k, &ControllerFile::new(&text, &p, k));
+            for i in 1..=3 {
+                for (name, value) in [("drive_tau_hat", "0.3"), ("drive_delay_hat", "0.1")] {
+                    let decl = format!(r#"name="{name}[{i}]""#);
+                    assert_eq!(xml.contains(&decl), drive, "{file}: {decl}");
+                    if drive {
+                        let line = xml.lines().find(|l| l.contains(&decl)).unwrap();
+                        assert!(
+                            line.contains(&format!(r#"unit="s" start="{value}""#)),
+                            "{line}"
+                        );
+                    }
+                }
+            }
+            assert_eq!(
+                xml.contains("used by: observer, feedforward"),
+                drive,
+                "{file}"
+            );
+        }
+    }
 
     #[test]
     fn file_names_are_plain() {

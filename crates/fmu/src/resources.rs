@@ -21,16 +21,17 @@ pub struct ControllerFile {
     pub instantiation_token: String,
     /// The observer.
     pub strategy: StrategyKind,
-    /// K row-major (n × 2n), each entry's bits as 16 hex digits: what the FMU uses.
+    /// K row-major (n × 2n, or n × 3n with the drive-aware gain), each entry's bits as 16 hex
+    /// digits: what the FMU uses.
     pub K_bits: Vec<String>,
     /// K as decimal rows, for reading only.
     pub K: Vec<Vec<f64>>,
 }
 
 impl ControllerFile {
-    /// The file for `strategy` and the gain of `p` (row-major n × 2n).
+    /// The file for `strategy` and the gain of `p` (row-major, n rows).
     pub fn new(scenario_text: &str, p: &Prepared, strategy: StrategyKind) -> Self {
-        let n = p.scenario().n();
+        let cols = p.scenario().gain_columns();
         let K = p.gain();
         let K_bits: Vec<String> = K.iter().map(|k| format!("{:016x}", k.to_bits())).collect();
         let mut h = Fnv::new();
@@ -43,7 +44,7 @@ impl ControllerFile {
             instantiation_token: format!("{{urt-dobc-{:016x}}}", h.0),
             strategy,
             K_bits,
-            K: K.chunks(2 * n).map(<[f64]>::to_vec).collect(),
+            K: K.chunks(cols).map(<[f64]>::to_vec).collect(),
         }
     }
 
@@ -92,16 +93,15 @@ pub fn load(dir: &Path) -> Result<Loaded, String> {
     let controller: ControllerFile = serde_json::from_str(&read(CONTROLLER_FILE)?)
         .map_err(|e| format!("{CONTROLLER_FILE}: {e}"))?;
     let mut s = Scenario::from_json_str(&text).map_err(|e| format!("{SCENARIO_FILE}: {e}"))?;
-    let n = s.n();
+    let (n, cols) = (s.n(), s.gain_columns());
     let K = controller.gain()?;
-    if K.len() != 2 * n * n {
+    if K.len() != n * cols {
         return Err(format!(
-            "{CONTROLLER_FILE}: {} gain entries for {n} units (expected {})",
+            "{CONTROLLER_FILE}: {} gain entries for {n} units (expected {n} × {cols})",
             K.len(),
-            2 * n * n
         ));
     }
-    s.synthesis.K = Some(K.chunks(2 * n).map(<[f64]>::to_vec).collect());
+    s.synthesis.K = Some(K.chunks(cols).map(<[f64]>::to_vec).collect());
     let prepared = prepare(&s).map_err(|e| format!("{SCENARIO_FILE}: {e}"))?;
     Ok(Loaded {
         prepared,

@@ -122,7 +122,7 @@ fn version_null_instances_and_wrong_tokens() {
 fn refused_calls_leave_the_instance_usable_and_reset_replays() {
     let e = export("states", StrategyKind::IdobcRobust);
     let p = &e.prepared;
-    let l = Layout::new(3);
+    let l = Layout::new(3, 6, false);
     let i = instantiate(&e.dir, &e.token);
     assert!(!i.is_null());
     let u: Vec<u32> = (0..3).map(|k| l.vr(Var::Command(k))).collect();

@@ -1,23 +1,19 @@
-//! The exported metro-b6 controller in FMPy (docs/fmu.md#the-test): FMPy validates the FMU, and
-//! driven with the measured signals of the project's own metro-b6 run it sends that run's
-//! commands and estimates bit for bit (scripts/fmpy/check_fmu.py says exactly what is compared).
+//! The exported metro-b6 controllers in FMPy (docs/fmu.md#the-test), without and with the
+//! drive model: FMPy validates the FMU, and driven with the measured signals of the project's
+//! own run it sends that run's commands and estimates bit for bit (scripts/fmpy/check_fmu.py
+//! says exactly what is compared).
 //!
 //! Needs the venv of `scripts/fmpy/setup.sh` (target/fmpy-venv, or $FMPY_VENV); without it the
 //! test says so and passes, except under CI=true, where a skip fails (real part `fmpy`,
 //! docs/ci.md#real-parts).
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
-use sim_runner::{RunSpec, Scenario, StrategyKind, TraceRecorder, prepare};
+use sim_runner::{Scenario, StrategyKind, prepare};
 
+mod fmpy_check;
 #[path = "../../../.ci/real_part.rs"]
 mod real_part;
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 /// The cdylib of this crate, built with the test (target/<profile>/[deps/]libdobc_fmu.so).
 fn library() -> PathBuf {
@@ -30,104 +26,68 @@ fn library() -> PathBuf {
         .unwrap_or_else(|| panic!("{name} not found beside {}", exe.display()))
 }
 
-/// The venv's Python, or why there is none.
-fn python() -> Result<PathBuf, String> {
-    let venv = std::env::var_os("FMPY_VENV")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace().join("target/fmpy-venv"));
-    let py = venv.join("bin/python");
-    if !py.is_file() {
-        return Err(format!(
-            "{} not found: run scripts/fmpy/setup.sh",
-            py.display()
-        ));
-    }
-    let ok = Command::new(&py)
-        .args(["-c", "import fmpy"])
-        .status()
-        .is_ok_and(|s| s.success());
-    if ok {
-        Ok(py)
-    } else {
-        Err(format!(
-            "{} cannot import fmpy: run scripts/fmpy/setup.sh",
-            py.display()
-        ))
-    }
+/// The text of `scenarios/<file>`.
+fn scenario_text(file: &str) -> String {
+    std::fs::read_to_string(fmpy_check::workspace().join("scenarios").join(file)).unwrap()
 }
 
-fn hex(x: f64) -> String {
-    format!("{:016x}", x.to_bits())
+/// Exports the scenario `text` with `strategy` (the packaging code on this crate's own
+/// cdylib), records the project's run, and has check_fmu.py compare the two in FMPy.
+fn fmpy_replays(text: &str, strategy: StrategyKind) {
+    let py = match fmpy_check::python() {
+        Ok(p) => p,
+        Err(why) => return real_part::missing("fmpy", &why),
+    };
+    let scenario = Scenario::from_json_str(text).unwrap();
+    let p = prepare(&scenario).unwrap();
+
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("fmpy-{}", scenario.name));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("samples.csv");
+    fmpy_check::write_run(&p, strategy, &csv);
+
+    let library = std::fs::read(library()).unwrap();
+    let fmu = dobc_fmu::package::archive(text, &p, strategy, &library).unwrap();
+    let fmu_path = dir.join(dobc_fmu::package::file_name(&scenario.name));
+    std::fs::write(&fmu_path, &fmu).unwrap();
+
+    fmpy_check::check(&py, &fmu_path, &csv);
+    real_part::used(
+        "fmpy",
+        &format!(
+            "crates/fmu/tests/fmpy.rs: validate_fmu, FMU3Slave and simulate_fmu on the {} FMU ({strategy}), bit for bit",
+            scenario.name
+        ),
+    );
 }
 
 #[test]
 fn fmpy_validates_and_replays_metro_b6_bit_for_bit() {
-    let py = match python() {
-        Ok(p) => p,
-        Err(why) => return real_part::missing("fmpy", &why),
-    };
-    let scenario_path = workspace().join("scenarios/metro-b6.json");
-    let text = std::fs::read_to_string(&scenario_path).unwrap();
-    let scenario = Scenario::from_json_str(&text).unwrap();
-    let p = prepare(&scenario).unwrap();
-    let strategy = StrategyKind::IdobcRobust;
+    fmpy_replays(&scenario_text("metro-b6.json"), StrategyKind::IdobcRobust);
+}
 
-    // The project's run, with the controller's signals at every sample.
-    let mut rec = TraceRecorder::new(usize::MAX).with_controller_samples();
-    let out = p.run(&RunSpec::new(strategy), Some(&mut rec));
-    assert_eq!(out.diverged_at_s, None);
-    let c = rec.take().controller.expect("controller samples");
-    let n = scenario.n();
-
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("fmpy-metro-b6");
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let csv = dir.join("samples.csv");
-    let mut w = std::io::BufWriter::new(std::fs::File::create(&csv).unwrap());
-    let names = |s: &'static str| (1..=n).map(move |i| format!("{s}[{i}]"));
-    let header: Vec<String> = std::iter::once("t".to_string())
-        .chain(names("x_m"))
-        .chain(names("v_m"))
-        .chain(names("u"))
-        .chain(names("d_hat"))
-        .collect();
-    writeln!(w, "{}", header.join(",")).unwrap();
-    for k in 0..c.t.len() {
-        let row = k * n..(k + 1) * n;
-        let fields: Vec<String> = std::iter::once(c.t[k])
-            .chain(c.x_m[row.clone()].iter().copied())
-            .chain(c.v_m[row.clone()].iter().copied())
-            .chain(c.u[row.clone()].iter().copied())
-            .chain(c.d_hat[row].iter().copied())
-            .map(hex)
-            .collect();
-        writeln!(w, "{}", fields.join(",")).unwrap();
-    }
-    drop(w);
-
-    let library = std::fs::read(library()).unwrap();
-    let fmu = dobc_fmu::package::archive(&text, &p, strategy, &library).unwrap();
-    let fmu_path = dir.join("metro-b6.fmu");
-    std::fs::write(&fmu_path, &fmu).unwrap();
-
-    let script = workspace().join("scripts/fmpy/check_fmu.py");
-    let o = Command::new(&py)
-        .arg(&script)
-        .arg(&fmu_path)
-        .arg(&csv)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    eprintln!("{stdout}{stderr}");
-    assert!(
-        o.status.success(),
-        "check_fmu.py failed ({}):\n{stdout}\n{stderr}",
-        o.status
+/// With the drive model (observer input F̂, feed-forward through the drive).
+#[test]
+fn fmpy_validates_and_replays_metro_b6_drive_aware_bit_for_bit() {
+    fmpy_replays(
+        &scenario_text("metro-b6-drive-aware.json"),
+        StrategyKind::IdobcRobust,
     );
-    assert!(stdout.contains("bit for bit"), "{stdout}");
-    real_part::used(
-        "fmpy",
-        "crates/fmu/tests/fmpy.rs: validate_fmu, FMU3Slave and simulate_fmu on the metro-b6 FMU, bit for bit",
+}
+
+/// With every use of the drive model, the drive-aware gain included (K n × 3n and the
+/// predictive law; the design of `sim-runner/tests/sweep_params.rs`), under its own name.
+#[test]
+fn fmpy_validates_and_replays_metro_b6_drive_gain_bit_for_bit() {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&scenario_text("metro-b6-drive-aware.json")).unwrap();
+    v["name"] = "metro-b6-drive-gain".into();
+    v["controller"]["drive_model"]["use"] = serde_json::json!(["observer", "gain", "feedforward"]);
+    v["synthesis"] =
+        serde_json::json!({"objective": {"kind": "min_gain", "decay_rate": 2.0, "h1_min": 1e-3}});
+    fmpy_replays(
+        &serde_json::to_string_pretty(&v).unwrap(),
+        StrategyKind::IdobcRobust,
     );
 }
