@@ -6,24 +6,6 @@ use common::*;
 use serde_json::{Value, json};
 use std::path::Path;
 
-/// Runs `args` (with `{out}` replaced by a fresh output path) and checks the bad-input contract.
-fn rejected(args: &[&str], needle: &str) {
-    let out = temp_path("out");
-    let out_s = out.to_str().unwrap().to_string();
-    let args: Vec<String> = args.iter().map(|a| a.replace("{out}", &out_s)).collect();
-    let o = xtask().args(&args).output().unwrap();
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: stderr {err}");
-    assert_eq!(err.lines().count(), 1, "{args:?}: not one line: {err}");
-    assert!(err.starts_with("error: "), "{args:?}: {err}");
-    assert!(
-        err.contains(needle),
-        "{args:?}: expected {needle:?} in {err}"
-    );
-    assert!(stdout(&o).is_empty(), "{args:?}: stdout {}", stdout(&o));
-    assert!(!out.exists(), "{args:?}: {} was created", out.display());
-}
-
 /// A bad scenario is rejected the same way by every command that reads one.
 fn bad_scenario(path: &Path, needle: &str) {
     let p = path.to_str().unwrap();

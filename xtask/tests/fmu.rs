@@ -1,27 +1,20 @@
-//! `cargo xtask fmu`: bad input exits with 2, one line on stderr, nothing written. (The export
-//! itself is tested with FMPy in crates/fmu/tests/fmpy.rs.)
+//! `cargo xtask fmu`: bad input exits with 2, one line on stderr, nothing written; and the
+//! command end to end: `xtask fmu scenarios/metro-b6.json --out DIR`, then FMPy validates and
+//! simulates the FMU it wrote against the project's run (docs/fmu.md#the-test).
 
 mod common;
 use common::*;
+#[path = "../../crates/fmu/tests/fmpy_check/mod.rs"]
+mod fmpy_check;
+#[path = "../../.ci/real_part.rs"]
+mod real_part;
 
-/// Runs `fmu` with `args` (`{out}` a fresh output path) and checks the bad-input contract.
-fn rejected(args: &[&str], needle: &str) {
-    let out = temp_path("fmu-out");
-    let out_s = out.to_str().unwrap().to_string();
-    let args: Vec<String> = std::iter::once("fmu".to_string())
-        .chain(args.iter().map(|a| a.replace("{out}", &out_s)))
-        .collect();
-    let o = xtask().args(&args).output().unwrap();
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: stderr {err}");
-    assert_eq!(err.lines().count(), 1, "{args:?}: not one line: {err}");
-    assert!(err.starts_with("error: "), "{args:?}: {err}");
-    assert!(
-        err.contains(needle),
-        "{args:?}: expected {needle:?} in {err}"
-    );
-    assert!(stdout(&o).is_empty(), "{args:?}: stdout {}", stdout(&o));
-    assert!(!out.exists(), "{args:?}: {} was created", out.display());
+use sim_runner::{Scenario, StrategyKind, prepare};
+
+/// `fmu` with `args` is refused (exit 2, one line, nothing written).
+fn fmu_rejected(args: &[&str], needle: &str) {
+    let args: Vec<&str> = std::iter::once("fmu").chain(args.iter().copied()).collect();
+    rejected(&args, needle);
 }
 
 fn metro() -> String {
@@ -35,31 +28,63 @@ fn metro() -> String {
 #[test]
 fn a_scenario_without_a_controller_block_is_refused() {
     let paper = paper_path();
-    rejected(&[paper.to_str().unwrap(), "--out", "{out}"], "controller");
+    fmu_rejected(&[paper.to_str().unwrap(), "--out", "{out}"], "controller");
 }
 
 #[test]
 fn bad_paths_are_refused() {
-    rejected(
+    fmu_rejected(
         &["/nonexistent/metro.json", "--out", "{out}"],
         "/nonexistent/metro.json",
     );
     let file = write_text("fmu-not-a-dir", "x");
     let f = file.to_str().unwrap();
     let under = format!("{f}/sub");
-    rejected(&[&metro(), "--out", f], "not a directory");
-    rejected(&[&metro(), "--out", &under], "not a directory");
+    fmu_rejected(&[&metro(), "--out", f], "not a directory");
+    fmu_rejected(&[&metro(), "--out", &under], "not a directory");
     let _ = std::fs::remove_file(&file);
 }
 
 #[test]
 fn the_oracle_and_unknown_strategies_are_refused() {
-    rejected(
+    fmu_rejected(
         &[&metro(), "--out", "{out}", "--strategy", "idobc_oracle"],
         "oracle",
     );
-    rejected(
+    fmu_rejected(
         &[&metro(), "--out", "{out}", "--strategy", "pid"],
         "--strategy \"pid\"",
     );
+}
+
+/// The real command, end to end: the xtask binary (what `cargo xtask` runs) exports metro-b6
+/// with its default observer, and FMPy validates the FMU and replays the project's run of the
+/// same scenario through it, bit for bit (scripts/fmpy/check_fmu.py). Needs the FMPy venv
+/// (real part `fmpy`: skips outside CI saying so, fails under CI=true).
+#[test]
+fn the_exported_metro_b6_fmu_passes_fmpy() {
+    let py = match fmpy_check::python() {
+        Ok(p) => p,
+        Err(why) => return real_part::missing("fmpy", &why),
+    };
+    let out = temp_path("fmu-e2e");
+    let o = run(&["fmu", &metro(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "xtask fmu: {}", stderr(&o));
+    let fmu = out.join("metro-b6.fmu");
+    assert!(fmu.is_file(), "{}: {}", fmu.display(), stdout(&o));
+    assert!(
+        stdout(&o).contains("idobc_robust observer"),
+        "{}",
+        stdout(&o)
+    );
+
+    let p = prepare(&Scenario::load(std::path::Path::new(&metro())).unwrap()).unwrap();
+    let csv = out.join("samples.csv");
+    fmpy_check::write_run(&p, StrategyKind::IdobcRobust, &csv);
+    fmpy_check::check(&py, &fmu, &csv);
+    real_part::used(
+        "fmpy",
+        "xtask/tests/fmu.rs: xtask fmu scenarios/metro-b6.json --out DIR, then validate_fmu, FMU3Slave and simulate_fmu, bit for bit",
+    );
+    let _ = std::fs::remove_dir_all(&out);
 }

@@ -1,14 +1,14 @@
 //! `cargo xtask fmu SCENARIO --out DIR [--strategy S]`: the scenario's sampled controller as an
 //! FMI 3.0 co-simulation FMU, `DIR/<scenario name>.fmu` (docs/fmu.md).
 //!
-//! Checks the arguments and the scenario first (exit 2, nothing written), then builds the FMU's
-//! binary (`cargo build --release --offline -p dobc-fmu --lib`), prepares the scenario (K from
-//! Theorem 2 or `synthesis.K`), assembles the archive in memory and writes it atomically.
+//! Checks the arguments and the scenario first (exit 2, nothing written), then reads the FMU's
+//! binary (the cdylib cargo built together with xtask, see `library`), prepares the scenario
+//! (K from Theorem 2 or `synthesis.K`), assembles the archive in memory and writes it
+//! atomically.
 
 use crate::error::CliError;
 use sim_runner::{SampledController, StrategyKind, prepare};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::time::Instant;
 
 /// Arguments of `fmu`.
@@ -51,49 +51,33 @@ fn check_out(out: &Path) -> Result<(), CliError> {
     }
 }
 
-/// Builds the FMU's shared library; returns its path (from cargo's artifact messages).
-fn build_library() -> Result<PathBuf, CliError> {
+/// The FMU's shared library: the cdylib that cargo built together with this xtask binary.
+///
+/// xtask depends on dobc-fmu, whose library target is both an rlib and a cdylib, so every
+/// build of xtask compiles dobc-fmu once into both and leaves `deps/libdobc_fmu.so` beside the
+/// binary: the same compilation as the packaging code linked into xtask, with the same
+/// dependency features. A nested `cargo build -p dobc-fmu` would resolve the features of that
+/// package alone (no `syn/full`, so other serde_derive and serde units) and recompile serde,
+/// faer, clarabel and sim-runner once (docs/fmu.md#export).
+fn library() -> Result<PathBuf, CliError> {
     if !(cfg!(target_os = "linux") && cfg!(target_arch = "x86_64")) {
         return Err(CliError::Input(
             "fmu: only x86_64-linux binaries are packaged; run it on x86_64 Linux".into(),
         ));
     }
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let out = Command::new(cargo)
-        .current_dir(crate::paths::workspace_root())
-        .args([
-            "build",
-            "--release",
-            "--offline",
-            "-p",
-            "dobc-fmu",
-            "--lib",
-            "--message-format=json-render-diagnostics",
-        ])
-        .stderr(Stdio::inherit())
-        .output()
-        .map_err(|e| CliError::Failure(format!("cannot run cargo to build the FMU binary: {e}")))?;
-    if !out.status.success() {
-        return Err(CliError::Failure(format!(
-            "cargo build -p dobc-fmu failed ({})",
-            out.status
-        )));
-    }
-    let text = String::from_utf8_lossy(&out.stdout);
-    text.lines()
-        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-        .filter(|m| m["reason"] == "compiler-artifact" && m["target"]["name"] == "dobc_fmu")
-        .flat_map(|m| {
-            m["filenames"]
-                .as_array()
-                .cloned()
-                .unwrap_or_default()
-                .into_iter()
-        })
-        .filter_map(|f| f.as_str().map(PathBuf::from))
-        .find(|f| f.extension().is_some_and(|e| e == "so"))
+    let exe = std::env::current_exe()
+        .map_err(|e| CliError::Failure(format!("cannot locate the xtask binary: {e}")))?;
+    let dir = exe.parent().unwrap_or(Path::new("."));
+    let name = "libdobc_fmu.so";
+    [dir.join("deps").join(name), dir.join(name)]
+        .into_iter()
+        .find(|p| p.is_file())
         .ok_or_else(|| {
-            CliError::Failure("cargo built dobc-fmu but reported no shared library".into())
+            CliError::Failure(format!(
+                "{name} is not in {}/deps, where cargo leaves it when it builds xtask: run \
+                 this through `cargo xtask fmu` (or rebuild xtask with cargo)",
+                dir.display()
+            ))
         })
 }
 
@@ -113,10 +97,10 @@ pub fn main(args: FmuArgs) -> Result<(), CliError> {
     })?;
     check_out(&args.out)?;
 
-    let library_path = build_library()?;
+    let library_path = library()?;
     let library =
         std::fs::read(&library_path).map_err(|e| crate::error::io_failure(&library_path, e))?;
-    let built_s = t0.elapsed().as_secs_f64();
+    let read_s = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
     let prepared = prepare(&scenario)?;
@@ -142,6 +126,9 @@ pub fn main(args: FmuArgs) -> Result<(), CliError> {
         strategy,
         scenario.period_steps() as f64 * scenario.sim.dt_s
     );
-    outln!("(build the binary {built_s:.2} s, prepare and package {packaged_s:.2} s)");
+    outln!(
+        "(checks and the binary {} {read_s:.2} s, prepare and package {packaged_s:.2} s)",
+        library_path.display()
+    );
     Ok(())
 }

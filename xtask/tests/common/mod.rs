@@ -67,3 +67,23 @@ pub fn stderr(o: &Output) -> String {
 pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
+
+/// Runs xtask with `args` (every `{out}` replaced by a fresh output path) and checks the
+/// bad-input contract: exit 2, one line on stderr starting `error: ` and containing `needle`,
+/// nothing on stdout, the output path not created.
+pub fn rejected(args: &[&str], needle: &str) {
+    let out = temp_path("out");
+    let out_s = out.to_str().unwrap().to_string();
+    let args: Vec<String> = args.iter().map(|a| a.replace("{out}", &out_s)).collect();
+    let o = xtask().args(&args).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: stderr {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: not one line: {err}");
+    assert!(err.starts_with("error: "), "{args:?}: {err}");
+    assert!(
+        err.contains(needle),
+        "{args:?}: expected {needle:?} in {err}"
+    );
+    assert!(stdout(&o).is_empty(), "{args:?}: stdout {}", stdout(&o));
+    assert!(!out.exists(), "{args:?}: {} was created", out.display());
+}
