@@ -38,6 +38,10 @@ step() {
     "$@"
     echo "   $((SECONDS - t0)) s"
 }
+# These two are what docs/embedding.md promises ("dobc builds with Rust 1.85, for the host and
+# for thumbv7em"): keep them `cargo build`, not `cargo check`. A check stops before code
+# generation; the build also compiles core for thumbv7em from the 1.85 source and dobc's
+# non-generic code for it, into the rlib a firmware links.
 step "$CARGO" build --locked -p dobc --no-default-features
 RUSTC_BOOTSTRAP=1 step "$CARGO" build --locked -p dobc --no-default-features \
     --target thumbv7em-none-eabihf -Zbuild-std=core

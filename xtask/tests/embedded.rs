@@ -2,8 +2,9 @@
 //! Cortex-M7, RV32IMAC and wasm32 and run under QEMU and node; every f64 estimate must have the
 //! host's bits, for every strategy and both sizes, and each bare-metal target must give
 //! instruction counts, flash and stack figures. The f32 rows must have the host's f32 bits too,
-//! stay within the documented bound of the f64 observer, and the f32 causal step at m = 4 must
-//! take at most 2500 instructions on the Cortex-M4F.
+//! stay within the documented bound of the f64 observer, the f32 causal step at m = 4 must
+//! take at most 2500 instructions on the Cortex-M4F, and the smallest useful image must fit in
+//! 12 KiB of flash there.
 //!
 //! Needs what scripts/embedded/install.sh installs. Without it the test prints "skipped: …" and
 //! passes, except under CI=true, where a target that does not run fails the test.
@@ -105,7 +106,14 @@ fn every_target_runs_and_matches_the_host_bit_for_bit() {
         insns("cortex-m4f", "f64"),
         insns("cortex-m7", "f64")
     );
-    assert!(report["min_image_flash_bytes"].as_u64().unwrap() > 0);
+    // The smallest useful image (one causal observer, m = 1, no printing, opt-level z: the f32
+    // one on the Cortex-M4F) fits in 12 KiB of flash.
+    let min = report["min_image_flash_bytes"].as_u64().unwrap();
+    assert!(
+        min > 0 && min <= 12 * 1024,
+        "min_image_flash_bytes {min}: {}",
+        report["min_image"]
+    );
     real_part::used(
         "qemu",
         "xtask/tests/embedded.rs ran the firmware on Cortex-M4F, Cortex-M7 and RV32IMAC under QEMU and wasm32 in node, bit-identical to the host",

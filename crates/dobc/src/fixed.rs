@@ -48,35 +48,56 @@ impl<const M: usize, const NX: usize> FixedMatrices<M, NX> {
     /// The products may differ in the last bits from the ones a `std`
     /// [`Observer`](crate::Observer) forms with faer; use
     /// [`Observer::fixed_matrices`](crate::Observer::fixed_matrices) to get those exactly.
-    pub fn from_plant(
+    ///
+    /// A `const fn`: a firmware can form the matrices at compile time
+    /// (`const MATS: FixedMatrices<1, 2> = FixedMatrices::from_plant(&A, &B, &L, &Bplus);`),
+    /// with the same IEEE operations and so the same values, and carry no `f64` arithmetic for
+    /// them (`docs/embedding.md`, section "Sizes, RAM and stack").
+    pub const fn from_plant(
         A: &[[f64; NX]; NX],
         B: &[[f64; M]; NX],
         L: &[[f64; NX]; M],
         Bplus: &[[f64; NX]; M],
     ) -> Self {
+        // `while` loops: `for` is not available in a `const fn`. The same sums, in the same
+        // (increasing index) order.
         let mut LB = [[0.0; M]; M];
-        for i in 0..M {
-            for j in 0..M {
-                for k in 0..NX {
+        let mut i = 0;
+        while i < M {
+            let mut j = 0;
+            while j < M {
+                let mut k = 0;
+                while k < NX {
                     LB[i][j] += L[i][k] * B[k][j];
+                    k += 1;
                 }
+                j += 1;
             }
+            i += 1;
         }
         let (mut G, mut H) = ([[0.0; NX]; M], [[0.0; NX]; M]);
-        for i in 0..M {
-            for j in 0..NX {
+        let mut i = 0;
+        while i < M {
+            let mut j = 0;
+            while j < NX {
                 let mut g = 0.0;
-                for k in 0..M {
+                let mut k = 0;
+                while k < M {
                     g += LB[i][k] * L[k][j];
+                    k += 1;
                 }
                 let mut ba = 0.0;
-                for k in 0..NX {
+                let mut k = 0;
+                while k < NX {
                     g += L[i][k] * A[k][j];
                     ba += Bplus[i][k] * A[k][j];
+                    k += 1;
                 }
                 G[i][j] = g;
                 H[i][j] = ba + L[i][j];
+                j += 1;
             }
+            i += 1;
         }
         Self {
             L: *L,

@@ -32,6 +32,35 @@ pub struct FixedDiscreteObserver<const M: usize, const NX: usize, T: Real = f64>
     ell_inv_delta: [T; M],
 }
 
+/// A [`Strategy`] without its parameters: which derivative a step evaluates. Passed as a
+/// constant to [`FixedDiscreteObserver::step_only`], it lets the compiler keep the code of
+/// that strategy alone (the flash figures of `docs/embedding.md`, section "Sizes, RAM and
+/// stack").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepKind {
+    /// [`Strategy::Tdobc`].
+    Tdobc,
+    /// [`Strategy::IdobcOracle`].
+    Oracle,
+    /// [`Strategy::IdobcCausal`].
+    Causal,
+    /// [`Strategy::IdobcRobust`].
+    Robust,
+}
+
+impl StepKind {
+    /// The kind of `strategy`.
+    #[inline(always)]
+    pub fn of(strategy: &Strategy) -> Self {
+        match strategy {
+            Strategy::Tdobc => StepKind::Tdobc,
+            Strategy::IdobcOracle { .. } => StepKind::Oracle,
+            Strategy::IdobcCausal { .. } => StepKind::Causal,
+            Strategy::IdobcRobust { .. } => StepKind::Robust,
+        }
+    }
+}
+
 /// The derivative of the state `(P, ζ)` for the observer's strategy.
 #[inline(always)]
 fn derivative<const M: usize, const NX: usize, T: Real>(
@@ -51,6 +80,30 @@ fn derivative<const M: usize, const NX: usize, T: Real>(
         (Strategy::IdobcRobust { .. }, _) => {
             obs.derivative_robust(P, zeta, X, w_m, ell_inv_delta, dP, dzeta)
         }
+        _ => obs.derivative_tdobc(P, X, w_m, dP),
+    }
+}
+
+/// [`derivative`] for the strategy of kind `kind` (the oracle without `e_true` is TDOBC): the
+/// same calls, chosen by `kind` rather than by the observer's strategy, so that a constant
+/// `kind` leaves one of them.
+#[inline(always)]
+fn derivative_of<const M: usize, const NX: usize, T: Real>(
+    kind: StepKind,
+    obs: &FixedObserver<M, NX, T>,
+    P: &[T; M],
+    zeta: &[T; M],
+    X: &[T; NX],
+    w_m: &[T; M],
+    e_true: Option<&[T; M]>,
+    ell_inv_delta: &[T; M],
+    dP: &mut [T; M],
+    dzeta: &mut [T; M],
+) {
+    match (kind, e_true) {
+        (StepKind::Oracle, Some(e)) => obs.derivative_oracle(P, X, w_m, e, dP),
+        (StepKind::Causal, _) => obs.derivative_causal(P, zeta, X, w_m, dP, dzeta),
+        (StepKind::Robust, _) => obs.derivative_robust(P, zeta, X, w_m, ell_inv_delta, dP, dzeta),
         _ => obs.derivative_tdobc(P, X, w_m, dP),
     }
 }
@@ -126,6 +179,86 @@ impl<const M: usize, const NX: usize, T: Real> FixedDiscreteObserver<M, NX, T> {
         }
         self.d_hat = obs.d_hat(P, X);
         self.d_hat
+    }
+
+    /// [`step`](Self::step) with the strategy's kind given by the caller: `Some(d̂)` when
+    /// `kind` is the kind of the observer's strategy, else `None` (the state untouched).
+    ///
+    /// Called with a constant `kind`, the step is compiled for that strategy alone: a firmware
+    /// that uses one strategy and calls only this links no other strategy's derivative, where
+    /// `step` carries every strategy's in each of its four RK4 stages (`docs/embedding.md`,
+    /// section "Sizes, RAM and stack"). The operations, and so the results, are those of
+    /// `step`, bit for bit. It is always inlined, so that the constant reaches it.
+    ///
+    /// Its body repeats `step`'s with the derivative chosen by `kind`: folding both into one
+    /// generic body changed the host's code for `step` (measured: −10 % to +13 % instructions
+    /// per step depending on the size), and `step` is the host's hot path.
+    ///
+    /// ```
+    /// use dobc::{FixedDiscreteObserver, FixedMatrices, FixedObserver, StepKind, Strategy};
+    /// let mats = FixedMatrices::from_plant(
+    ///     &[[0.0, 1.0], [-2.0, -0.5]],
+    ///     &[[0.0], [1.0]],
+    ///     &[[0.0, 30.0]],
+    ///     &[[0.0, 1.0]],
+    /// );
+    /// let s = Strategy::IdobcCausal { c: 0.2, delta: 0.05, ell: 20.0 };
+    /// let mut a = FixedDiscreteObserver::new(FixedObserver::new(s, &mats).unwrap(), &[0.0; 2]);
+    /// let mut b = a.clone();
+    /// let X = [0.01, -0.02];
+    /// assert_eq!(a.step_only(StepKind::Causal, 1e-3, &X, &[0.1], None), Some(b.step(1e-3, &X, &[0.1], None)));
+    /// assert_eq!(a.step_only(StepKind::Tdobc, 1e-3, &X, &[0.1], None), None);
+    /// ```
+    #[inline(always)]
+    pub fn step_only(
+        &mut self,
+        kind: StepKind,
+        dt: T,
+        X: &[T; NX],
+        w_m: &[T; M],
+        e_true: Option<&[T; M]>,
+    ) -> Option<[T; M]> {
+        if StepKind::of(&self.observer.strategy()) != kind {
+            return None;
+        }
+        let obs = &self.observer;
+        let causal = matches!(kind, StepKind::Causal | StepKind::Robust);
+        if kind == StepKind::Robust {
+            let r = obs.residual(&self.zeta, X);
+            let (count, mad, r_prev) = (self.count, &mut self.mad, &mut self.r_prev);
+            measure_noise(&obs.g, dt, count, &r, r_prev, mad, &mut self.ell_inv_delta);
+            self.count += 1;
+        }
+        let k = &self.ell_inv_delta;
+        let (P, zeta) = (&mut self.P, &mut self.zeta);
+        let h2 = T::from_f64(0.5) * dt;
+        let (mut k1p, mut k1z) = ([T::ZERO; M], [T::ZERO; M]);
+        let (mut k2p, mut k2z) = ([T::ZERO; M], [T::ZERO; M]);
+        let (mut k3p, mut k3z) = ([T::ZERO; M], [T::ZERO; M]);
+        let (mut k4p, mut k4z) = ([T::ZERO; M], [T::ZERO; M]);
+        let (mut tp, mut tz) = ([T::ZERO; M], [T::ZERO; M]);
+        derivative_of(kind, obs, P, zeta, X, w_m, e_true, k, &mut k1p, &mut k1z);
+        axpy(&mut tp, P, h2, &k1p);
+        axpy(&mut tz, zeta, h2, &k1z);
+        derivative_of(kind, obs, &tp, &tz, X, w_m, e_true, k, &mut k2p, &mut k2z);
+        axpy(&mut tp, P, h2, &k2p);
+        axpy(&mut tz, zeta, h2, &k2z);
+        derivative_of(kind, obs, &tp, &tz, X, w_m, e_true, k, &mut k3p, &mut k3z);
+        axpy(&mut tp, P, dt, &k3p);
+        axpy(&mut tz, zeta, dt, &k3z);
+        derivative_of(kind, obs, &tp, &tz, X, w_m, e_true, k, &mut k4p, &mut k4z);
+        let h6 = dt / T::from_f64(6.0);
+        let two = T::from_f64(2.0);
+        for i in 0..M {
+            P[i] += h6 * (k1p[i] + two * (k2p[i] + k3p[i]) + k4p[i]);
+        }
+        if causal {
+            for i in 0..M {
+                zeta[i] += h6 * (k1z[i] + two * (k2z[i] + k3z[i]) + k4z[i]);
+            }
+        }
+        self.d_hat = obs.d_hat(P, X);
+        Some(self.d_hat)
     }
 
     /// Refreshes `d̂ = P + L X` with a new measurement `X` without advancing time.

@@ -41,7 +41,7 @@ pub use drive::DriveModel;
 pub use drive::{DriveCoefficients, FixedDriveModel};
 pub use error::ObserverError;
 pub use fixed::{FixedMatrices, FixedObserver};
-pub use fixed_discrete::FixedDiscreteObserver;
+pub use fixed_discrete::{FixedDiscreteObserver, StepKind};
 #[cfg(feature = "std")]
 pub use iss::{IssBound, iss_bound};
 #[cfg(feature = "std")]

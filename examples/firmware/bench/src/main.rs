@@ -164,7 +164,7 @@ fn report<const M: usize, const NX: usize, T: Real>(
     let _ = writeln!(
         out,
         " insns_mean={} insns_min={} insns_max={} stack={} observer={}",
-        cal.insns(count.sum) / STEPS as u64,
+        cal.insns_mean(count.sum, STEPS as u64),
         cal.insns(count.min as u64),
         cal.insns(count.max as u64),
         stack,

@@ -189,9 +189,16 @@ pub struct Calibration {
 }
 
 impl Calibration {
-    /// Instructions for `ticks` counter ticks.
+    /// Instructions for `ticks` counter ticks (rounded to nearest).
     pub fn insns(&self, ticks: u64) -> u64 {
-        (ticks * self.insns + self.ticks / 2) / self.ticks.max(1)
+        self.insns_mean(ticks, 1)
+    }
+
+    /// Mean instructions of `n` calls that took `ticks` counter ticks in all, rounded as
+    /// [`insns`](Self::insns) rounds, so that the mean lies between the fewest and the most.
+    pub fn insns_mean(&self, ticks: u64, n: u64) -> u64 {
+        let d = self.ticks.max(1) * n.max(1);
+        (ticks * self.insns + d / 2) / d
     }
 }
 

@@ -21,7 +21,9 @@
 // Index loops, as dobc writes its kernels: the order of the operations is the point.
 #![allow(clippy::needless_range_loop)]
 
-use dobc::{FixedDiscreteObserver, FixedMatrices, FixedObserver, ObserverError, Real, Strategy};
+use dobc::{
+    FixedDiscreteObserver, FixedMatrices, FixedObserver, ObserverError, Real, StepKind, Strategy,
+};
 
 /// The sampling period, s.
 pub const DT: f64 = 1e-3;
@@ -68,6 +70,15 @@ impl Kind {
         }
     }
 
+    /// The kind of [`Kind::strategy`], for [`FixedDiscreteObserver::step_only`].
+    pub fn step_kind(self) -> StepKind {
+        match self {
+            Kind::Tdobc => StepKind::Tdobc,
+            Kind::Causal => StepKind::Causal,
+            Kind::Robust => StepKind::Robust,
+        }
+    }
+
     /// The name in reports: `tdobc`, `causal`, `robust`.
     pub fn name(self) -> &'static str {
         match self {
@@ -101,8 +112,9 @@ pub struct Plant<const M: usize, const NX: usize, T: Real = f64> {
     pub d1: [T; M],
 }
 
-/// `ẋ = v, m v̇ = −k x − b v + w + d` with m = 2, k = 1, b = 3 and `L·B = 4`.
-pub fn mass_spring() -> Plant<1, 2> {
+/// `ẋ = v, m v̇ = −k x − b v + w + d` with m = 2, k = 1, b = 3 and `L·B = 4`. A `const fn`,
+/// so that an image can form its observer's matrices at compile time ([`Plant::matrices`]).
+pub const fn mass_spring() -> Plant<1, 2> {
     let (m, k, b) = (2.0, 1.0, 3.0);
     Plant {
         A: [[0.0, 1.0], [-k / m, -b / m]],
@@ -115,15 +127,17 @@ pub fn mass_spring() -> Plant<1, 2> {
 }
 
 /// Four masses in a chain, coupled by springs and held by a spring to a wall at each end,
-/// `X = [positions, speeds]`, each with its own force; `L·B = 4 I`.
-pub fn chain4() -> Plant<4, 8> {
+/// `X = [positions, speeds]`, each with its own force; `L·B = 4 I`. A `const fn` (`while`
+/// loops), as [`mass_spring`].
+pub const fn chain4() -> Plant<4, 8> {
     let m = [1.0, 1.5, 2.0, 1.2];
     let (k, b, l) = (10.0, 3.0, 4.0);
     let mut A = [[0.0; 8]; 8];
     let mut B = [[0.0; 4]; 8];
     let mut L = [[0.0; 8]; 4];
     let mut Bplus = [[0.0; 8]; 4];
-    for i in 0..4 {
+    let mut i = 0;
+    while i < 4 {
         A[i][4 + i] = 1.0;
         A[4 + i][i] = -2.0 * k / m[i];
         if i > 0 {
@@ -136,6 +150,7 @@ pub fn chain4() -> Plant<4, 8> {
         B[4 + i][i] = 1.0 / m[i];
         L[i][4 + i] = l * m[i];
         Bplus[i][4 + i] = m[i];
+        i += 1;
     }
     Plant {
         A,
@@ -166,8 +181,12 @@ impl<const M: usize, const NX: usize> Plant<M, NX> {
         &self,
         kind: Kind,
     ) -> Result<FixedObserver<M, NX, T>, ObserverError> {
-        let mats = FixedMatrices::from_plant(&self.A, &self.B, &self.L, &self.Bplus);
-        FixedObserver::from_f64(kind.strategy(), &mats)
+        FixedObserver::from_f64(kind.strategy(), &self.matrices())
+    }
+
+    /// The observer's matrices ([`FixedMatrices::from_plant`], a `const fn`).
+    pub const fn matrices(&self) -> FixedMatrices<M, NX> {
+        FixedMatrices::from_plant(&self.A, &self.B, &self.L, &self.Bplus)
     }
 
     /// The plant with every entry rounded to `T` once.

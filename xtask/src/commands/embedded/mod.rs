@@ -516,7 +516,7 @@ fn table(r: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "smallest useful images (one causal observer, m = 1, the closed loop with a simulated plant, no printing, opt-level z):"
+        "smallest useful images (one causal observer, m = 1, the closed loop with a simulated plant, no printing, opt-level s):"
     );
     for m in &r.min_images {
         let _ = writeln!(
