@@ -22,8 +22,10 @@
 //!   ∈ {0.05, 0.2} s vary (the drive mis-modelled).
 //!
 //! Every strategy of `StrategyKind::ALL` is run, so a strategy added there shows up in every
-//! table and figure without changing this file. The gain K is synthesized once per scenario
-//! and reused (`synthesis.K`), so the variants differ only in what they vary.
+//! table and figure without changing this file. For `metro` the gain K is synthesized once
+//! and reused (`synthesis.K`), so the variants differ only in what they vary; for
+//! `metro-drive-aware` the drive-aware gain is designed per variant (it reads the controller's
+//! period and drive model; with the drive mis-modelled it is the scenario's design).
 
 use serde_json::{Value, json};
 use sim_runner::plot::{Series, line_chart};
@@ -167,12 +169,24 @@ type Variant = (String, Box<dyn Fn(&mut Value)>);
 /// The sensitivity table of `file` (see the module docs); `aware`: the controller models its
 /// drive, and follows the plant's drive where a variant changes it.
 fn metro(root: &Path, file: &str, aware: bool, seeds: u64) -> Res<()> {
-    let base = with_fixed_gain(&load(&root.join("scenarios").join(file))?)?;
-    // The design follows the plant (aware) or keeps its own drive model.
+    // The drive-blind table keeps one K for every variant; the drive-aware gain is designed
+    // for each variant's controller and drive model (its design reads them).
+    let loaded = load(&root.join("scenarios").join(file))?;
+    let base = if aware {
+        loaded
+    } else {
+        with_fixed_gain(&loaded)?
+    };
+    // The design follows the plant (aware) or keeps its own drive model. A robust interval
+    // follows τ̂ as [τ̂/3, 2τ̂] ([0.1, 0.6] s around 0.3 s).
     let follow = move |v: &mut Value, field: &str, x: f64| {
         v["actuators"][field] = json!(x);
         if aware {
-            v["controller"]["drive_model"][field] = json!(x);
+            let d = &mut v["controller"]["drive_model"];
+            d[field] = json!(x);
+            if field == "time_constant_s" && d.get("robust_time_constant_s").is_some() {
+                d["robust_time_constant_s"] = json!([x / 3.0, 2.0 * x]);
+            }
         }
     };
     let mut variants: Vec<Variant> = vec![("as given".into(), Box::new(|_| {}))];

@@ -99,16 +99,23 @@ fn print_table(what: &str, runs: &[(StrategyKind, Vec<RunOutcome>)]) {
     }
 }
 
-/// On the shipped scenario, 20 seeds: every strategy's x̃ MAE is below today's TDOBC on
-/// metro-b6 (the drive model in the observer and the feed-forward, without the drive-aware
-/// gain); every run stops within ±0.30 m; the recommended observer (`idobc_robust`) has a jerk
-/// RMS not above today's TDOBC (0.285 m/s³) and couplers within ±0.03 m. The ratio
-/// targets (best IDOBC ≤ 0.8× the drive-aware TDOBC and ≤ 0.5× today's) are NOT met by this
-/// design (0.92× and 0.55×, docs/deployment.md#drive-aware): they are printed, not asserted.
+/// On the shipped scenario, 20 seeds (the drive model in the observer, the drive-aware gain
+/// robust over τ̂ ∈ [0.1, 0.6] s and the feed-forward): the better of the causal and robust
+/// IDOBC has at most 0.8× the drive-aware TDOBC's x̃ MAE and is within 1.5× of the
+/// drive-aware oracle; every run stops within ±0.30 m; the recommended observer
+/// (`idobc_robust`) has a jerk RMS not above today's TDOBC (0.285 m/s³) and couplers within
+/// ±0.03 m. The issue's ≤ 0.5× today's TDOBC is NOT met (0.60×, docs/deployment.md#drive-aware:
+/// the floor is the position encoder's half pulse, 6.6 mm, which the oracle does not beat
+/// either): printed, and only "below today's TDOBC" asserted.
 #[test]
 fn drive_aware_metro_stops_and_is_comfortable() {
     let aware = load("metro-b6-drive-aware.json");
-    let r = runs(&prepared(&aware), 20);
+    let p = prepared(&aware);
+    assert!(
+        p.synthesis().drive.is_some(),
+        "the drive-aware gain is used"
+    );
+    let r = runs(&p, 20);
     print_table("drive-aware", &r);
     let m = maes(&r);
     let (tdobc, oracle, causal, robust) = (m[0], m[1], m[2], m[3]);
@@ -119,12 +126,15 @@ fn drive_aware_metro_stops_and_is_comfortable() {
         best / TDOBC_TODAY,
         best / oracle
     );
-    for (k, x) in StrategyKind::ALL.iter().zip(&m) {
-        assert!(
-            *x < TDOBC_TODAY,
-            "{k}: x̃ MAE {x:.3e} m, today's TDOBC {TDOBC_TODAY:.3e} m"
-        );
-    }
+    assert!(
+        best <= 0.8 * tdobc,
+        "best IDOBC {best:.3e} m, TDOBC {tdobc:.3e} m"
+    );
+    assert!(
+        best <= 1.5 * oracle,
+        "best IDOBC {best:.3e} m, oracle {oracle:.3e} m"
+    );
+    assert!(best < TDOBC_TODAY, "best IDOBC {best:.3e} m");
     all_stop("drive-aware", &r);
     let (_, rec) = &r[3];
     let jerk = mean(rec, |o| {
@@ -143,38 +153,72 @@ fn drive_aware_metro_stops_and_is_comfortable() {
 }
 
 /// Stopping with the drive mis-modelled: the design kept at τ̂ = 0.3 s and L̂ = 0.1 s, the
-/// plant at τ ∈ {0.1, 0.6} s × dead time ∈ {0.05, 0.2} s, 5 seeds each. Three of the four
-/// plants stop within ±0.30 m; τ = 0.6 s with 0.2 s of dead time does NOT (misses of several
-/// metres with the drive-blind K, docs/deployment.md#drive-aware), so it is not asserted.
+/// plant at τ ∈ {0.1, 0.6} s × dead time ∈ {0.05, 0.2} s, 5 seeds each: every strategy and
+/// seed stops within ±0.30 m.
 #[test]
 fn mis_modelled_drive_still_stops_within_tolerance() {
     let aware = load("metro-b6-drive-aware.json");
-    for (tau, dead) in [(0.1, 0.05), (0.1, 0.2), (0.6, 0.05)] {
-        {
-            let mut v = aware.clone();
-            v["actuators"]["time_constant_s"] = json!(tau);
-            v["actuators"]["delay_s"] = json!(dead);
-            let r = runs(&prepared(&v), 5);
-            let what = format!("plant τ = {tau} s, dead time {dead} s");
-            print_table(&what, &r);
-            all_stop(&what, &r);
-        }
+    for (tau, dead) in [(0.1, 0.05), (0.1, 0.2), (0.6, 0.05), (0.6, 0.2)] {
+        let mut v = aware.clone();
+        v["actuators"]["time_constant_s"] = json!(tau);
+        v["actuators"]["delay_s"] = json!(dead);
+        let r = runs(&prepared(&v), 5);
+        let what = format!("plant τ = {tau} s, dead time {dead} s");
+        print_table(&what, &r);
+        all_stop(&what, &r);
     }
 }
 
-/// With the design model knowing the drive, a faster drive (τ = 0.1 s) and no dead time stop
-/// within ±0.30 m (5 seeds). τ = 1 s and a dead time of 0.3 s do NOT without the drive-aware
-/// gain (docs/deployment.md#drive-aware), so they are not asserted.
+/// With the design model knowing the drive (τ̂ = τ, L̂ = L, the robust interval
+/// [τ/3, 2τ] around it as [0.1, 0.6] s is around 0.3 s), every variant of the sensitivity table's
+/// drive rows stops within ±0.30 m (5 seeds), τ = 1 s and a dead time of 0.3 s included.
 #[test]
 fn known_drives_stop_within_tolerance() {
     let aware = load("metro-b6-drive-aware.json");
-    for (field, x) in [("time_constant_s", 0.1), ("delay_s", 0.0)] {
+    for (field, x) in [
+        ("time_constant_s", 0.1),
+        ("time_constant_s", 1.0),
+        ("delay_s", 0.0),
+        ("delay_s", 0.3),
+    ] {
         let mut v = aware.clone();
         v["actuators"][field] = json!(x);
         v["controller"]["drive_model"][field] = json!(x);
+        if field == "time_constant_s" {
+            v["controller"]["drive_model"]["robust_time_constant_s"] = json!([x / 3.0, 2.0 * x]);
+        }
         let r = runs(&prepared(&v), 5);
         let what = format!("known drive, {field} = {x}");
         print_table(&what, &r);
         all_stop(&what, &r);
+    }
+}
+
+/// `scenarios/metro-b6-tachometer.json`: the drive-aware design with the odometry estimator
+/// (edge timing and a Kalman filter on the encoder) as the only sensor, 20 seeds: every run
+/// stops within ±0.30 m and each strategy's x̃ MAE is at most 1.5× that of the noisy-speed
+/// scenario (`metro-b6-drive-aware.json`).
+#[test]
+fn tachometer_alone_stops_and_tracks() {
+    let tach = load("metro-b6-tachometer.json");
+    assert!(tach["sensors"].get("speed").is_none() && tach["sensors"].get("odometry").is_some());
+    let mut noisy = tach.clone();
+    noisy["sensors"] = load("metro-b6-drive-aware.json")["sensors"].clone();
+    noisy["name"] = load("metro-b6-drive-aware.json")["name"].clone();
+    assert_eq!(
+        noisy,
+        load("metro-b6-drive-aware.json"),
+        "the same design but the sensors"
+    );
+    let r = runs(&prepared(&tach), 20);
+    print_table("tachometer alone", &r);
+    all_stop("tachometer alone", &r);
+    let base = maes(&runs(&prepared(&noisy), 20));
+    for ((k, x), b) in StrategyKind::ALL.iter().zip(maes(&r)).zip(base) {
+        println!(
+            "{k}: x̃ MAE {x:.3e} m with the tachometer, {b:.3e} m with noisy speeds ({:.3}×)",
+            x / b
+        );
+        assert!(x <= 1.5 * b, "{k}: {x:.3e} m against {b:.3e} m");
     }
 }

@@ -189,7 +189,8 @@ fn the_drive_aware_gain_is_never_shared_across_drive_designs() {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/metro-b6-drive-aware.json");
     let mut v: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    v["controller"]["drive_model"]["use"] = json!(["observer", "gain", "feedforward"]);
+    // The nominal design (no robust interval), which the LMI solves at 2/s for every point.
+    v["controller"]["drive_model"] = json!({"time_constant_s": 0.3, "delay_s": 0.1});
     v["synthesis"] = json!({"objective": {"kind": "min_gain", "decay_rate": 2.0, "h1_min": 1e-3}});
     let base = Scenario::from_json_str(&v.to_string()).unwrap();
     let prepared = prepare(&base).unwrap();
