@@ -168,7 +168,7 @@ mod tests {
                 }
             }
             assert_eq!(
-                xml.contains("used by: observer, feedforward"),
+                xml.contains("used by: observer, gain, feedforward"),
                 drive,
                 "{file}"
             );

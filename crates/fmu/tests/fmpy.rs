@@ -67,7 +67,8 @@ fn fmpy_validates_and_replays_metro_b6_bit_for_bit() {
     fmpy_replays(&scenario_text("metro-b6.json"), StrategyKind::IdobcRobust);
 }
 
-/// With the drive model (observer input F̂, feed-forward through the drive).
+/// With the drive model as shipped (observer input F̂, the drive-aware gain robust over τ̂,
+/// feed-forward through the drive).
 #[test]
 fn fmpy_validates_and_replays_metro_b6_drive_aware_bit_for_bit() {
     fmpy_replays(
@@ -76,16 +77,17 @@ fn fmpy_validates_and_replays_metro_b6_drive_aware_bit_for_bit() {
     );
 }
 
-/// With every use of the drive model, the drive-aware gain included (K n × 3n and the
-/// predictive law; the design of `sim-runner/tests/sweep_params.rs`), under its own name.
+/// The drive model in the observer and the feed-forward only (the drive-blind K), under its own
+/// name.
 #[test]
-fn fmpy_validates_and_replays_metro_b6_drive_gain_bit_for_bit() {
+fn fmpy_validates_and_replays_metro_b6_drive_no_gain_bit_for_bit() {
     let mut v: serde_json::Value =
         serde_json::from_str(&scenario_text("metro-b6-drive-aware.json")).unwrap();
-    v["name"] = "metro-b6-drive-gain".into();
-    v["controller"]["drive_model"]["use"] = serde_json::json!(["observer", "gain", "feedforward"]);
-    v["synthesis"] =
-        serde_json::json!({"objective": {"kind": "min_gain", "decay_rate": 2.0, "h1_min": 1e-3}});
+    v["name"] = "metro-b6-drive-no-gain".into();
+    v["controller"]["drive_model"]["use"] = serde_json::json!(["observer", "feedforward"]);
+    let dm = v["controller"]["drive_model"].as_object_mut().unwrap();
+    dm.remove("robust_time_constant_s");
+    v.as_object_mut().unwrap().remove("synthesis");
     fmpy_replays(
         &serde_json::to_string_pretty(&v).unwrap(),
         StrategyKind::IdobcRobust,

@@ -55,8 +55,9 @@ fn metro_b6_commands_are_the_runs_bit_for_bit() {
     }
 }
 
-/// With the drive model in the observer (w_m from F̂) and in the feed-forward (asked of the
-/// drive L̂ + d·T_s ahead): the replay gives the run's commands and estimates bit for bit.
+/// The shipped metro-b6-drive-aware: the drive model in the observer (w_m from F̂), the gain
+/// (robust over an interval of τ̂) and the feed-forward; the replay gives the run's commands and
+/// estimates bit for bit.
 #[test]
 fn metro_b6_drive_aware_commands_are_the_runs_bit_for_bit() {
     let s = scenario("metro-b6-drive-aware.json");
@@ -66,7 +67,7 @@ fn metro_b6_drive_aware_commands_are_the_runs_bit_for_bit() {
         .and_then(|c| c.drive_model.as_ref())
         .expect("a drive model")
         .uses();
-    assert!(uses.observer && uses.feedforward && !uses.gain, "{uses:?}");
+    assert!(uses.observer && uses.feedforward && uses.gain, "{uses:?}");
     let p = prepare(&s).unwrap();
     let samples = (p.steps() / p.scenario().period_steps() + 1) as usize;
     for k in [
@@ -110,26 +111,27 @@ fn the_drive_model_changes_the_commands() {
     );
 }
 
-/// metro-b6-drive-aware with every use of the drive model, the drive-aware gain included (K of
-/// n × 3n on [X; F̃] and the predictive law), designed as `tests/sweep_params.rs` designs it.
-fn drive_gain_scenario() -> Scenario {
+/// metro-b6-drive-aware with the drive model in the observer and the feed-forward only (the
+/// drive-blind K of n × 2n).
+fn drive_no_gain_scenario() -> Scenario {
     let path = format!(
         "{}/../../scenarios/metro-b6-drive-aware.json",
         env!("CARGO_MANIFEST_DIR")
     );
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    v["controller"]["drive_model"]["use"] = serde_json::json!(["observer", "gain", "feedforward"]);
-    v["synthesis"] =
-        serde_json::json!({"objective": {"kind": "min_gain", "decay_rate": 2.0, "h1_min": 1e-3}});
+    v["controller"]["drive_model"]["use"] = serde_json::json!(["observer", "feedforward"]);
+    let dm = v["controller"]["drive_model"].as_object_mut().unwrap();
+    dm.remove("robust_time_constant_s");
+    v.as_object_mut().unwrap().remove("synthesis");
     Scenario::from_json_str(&v.to_string()).unwrap()
 }
 
-/// With the drive-aware gain too: the replay gives the run's commands and estimates bit for bit.
+/// Without the gain (observer input and feed-forward only): bit for bit too.
 #[test]
-fn metro_b6_drive_gain_commands_are_the_runs_bit_for_bit() {
-    let p = prepare(&drive_gain_scenario()).unwrap();
-    assert_eq!(p.gain().len(), 3 * 3 * 3, "K is n × 3n");
+fn metro_b6_drive_no_gain_commands_are_the_runs_bit_for_bit() {
+    let p = prepare(&drive_no_gain_scenario()).unwrap();
+    assert_eq!(p.gain().len(), 3 * 2 * 3, "K is n × 2n");
     let samples = (p.steps() / p.scenario().period_steps() + 1) as usize;
     for k in [
         StrategyKind::Tdobc,
