@@ -427,52 +427,18 @@ mod tests {
         }
     }
 
-    /// Short trains: the fixed-size loop (n = 2, 3, 4, 6; with AVX on the AVX2 path, portable
-    /// under `URT_ISA=scalar`) gives the slice loop's outcome bit for bit, for every strategy,
-    /// with the scenario's draw and with a seed and a ρ override. A short run through the
-    /// disturbance onset.
-    #[test]
-    fn short_train_fixed_loop_is_the_slice_loop_bit_for_bit() {
-        for n in [2, 3, 4, 6] {
+    /// The fast path of each train size (`run_with(.., false)`) against the plain slice loop
+    /// (`run_with(.., true)`), bit for bit, for every strategy, with the scenario's draw and with
+    /// a seed and a ρ override; `fixed_form` also asserts that each size has a fixed-size form.
+    fn assert_fast_paths_are_the_slice_loop(sizes: &[usize], fixed_form: bool) {
+        for &n in sizes {
             let p = scaled(n, 1.0, 65.0, 500.0, serde_json::json!({}));
             let mut rho = vec![0.9; n];
             rho[n / 2] = 0.7;
             for k in StrategyKind::ALL {
-                assert!(has_fixed_form(&p, k, n), "n = {n}, {k}: no fixed-size form");
-                let specs = [
-                    RunSpec::new(k),
-                    RunSpec {
-                        strategy: k,
-                        seed: Some(3),
-                        rho: Some(rho.clone()),
-                    },
-                ];
-                for spec in specs {
-                    let fixed = run_with(&p, &spec, false);
-                    assert!(fixed.diverged_at_s.is_none(), "n = {n}, {spec:?}");
-                    assert_same_bits(
-                        &fixed,
-                        &run_with(&p, &spec, true),
-                        &format!("n = {n}, {spec:?}"),
-                    );
+                if fixed_form {
+                    assert!(has_fixed_form(&p, k, n), "n = {n}, {k}: no fixed-size form");
                 }
-            }
-        }
-    }
-
-    /// Long trains: the fast paths give the plain slice loop's outcome bit for bit, for every
-    /// strategy, with the scenario's draw and with a seed and a ρ override; n = 8, 12, 24, 48
-    /// take the fixed-size loop (with AVX, its right-hand side in registers; 48 is two blocks
-    /// of rows in its K X), n = 20 the slice loop's vectorised K X, not a whole number of
-    /// vector registers (5 registers of 4 rows with AVX, then no tail; `kx.rs` tests every
-    /// block and tail shape). A short run through the disturbance onset.
-    #[test]
-    fn long_train_fast_paths_are_the_plain_slice_loop_bit_for_bit() {
-        for n in [8, 12, 20, 24, 48] {
-            let p = scaled(n, 1.0, 65.0, 500.0, serde_json::json!({}));
-            let mut rho = vec![0.9; n];
-            rho[n / 2] = 0.7;
-            for k in StrategyKind::ALL {
                 let specs = [
                     RunSpec::new(k),
                     RunSpec {
@@ -492,5 +458,25 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Short trains: the fixed-size loop (n = 2, 3, 4, 6; with AVX on the AVX2 path, portable
+    /// under `URT_ISA=scalar`) gives the slice loop's outcome bit for bit, for every strategy,
+    /// with the scenario's draw and with a seed and a ρ override. A short run through the
+    /// disturbance onset.
+    #[test]
+    fn short_train_fixed_loop_is_the_slice_loop_bit_for_bit() {
+        assert_fast_paths_are_the_slice_loop(&[2, 3, 4, 6], true);
+    }
+
+    /// Long trains: the fast paths give the plain slice loop's outcome bit for bit, for every
+    /// strategy, with the scenario's draw and with a seed and a ρ override; n = 8, 12, 24, 48
+    /// take the fixed-size loop (with AVX, its right-hand side in registers; 48 is two blocks
+    /// of rows in its K X), n = 20 the slice loop's vectorised K X, not a whole number of
+    /// vector registers (5 registers of 4 rows with AVX, then no tail; `kx.rs` tests every
+    /// block and tail shape). A short run through the disturbance onset.
+    #[test]
+    fn long_train_fast_paths_are_the_plain_slice_loop_bit_for_bit() {
+        assert_fast_paths_are_the_slice_loop(&[8, 12, 20, 24, 48], false);
     }
 }
