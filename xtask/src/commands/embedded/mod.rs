@@ -349,31 +349,54 @@ pub fn main(args: EmbeddedArgs) -> Result<(), CliError> {
         errors: Vec::new(),
     };
     let mut ok = true;
-    for t in &targets {
-        eprint!("embedded: {:<12} build ...", t.name);
-        let t0 = Instant::now();
-        if let Err(e) = t.build(&tc, &base) {
-            eprintln!(" failed");
-            report.errors.push(e);
-            ok = false;
-            continue;
-        }
-        let build_s = t0.elapsed().as_secs_f64();
-        eprint!(" {build_s:.0} s, run ...");
-        let t1 = Instant::now();
-        let result = run_target(t, &base);
-        let run_s = t1.elapsed().as_secs_f64();
-        report.seconds.push((t.name.to_string(), build_s, run_s));
-        let r = match result {
-            Ok(r) => r,
+    // Every target at once: each has its own build directory, its build is mostly one
+    // single-threaded link-time optimisation, and QEMU counts instructions, not time, so the
+    // figures do not depend on what runs beside them. The results are taken in the targets'
+    // order.
+    let outcomes: Vec<_> = std::thread::scope(|s| {
+        let handles: Vec<_> = targets
+            .iter()
+            .map(|t| {
+                let (tc, base) = (&tc, &base);
+                s.spawn(move || {
+                    let t0 = Instant::now();
+                    t.build(tc, base)?;
+                    let build_s = t0.elapsed().as_secs_f64();
+                    eprintln!("embedded: {:<12} built in {build_s:.0} s", t.name);
+                    let t1 = Instant::now();
+                    let result = run_target(t, base).map_err(|e| format!("{}: {e}", t.name));
+                    let run_s = t1.elapsed().as_secs_f64();
+                    eprintln!("embedded: {:<12} ran in {run_s:.0} s", t.name);
+                    Ok::<_, String>((build_s, run_s, result))
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err("target thread panicked".into()))
+            })
+            .collect()
+    });
+    for (t, outcome) in targets.iter().zip(outcomes) {
+        let (build_s, run_s, result) = match outcome {
+            Ok(o) => o,
             Err(e) => {
-                eprintln!(" failed");
-                report.errors.push(format!("{}: {e}", t.name));
+                report.errors.push(e);
                 ok = false;
                 continue;
             }
         };
-        eprintln!(" {run_s:.0} s");
+        report.seconds.push((t.name.to_string(), build_s, run_s));
+        let r = match result {
+            Ok(r) => r,
+            Err(e) => {
+                report.errors.push(e);
+                ok = false;
+                continue;
+            }
+        };
         ok &= r.all_settled;
         report.cores.push((t.name.to_string(), r.core.clone()));
         for row in &r.rows {
