@@ -5,9 +5,14 @@
 #
 #   - dobc without std, for the host and for thumbv7em-none-eabihf (core from the 1.85 library
 #     source, -Zbuild-std=core with RUSTC_BOOTSTRAP=1: the unpacked Rust has only the host's
-#     standard library), then dobc with std (faer) for the host;
+#     standard library);
 #   - train-model and dobc-ffi for the host (`cargo check`: every error a newer language or
-#     library feature would give shows there; code generation adds nothing to that check).
+#     library feature would give shows there; code generation adds nothing to that check);
+#   - dobc with std (faer) as other people get it: `cargo package -p dobc`, the .crate unpacked
+#     outside the workspace, its library checked on its own (dobc's features alone; the
+#     workspace unifies more into them) with Cargo.lock's versions. With the same compiler,
+#     versions, features and profile, faer and the rest are the units train-model's check
+#     made: this check costs dobc alone (docs/ci.md#times).
 #
 # lmi-synth and faer-lapack declare 1.88 (as sim-runner) and are not checked here: with
 # Rust 1.85 they cost a second faer stack (Clarabel's), about 300 of this script's 700 CPU-s
@@ -49,5 +54,21 @@ step() {
 step "$CARGO" build --locked -p dobc --no-default-features
 RUSTC_BOOTSTRAP=1 step "$CARGO" build --locked -p dobc --no-default-features \
     --target thumbv7em-none-eabihf -Zbuild-std=core
-step "$CARGO" check --locked -p dobc -p train-model -p dobc-ffi
-echo "msrv.sh: dobc (no_std: host and thumbv7em; std: host), train-model and dobc-ffi build with $("$RUSTC" -V)"
+step "$CARGO" check --locked -p train-model -p dobc-ffi
+
+echo "== cargo package -p dobc --no-verify (the checks below are cargo's verification)"
+"$CARGO" package --locked -p dobc --allow-dirty --no-verify
+crate="$CARGO_TARGET_DIR/package/dobc-$("$CARGO" metadata --format-version 1 --no-deps --locked \
+    | python3 -c "import json,sys; print(next(p['version'] for p in json.load(sys.stdin)['packages'] if p['name'] == 'dobc'))").crate"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+# -m: the extracted files get the current time. With the archive's times, cargo's mtime
+# fingerprints could take an older check of the unpacked crate for fresh and check stale code.
+tar -xzmf "$crate" -C "$work"
+dir=$(ls -d "$work"/dobc-*/)
+cp Cargo.lock "$dir/Cargo.lock"
+# The workspace's profile setting for build scripts (Cargo.toml, [profile.dev.build-override]):
+# without it the build scripts, and so every unit above them, would be other units.
+step "$CARGO" check --lib --manifest-path "$dir/Cargo.toml" \
+    --config 'profile.dev.build-override.debug=false'
+echo "msrv.sh: dobc (no_std: host and thumbv7em; std: host, as packaged), train-model and dobc-ffi build with $("$RUSTC" -V)"

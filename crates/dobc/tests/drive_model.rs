@@ -15,6 +15,7 @@ fn command(k: usize, unit: usize) -> f64 {
 /// c + (F(t) − c)·e^{−dt/τ}; the mean over a period integrates each step exactly,
 /// ∫ = c·dt + (F(t) − c)·τ·(1 − e^{−dt/τ}). Starts in steady state at the first command.
 /// Returns F at every sample and the mean over every period.
+#[cfg(feature = "std")]
 fn fine_grid(
     tau: f64,
     delay_steps: usize,
@@ -60,6 +61,7 @@ fn model_run<const H: usize>(c: DriveCoefficients, samples: usize) -> (Vec<f64>,
 }
 
 /// |a − b| ≤ rel·1e5 N, the scale of the commands.
+#[cfg(feature = "std")]
 fn assert_close(a: &[f64], b: &[f64], rel: f64, what: &str) {
     assert_eq!(a.len(), b.len());
     for (k, (x, y)) in a.iter().zip(b).enumerate() {
