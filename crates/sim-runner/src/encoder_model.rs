@@ -32,7 +32,7 @@ pub struct EncoderModelParams {
 impl EncoderModelParams {
     /// Travel per pulse p̂ = πD̂/P̂ \[m\].
     pub fn pulse_m(&self) -> f64 {
-        std::f64::consts::PI * self.wheel_diameter_m / self.pulses_per_rev as f64
+        crate::sensors::pulse_m(self.wheel_diameter_m, self.pulses_per_rev)
     }
 
     /// The speed window in whole controller periods (0: the measured speed is used), for a
@@ -46,33 +46,19 @@ impl EncoderModelParams {
     /// `duration_s`.
     pub fn validate(&self, period_s: f64, duration_s: f64) -> Result<(), ScenarioError> {
         const F: &str = "controller.encoder_model";
-        let bad = |name: &str, value: String, expected: String| ScenarioError::Invalid {
-            field: format!("{F}.{name}"),
-            value,
-            expected,
-        };
-        if !(self.wheel_diameter_m.is_finite() && self.wheel_diameter_m > 0.0) {
-            return Err(bad(
-                "wheel_diameter_m",
-                self.wheel_diameter_m.to_string(),
-                "a finite diameter > 0 [m]".into(),
-            ));
-        }
-        if self.pulses_per_rev == 0 {
-            return Err(bad("pulses_per_rev", "0".into(), "an integer >= 1".into()));
-        }
+        crate::sensors::encoder(F, self.wheel_diameter_m, self.pulses_per_rev)?;
         if let Some(w) = self.speed_window_s {
             let q = w / period_s;
             let whole = q.is_finite() && q.round() >= 1.0 && (q - q.round()).abs() <= 1e-9 * q;
             if !(w.is_finite() && w > 0.0 && whole && w <= duration_s) {
-                return Err(bad(
-                    "speed_window_s",
-                    w.to_string(),
-                    format!(
+                return Err(ScenarioError::Invalid {
+                    field: format!("{F}.speed_window_s"),
+                    value: w.to_string(),
+                    expected: format!(
                         "a whole multiple > 0 of controller.period_s = {period_s} s, at most \
                          the run ({duration_s} s)"
                     ),
-                ));
+                });
             }
         }
         Ok(())

@@ -268,13 +268,14 @@ impl Kind {
     }
 }
 
-/// An encoder's wheel diameter and pulse count.
-fn encoder(field: &str, diameter: f64, pulses: u32) -> Result<(), ScenarioError> {
+/// An encoder's wheel diameter and pulse count, under `field` (a sensor's, or the controller's
+/// encoder model's).
+pub(crate) fn encoder(field: &str, diameter: f64, pulses: u32) -> Result<(), ScenarioError> {
     if !(diameter.is_finite() && diameter > 0.0) {
         return Err(invalid(
             format!("{field}.wheel_diameter_m"),
             diameter,
-            "a finite diameter > 0",
+            "a finite diameter > 0 [m]",
         ));
     }
     if pulses == 0 {
@@ -285,6 +286,12 @@ fn encoder(field: &str, diameter: f64, pulses: u32) -> Result<(), ScenarioError>
         ));
     }
     Ok(())
+}
+
+/// The travel of one encoder pulse, πD/p [m], for the sensor and the controller's encoder
+/// model alike (the same expression, so the same bits).
+pub(crate) fn pulse_m(diameter: f64, pulses: u32) -> f64 {
+    std::f64::consts::PI * diameter / pulses as f64
 }
 
 /// An edge timer's resolution and timeout.
@@ -396,7 +403,7 @@ impl Channel {
             Kind::Tachometer { diameter, pulses }
             | Kind::EdgeTimed {
                 diameter, pulses, ..
-            } => std::f64::consts::PI * diameter / pulses as f64,
+            } => pulse_m(diameter, pulses),
             _ => 0.0,
         };
         let edge = match kind {

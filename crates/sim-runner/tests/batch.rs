@@ -44,55 +44,71 @@ const NOISY: &str = r#"{ "kind": "sum", "terms": [
 const HUGE: &str = r#"{ "kind": "paper_sine", "amplitude_n": 1e9, "phase_rad": 0,
     "freq_scale": 10, "t_on_s": 10, "t_off_s": 15 }"#;
 const SEGMENTS: &str = r#", "segments": [ { "start_m": 40, "end_m": 90, "slope_rad": 0.02 } ]"#;
-/// The deployed loop: a 10 ms controller with one sample of delay, noisy quantised speeds and a
-/// biased encoder, traction limits that bind while accelerating, a rate limit, drive lag and
-/// dead time.
-const DEPLOYED: &str = r#", "controller": { "period_s": 0.01, "delay_samples": 1 },
-    "sensors": {
+/// The deployed loop's sensors, as JSON members: noisy quantised speeds and a biased encoder.
+macro_rules! noisy_speed_sensors {
+    () => {
+        r#""sensors": {
         "speed": { "kind": "noisy", "noise_std_mps": 0.01, "bias_mps": 0.001, "quantum_mps": 0.0005 },
-        "position": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } },
-    "actuators": { "max_traction_n": 300000, "max_brake_n": 400000, "rate_n_per_s": 3000000,
-        "time_constant_s": 0.1, "delay_s": 0.01 }"#;
+        "position": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } }"#
+    };
+}
+/// The deployed loop's drive: traction limits that bind while accelerating, a rate limit, drive
+/// lag and dead time.
+macro_rules! drive {
+    () => {
+        r#""actuators": { "max_traction_n": 300000, "max_brake_n": 400000, "rate_n_per_s": 3000000,
+        "time_constant_s": 0.1, "delay_s": 0.01 }"#
+    };
+}
+/// The deployed loop: a 10 ms controller with one sample of delay, [`noisy_speed_sensors`] and
+/// [`drive`].
+const DEPLOYED: &str = concat!(
+    r#", "controller": { "period_s": 0.01, "delay_samples": 1 }, "#,
+    noisy_speed_sensors!(),
+    ", ",
+    drive!()
+);
 /// The deployed loop whose controller models its drive (`controller.drive_model`): per-unit
 /// lags, a dead time off the controller's sample grid on unit 2 (a fraction of a period), the
 /// observer's input and the feed-forward through the model.
-const DRIVE_AWARE: &str = r#", "controller": { "period_s": 0.01, "delay_samples": 1,
+const DRIVE_AWARE: &str = concat!(
+    r#", "controller": { "period_s": 0.01, "delay_samples": 1,
         "drive_model": { "time_constant_s": [0.1, 0.12, 0.1], "delay_s": [0.01, 0.014, 0.01],
-            "use": ["observer", "feedforward"] } },
-    "sensors": {
-        "speed": { "kind": "noisy", "noise_std_mps": 0.01, "bias_mps": 0.001, "quantum_mps": 0.0005 },
-        "position": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } },
-    "actuators": { "max_traction_n": 300000, "max_brake_n": 400000, "rate_n_per_s": 3000000,
-        "time_constant_s": 0.1, "delay_s": 0.01 }"#;
+            "use": ["observer", "feedforward"] } }, "#,
+    noisy_speed_sensors!(),
+    ", ",
+    drive!()
+);
 /// [`DRIVE_AWARE`] with the drive-aware gain too (`"gain"`: K n × 3n on [X; F] and the
 /// predictive law over the common dead time).
-const DRIVE_GAIN: &str = r#", "controller": { "period_s": 0.01, "delay_samples": 1,
-        "drive_model": { "time_constant_s": [0.1, 0.12, 0.1], "delay_s": 0.01 } },
-    "sensors": {
-        "speed": { "kind": "noisy", "noise_std_mps": 0.01, "bias_mps": 0.001, "quantum_mps": 0.0005 },
-        "position": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } },
-    "actuators": { "max_traction_n": 300000, "max_brake_n": 400000, "rate_n_per_s": 3000000,
-        "time_constant_s": 0.1, "delay_s": 0.01 }"#;
+const DRIVE_GAIN: &str = concat!(
+    r#", "controller": { "period_s": 0.01, "delay_samples": 1,
+        "drive_model": { "time_constant_s": [0.1, 0.12, 0.1], "delay_s": 0.01 } }, "#,
+    noisy_speed_sensors!(),
+    ", ",
+    drive!()
+);
 
 /// [`DEPLOYED`] whose controller models its position count (`controller.encoder_model`):
 /// the position dead-reckoned inside the count's interval.
-const ENCODER: &str = r#", "controller": { "period_s": 0.01, "delay_samples": 1,
-        "encoder_model": { "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } },
-    "sensors": {
-        "speed": { "kind": "noisy", "noise_std_mps": 0.01, "bias_mps": 0.001, "quantum_mps": 0.0005 },
-        "position": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } },
-    "actuators": { "max_traction_n": 300000, "max_brake_n": 400000, "rate_n_per_s": 3000000,
-        "time_constant_s": 0.1, "delay_s": 0.01 }"#;
+const ENCODER: &str = concat!(
+    r#", "controller": { "period_s": 0.01, "delay_samples": 1,
+        "encoder_model": { "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } }, "#,
+    noisy_speed_sensors!(),
+    ", ",
+    drive!()
+);
 /// The speed a count per period too, which the encoder model replaces by the count over a
 /// 50 ms window.
-const COUNT_SPEED: &str = r#", "controller": { "period_s": 0.01, "delay_samples": 1,
+const COUNT_SPEED: &str = concat!(
+    r#", "controller": { "period_s": 0.01, "delay_samples": 1,
         "encoder_model": { "wheel_diameter_m": 0.84, "pulses_per_rev": 200,
             "speed_window_s": 0.05 } },
     "sensors": {
         "speed": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 },
-        "position": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } },
-    "actuators": { "max_traction_n": 300000, "max_brake_n": 400000, "rate_n_per_s": 3000000,
-        "time_constant_s": 0.1, "delay_s": 0.01 }"#;
+        "position": { "kind": "tachometer", "wheel_diameter_m": 0.84, "pulses_per_rev": 200 } }, "#,
+    drive!()
+);
 
 /// [`scenario`] with the min-gain objective at decay rate 1/s, which the drive-aware LMI
 /// solves on this train (two_stage is the template's).
