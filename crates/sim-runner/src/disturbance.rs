@@ -548,28 +548,38 @@ impl Disturbance {
     pub fn eval(&self, t: f64, out: &mut [f64]) {
         out.fill(0.0);
         for term in &self.terms {
-            match term.shape {
-                Shape::Noise {
-                    on,
-                    off,
-                    h,
-                    count,
-                    ref knots,
-                } => {
-                    if t < on || t > off {
-                        continue;
-                    }
-                    let (s, f) = noise_segment(t, on, h, count);
-                    for i in 0..self.n {
-                        out[i] += term.weight[i] * noise_at(knots, count, i, s, f);
-                    }
+            term.add(t, out.iter_mut());
+        }
+    }
+}
+
+impl Term {
+    /// Adds this term's value at t to each unit's slot (`*slot_i += weight_i · shape(t)`,
+    /// units in increasing order, nothing where the term is zero): one definition for the
+    /// scalar form (the slots are O's entries) and the lane form (lane l of each unit's O).
+    #[inline(always)]
+    fn add<'o>(&self, t: f64, slots: impl Iterator<Item = &'o mut f64>) {
+        match self.shape {
+            Shape::Noise {
+                on,
+                off,
+                h,
+                count,
+                ref knots,
+            } => {
+                if t < on || t > off {
+                    return;
                 }
-                ref shape => {
-                    let v = scalar(shape, t);
-                    if v != 0.0 {
-                        for (o, w) in out.iter_mut().zip(&term.weight) {
-                            *o += w * v;
-                        }
+                let (s, f) = noise_segment(t, on, h, count);
+                for (i, (o, w)) in slots.zip(&self.weight).enumerate() {
+                    *o += w * noise_at(knots, count, i, s, f);
+                }
+            }
+            ref shape => {
+                let v = scalar(shape, t);
+                if v != 0.0 {
+                    for (o, w) in slots.zip(&self.weight) {
+                        *o += w * v;
                     }
                 }
             }

@@ -312,48 +312,12 @@ pub struct FixedPlant<'a, const N: usize> {
 
 impl<const N: usize> FixedPlant<'_, N> {
     /// v̇ for positions `x`, speeds `v`, command `u` and disturbance `o` (ẋ = v), as
-    /// [`TrainModel::derivative`].
-    ///
-    /// Written as whole-array steps (coupler forces, then the force sum, then the division by
-    /// the mass) so that they run across units in vector registers; each unit's force still
-    /// sees [`TrainModel::derivative`]'s operations in its order (the coupler force in front of
-    /// the first unit, behind the last and the drag of every unit but the first are the same
-    /// `0.0` terms there), so the bits are the same.
+    /// [`TrainModel::derivative`]: [`FixedPlant::acceleration_lanes`] on one lane.
     #[inline(always)]
     pub fn acceleration(&self, x: &[f64; N], v: &[f64; N], u: &[f64; N], o: &[f64; N]) -> [f64; N] {
-        let couplers = N.saturating_sub(1);
-        // f[i]: the coupler force behind unit i (0 behind the last), f_front[i] = f[i − 1].
-        // Computed for every unit (the last one on its own position, then overwritten with
-        // 0.0), so that each register of units does the same operations.
-        let mut next = *x;
-        next[..couplers].copy_from_slice(&x[1..]);
-        let mut f = [0.0; N];
-        for i in 0..N {
-            f[i] = self.kappa * (x[i] - next[i] - self.spacing);
-        }
-        f[N - 1] = 0.0;
-        let mut f_front = [0.0; N];
-        f_front[1..].copy_from_slice(&f[..couplers]);
-        let mut drag = [0.0; N];
-        drag[0] = self.drag * v[0] * v[0];
-        let mut force = [0.0; N];
-        for i in 0..N {
-            force[i] = self.rho[i] * u[i] - f[i] + f_front[i]
-                - self.const_force[i]
-                - self.m_b[i] * v[i]
-                - o[i]
-                - drag[i];
-        }
-        if let Some(track) = self.track {
-            for i in 0..N {
-                force[i] -= self.masses[i] * track.per_kg(x[i]);
-            }
-        }
-        let mut dv = [0.0; N];
-        for i in 0..N {
-            dv[i] = force[i] * self.inv_m[i];
-        }
-        dv
+        let dv =
+            self.acceleration_lanes(lanes::one(x), lanes::one(v), lanes::one(u), lanes::one(o));
+        std::array::from_fn(|i| dv[i][0])
     }
 
     /// u_e as [`TrainModel::feedforward`].

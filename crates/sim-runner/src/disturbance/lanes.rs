@@ -5,7 +5,7 @@
 //! Catmull–Rom calls, the same accumulation order), so lane `l` equals `lanes[l].eval(t)` bit
 //! for bit.
 
-use super::{Disturbance, Shape, noise_at, noise_segment, scalar};
+use super::{Disturbance, Shape};
 
 /// W disturbances compiled from the same parameters for the same n and horizon.
 pub(crate) struct DisturbanceLanes<'a, const W: usize> {
@@ -49,32 +49,7 @@ impl<'a, const W: usize> DisturbanceLanes<'a, W> {
         };
         for k in 0..first.terms.len() {
             for (l, d) in self.lanes.iter().enumerate() {
-                let term = &d.terms[k];
-                match term.shape {
-                    Shape::Noise {
-                        on,
-                        off,
-                        h,
-                        count,
-                        ref knots,
-                    } => {
-                        if t < on || t > off {
-                            continue;
-                        }
-                        let (s, f) = noise_segment(t, on, h, count);
-                        for (i, o) in out.iter_mut().enumerate() {
-                            o[l] += term.weight[i] * noise_at(knots, count, i, s, f);
-                        }
-                    }
-                    ref shape => {
-                        let v = scalar(shape, t);
-                        if v != 0.0 {
-                            for (o, w) in out.iter_mut().zip(&term.weight) {
-                                o[l] += w * v;
-                            }
-                        }
-                    }
-                }
+                d.terms[k].add(t, out.iter_mut().map(|o| &mut o[l]));
             }
         }
     }
