@@ -56,16 +56,10 @@ RUSTC_BOOTSTRAP=1 step "$CARGO" build --locked -p dobc --no-default-features \
     --target thumbv7em-none-eabihf -Zbuild-std=core
 step "$CARGO" check --locked -p train-model -p dobc-ffi
 
-echo "== cargo package -p dobc --no-verify (the checks below are cargo's verification)"
-"$CARGO" package --locked -p dobc --allow-dirty --no-verify
-crate="$CARGO_TARGET_DIR/package/dobc-$("$CARGO" metadata --format-version 1 --no-deps --locked \
-    | python3 -c "import json,sys; print(next(p['version'] for p in json.load(sys.stdin)['packages'] if p['name'] == 'dobc'))").crate"
+. scripts/lib/dobc-crate.sh
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-# -m: the extracted files get the current time. With the archive's times, cargo's mtime
-# fingerprints could take an older check of the unpacked crate for fresh and check stale code.
-tar -xzmf "$crate" -C "$work"
-dir=$(ls -d "$work"/dobc-*/)
+dir=$(unpack_dobc_crate "$CARGO" "$CARGO_TARGET_DIR" "$work")
 cp Cargo.lock "$dir/Cargo.lock"
 # The workspace's profile setting for build scripts (Cargo.toml, [profile.dev.build-override]):
 # without it the build scripts, and so every unit above them, would be other units.
