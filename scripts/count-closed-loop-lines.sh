@@ -37,8 +37,6 @@ paths=(
     crates/dobc/src/discrete.rs
     crates/dobc/src/fixed_discrete.rs
 )
-# Test helpers inside the listed directories (not closed-loop code).
-exclude='crates/sim-runner/src/runner/testkit.rs'
 
 verbose=0
 [ "${1:-}" = "-v" ] && verbose=1
@@ -73,7 +71,6 @@ total=0
 raw=0
 counted=0
 for f in "${files[@]}"; do
-    [ "$f" = "$exclude" ] && continue
     c=$(count "$f")
     r=$(wc -l < "$f")
     total=$((total + c))

@@ -18,8 +18,6 @@ mod drive_gain;
 mod error;
 mod gain;
 mod sampled;
-#[cfg(test)]
-mod testkit;
 
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;

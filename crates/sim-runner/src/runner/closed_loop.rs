@@ -114,6 +114,11 @@ pub(super) struct Loop<'a> {
 }
 
 impl<'a> Loop<'a> {
+    /// K X row by row, as for short trains (the reference loop, [`Prepared::run_reference`]).
+    pub(super) fn plain_kx(&mut self) {
+        self.KT.clear();
+    }
+
     pub(super) fn new(p: &'a Prepared, spec: &RunSpec) -> Self {
         let s = &p.scenario;
         let n = s.n();
@@ -383,100 +388,4 @@ pub(super) fn finish(
         return Some(t_n);
     }
     None
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::runner::RunOutcome;
-    use crate::runner::dispatch::rk4_any;
-    use crate::runner::testkit::{assert_same_bits, scaled};
-
-    /// One run by `rk4_any` (the fixed-size loop for n = 8, 12; the vectorised K X of the
-    /// slice loop beyond), or by the slice loop with the row-by-row K X (`plain`).
-    fn run_with(p: &Prepared, spec: &RunSpec, plain: bool) -> RunOutcome {
-        let mut lp = Loop::new(p, spec);
-        if plain {
-            lp.KT.clear();
-        }
-        let mut acc = MetricsAccumulator::new(lp.n, p.recovery);
-        let mut y = lp.initial();
-        let dt = p.scenario.sim.dt_s;
-        let mut rec = None;
-        let diverged_at_s = if plain {
-            rk4(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec)
-        } else {
-            rk4_any(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec)
-        };
-        RunOutcome {
-            metrics: acc.finish(),
-            diverged_at_s,
-        }
-    }
-
-    /// Whether the fixed-size loop has a form for this run's observer at `n` units (otherwise
-    /// `rk4_any` takes the slice loop, and a comparison would compare it with itself).
-    fn has_fixed_form(p: &Prepared, k: StrategyKind, n: usize) -> bool {
-        let obs = &p.observers[k.index()];
-        match n {
-            2 => obs.fixed::<2, 4>().is_some(),
-            3 => obs.fixed::<3, 6>().is_some(),
-            4 => obs.fixed::<4, 8>().is_some(),
-            6 => obs.fixed::<6, 12>().is_some(),
-            _ => false,
-        }
-    }
-
-    /// The fast path of each train size (`run_with(.., false)`) against the plain slice loop
-    /// (`run_with(.., true)`), bit for bit, for every strategy, with the scenario's draw and with
-    /// a seed and a ρ override; `fixed_form` also asserts that each size has a fixed-size form.
-    fn assert_fast_paths_are_the_slice_loop(sizes: &[usize], fixed_form: bool) {
-        for &n in sizes {
-            let p = scaled(n, 1.0, 65.0, 500.0, serde_json::json!({}));
-            let mut rho = vec![0.9; n];
-            rho[n / 2] = 0.7;
-            for k in StrategyKind::ALL {
-                if fixed_form {
-                    assert!(has_fixed_form(&p, k, n), "n = {n}, {k}: no fixed-size form");
-                }
-                let specs = [
-                    RunSpec::new(k),
-                    RunSpec {
-                        strategy: k,
-                        seed: Some(3),
-                        rho: Some(rho.clone()),
-                    },
-                ];
-                for spec in specs {
-                    let fast = run_with(&p, &spec, false);
-                    assert!(fast.diverged_at_s.is_none(), "n = {n}, {spec:?}");
-                    assert_same_bits(
-                        &fast,
-                        &run_with(&p, &spec, true),
-                        &format!("n = {n}, {spec:?}"),
-                    );
-                }
-            }
-        }
-    }
-
-    /// Short trains: the fixed-size loop (n = 2, 3, 4, 6; with AVX on the AVX2 path, portable
-    /// under `URT_ISA=scalar`) gives the slice loop's outcome bit for bit, for every strategy,
-    /// with the scenario's draw and with a seed and a ρ override. A short run through the
-    /// disturbance onset.
-    #[test]
-    fn short_train_fixed_loop_is_the_slice_loop_bit_for_bit() {
-        assert_fast_paths_are_the_slice_loop(&[2, 3, 4, 6], true);
-    }
-
-    /// Long trains: the fast paths give the plain slice loop's outcome bit for bit, for every
-    /// strategy, with the scenario's draw and with a seed and a ρ override; n = 8, 12, 24, 48
-    /// take the fixed-size loop (with AVX, its right-hand side in registers; 48 is two blocks
-    /// of rows in its K X), n = 20 the slice loop's vectorised K X, not a whole number of
-    /// vector registers (5 registers of 4 rows with AVX, then no tail; `kx.rs` tests every
-    /// block and tail shape). A short run through the disturbance onset.
-    #[test]
-    fn long_train_fast_paths_are_the_plain_slice_loop_bit_for_bit() {
-        assert_fast_paths_are_the_slice_loop(&[8, 12, 20, 24, 48], false);
-    }
 }

@@ -11,7 +11,7 @@ use super::batch::{self, Batch};
 use super::closed_loop::{Loop, finish, fixed, rk4};
 use super::code::{self, CAUSAL, ORACLE, TDOBC};
 use super::sampled::{self, lanes as sampled_lanes};
-use super::{Prepared, RunOutcome, RunSpec, dopri5};
+use super::{Prepared, RunOutcome, RunSpec, StrategyKind, dopri5};
 use crate::isa::Isa;
 use crate::metrics::MetricsAccumulator;
 use crate::scenario::Integrator;
@@ -33,11 +33,24 @@ impl Prepared {
 
 /// Runs one strategy of a prepared scenario: the sampled loop when the scenario has a
 /// controller, sensors or actuators, else the continuous loop with its integrator.
-fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecorder>) -> RunOutcome {
+fn run(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> RunOutcome {
     if p.scenario.is_sampled() {
         return sampled::run(p, spec, rec);
     }
+    continuous(p, spec, rec, false)
+}
+
+/// The continuous loop; `reference`: the slice loop with K X row by row.
+fn continuous(
+    p: &Prepared,
+    spec: &RunSpec,
+    mut rec: Option<&mut TraceRecorder>,
+    reference: bool,
+) -> RunOutcome {
     let mut lp = Loop::new(p, spec);
+    if reference {
+        lp.plain_kx();
+    }
     let mut acc = MetricsAccumulator::new(lp.n, p.recovery);
     if let Some(r) = rec.as_deref_mut() {
         r.start(spec.strategy.as_str(), lp.n, p.steps as usize + 1);
@@ -45,6 +58,7 @@ fn run(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecorder>) -> Run
     let mut y = lp.initial();
     let dt = p.scenario.sim.dt_s;
     let diverged_at_s = match p.scenario.sim.integrator {
+        Integrator::Rk4 if reference => rk4(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec),
         Integrator::Rk4 => rk4_any(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec),
         Integrator::Dopri5 => dopri5::run(&mut lp, p, &mut y, &mut acc, &mut rec),
     };
@@ -87,7 +101,7 @@ macro_rules! continuous_table {
 
 /// Fixed-step RK4: the fixed-size loop for small trains (unit count and strategy known at
 /// compile time), the slice loop otherwise.
-pub(super) fn rk4_any(
+fn rk4_any(
     lp: &mut Loop<'_>,
     steps: u64,
     dt: f64,
@@ -107,6 +121,46 @@ pub(super) fn rk4_any(
         Some(Some(t)) => Some(t),
         Some(None) => finish(lp, steps, dt, y, acc, rec),
         None => rk4(lp, steps, dt, y, acc, rec),
+    }
+}
+
+impl Prepared {
+    /// Runs one strategy on the reference loop: the slice loop for any n, which every compiled
+    /// instance (fixed-size, AVX, batched) gives bit for bit. The continuous loop then computes
+    /// K X row by row (as for short trains) and integrates with the scenario's integrator; the
+    /// sampled loop runs its slice form. The outcome equals [`Prepared::run`]'s; it is slower,
+    /// and it is there to check an instance (see [`Prepared::fixed_instance`]).
+    ///
+    /// # Panics
+    /// As [`Prepared::run`].
+    pub fn run_reference(&self, spec: &RunSpec, traces: Option<&mut TraceRecorder>) -> RunOutcome {
+        if let Err(e) = self.check_spec(spec) {
+            panic!("Prepared::run_reference: {e}");
+        }
+        if self.scenario.is_sampled() {
+            return sampled::run_reference(self, spec, traces);
+        }
+        continuous(self, spec, traces, true)
+    }
+
+    /// Whether [`Prepared::run`] takes a compiled fixed-size instance for `strategy` (the unit
+    /// count has one, for RK4 in the continuous loop, and the observer has a fixed-size form);
+    /// otherwise it runs the reference loop, with the vectorised K X from 8 units on.
+    pub fn fixed_instance(&self, strategy: StrategyKind) -> bool {
+        let n = self.scenario.n();
+        if self.scenario.is_sampled() {
+            return sampled::has_fixed(n);
+        }
+        if self.scenario.sim.integrator != Integrator::Rk4 {
+            return false;
+        }
+        let obs = &self.observers[strategy.index()];
+        macro_rules! probe {
+            ($n:literal, $s:ident) => {
+                obs.fixed::<$n, { 2 * $n }>().is_some() && self.model.fixed::<$n>().is_some()
+            };
+        }
+        unit_counts!(continuous_table!(probe, n, code::of(&obs.strategy()))).unwrap_or(false)
     }
 }
 

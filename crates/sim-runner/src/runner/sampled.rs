@@ -516,6 +516,20 @@ impl Plant<'_> {
     }
 }
 
+/// Whether [`run`] takes the fixed-size loop for `n` units (the sizes of its table below).
+pub(super) fn has_fixed(n: usize) -> bool {
+    matches!(n, 2 | 3 | 4 | 6 | 8 | 12)
+}
+
+/// The slice loop for any n: the reference of the fixed-size loop ([`Prepared::run_reference`]).
+pub(super) fn run_reference(
+    p: &Prepared,
+    spec: &RunSpec,
+    rec: Option<&mut TraceRecorder>,
+) -> RunOutcome {
+    run_slice(p, spec, rec)
+}
+
 /// Runs one strategy of a prepared scenario with the sampled controller.
 pub(super) fn run(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> RunOutcome {
     match p.scenario.n() {
@@ -707,181 +721,5 @@ fn outcome(
 fn axpy(out: &mut [f64], x: &[f64], h: f64, k: &[f64]) {
     for ((o, a), b) in out.iter_mut().zip(x).zip(k) {
         *o = a + h * b;
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::runner::testkit::{assert_same_bits, scaled};
-
-    /// A short run with every block of the deployed loop: sampled controller with a delay,
-    /// noisy and quantised speeds, encoder positions, limits (the traction of
-    /// the ρ = 0.6 units saturates while accelerating), lag and dead time.
-    fn deployed(n: usize, gain_scale: f64) -> Prepared {
-        scaled(
-            n,
-            gain_scale,
-            75.0,
-            600.0,
-            serde_json::json!({
-                "controller": {"period_s": 0.01, "delay_samples": 1},
-                "sensors": {
-                    "speed": {"kind": "noisy", "noise_std_mps": 0.01, "bias_mps": 0.001,
-                              "quantum_mps": 0.0005},
-                    "position": {"kind": "tachometer", "wheel_diameter_m": 0.84,
-                                 "pulses_per_rev": 200}
-                },
-                "actuators": {"max_traction_n": 400000, "max_brake_n": 400000,
-                              "rate_n_per_s": 3000000, "time_constant_s": 0.1, "delay_s": 0.01}
-            }),
-        )
-    }
-
-    /// Every strategy, with the scenario's draw and with a seed and a ρ override: the
-    /// fixed-size loop gives the slice loop's outcome bit for bit. Returns the outcomes.
-    fn fixed_equals_slice<const N: usize, const NX: usize>(p: &Prepared) -> Vec<RunOutcome> {
-        let mut rho = vec![0.9; N];
-        rho[N / 2] = 0.7;
-        let mut out = Vec::new();
-        for k in StrategyKind::ALL {
-            let specs = [
-                RunSpec::new(k),
-                RunSpec {
-                    strategy: k,
-                    seed: Some(7),
-                    rho: Some(rho.clone()),
-                },
-            ];
-            for spec in specs {
-                let a = fixed::run::<N, NX>(p, &spec, None);
-                let b = run_slice(p, &spec, None);
-                assert_same_bits(&a, &b, &format!("n = {N}, {spec:?}"));
-                out.push(a);
-            }
-        }
-        out
-    }
-
-    #[test]
-    fn fixed_loop_is_the_slice_loop_bit_for_bit() {
-        let outs = fixed_equals_slice::<3, 6>(&deployed(3, 1.0));
-        let dep = |o: &RunOutcome| o.metrics.deployment.clone().expect("deployment metrics");
-        assert!(outs.iter().all(|o| o.diverged_at_s.is_none()));
-        assert!(
-            outs.iter().any(|o| dep(o).saturated_s > 0.0),
-            "the limiter acts"
-        );
-        fixed_equals_slice::<2, 4>(&deployed(2, 1.0));
-        fixed_equals_slice::<4, 8>(&deployed(4, 1.0));
-        fixed_equals_slice::<6, 12>(&deployed(6, 1.0));
-        fixed_equals_slice::<8, 16>(&deployed(8, 1.0));
-        fixed_equals_slice::<12, 24>(&deployed(12, 1.0));
-    }
-
-    /// The deployed loop of [`deployed`] whose controller models its drive (`use` as given;
-    /// with `"gain"`, K is synthesized on the augmented model instead of the given PD gain).
-    fn drive_aware(n: usize, uses: serde_json::Value) -> Prepared {
-        let gain = uses
-            .as_array()
-            .is_some_and(|u| u.iter().any(|x| x == "gain"));
-        let mut extra = serde_json::json!({
-                "controller": {"period_s": 0.01, "delay_samples": 1,
-                               "drive_model": {"time_constant_s": 0.1, "delay_s": 0.015,
-                                               "use": uses}},
-                "sensors": {
-                    "speed": {"kind": "noisy", "noise_std_mps": 0.01},
-                    "position": {"kind": "tachometer", "wheel_diameter_m": 0.84,
-                                 "pulses_per_rev": 200}
-                },
-                "actuators": {"max_traction_n": 400000, "max_brake_n": 400000,
-                              "rate_n_per_s": 3000000, "time_constant_s": 0.1, "delay_s": 0.01}
-        });
-        if gain {
-            extra["synthesis"] = serde_json::json!({"objective": {"kind": "min_gain", "decay_rate": 2.0, "h1_min": 1e-3}});
-        }
-        scaled(n, 1.0, 75.0, 600.0, extra)
-    }
-
-    #[test]
-    fn fixed_loop_is_the_slice_loop_with_a_drive_model() {
-        let all = serde_json::json!(["observer", "feedforward"]);
-        fixed_equals_slice::<3, 6>(&drive_aware(3, all.clone()));
-        fixed_equals_slice::<8, 16>(&drive_aware(8, all));
-        let gain = serde_json::json!(["observer", "gain", "feedforward"]);
-        let p = drive_aware(3, gain);
-        assert_eq!(p.K.len(), 3 * 3 * 3, "the drive-aware K is n × 3n");
-        let outs = fixed_equals_slice::<3, 6>(&p);
-        assert!(outs.iter().all(|o| o.diverged_at_s.is_none()));
-        fixed_equals_slice::<4, 8>(&drive_aware(4, serde_json::json!(["gain"])));
-    }
-
-    /// The deployed loop with the controller's encoder model (the measured speed, then the
-    /// speed from the count over 30 ms as well): the fixed-size loops are the slice loop, bit
-    /// for bit, and the model changes the runs.
-    #[test]
-    fn fixed_loop_is_the_slice_loop_with_an_encoder_model() {
-        let base = deployed(3, 1.0);
-        for window in [None, Some(0.03)] {
-            let em = Some(crate::encoder_model::EncoderModelParams {
-                wheel_diameter_m: 0.84,
-                pulses_per_rev: 200,
-                speed_window_s: window,
-            });
-            let mut s = base.scenario.clone();
-            s.controller.as_mut().unwrap().encoder_model = em.clone();
-            let p = crate::runner::prepare(&s).unwrap();
-            let outs = fixed_equals_slice::<3, 6>(&p);
-            assert!(outs.iter().all(|o| o.diverged_at_s.is_none()));
-            let plain = fixed::run::<3, 6>(&base, &RunSpec::new(StrategyKind::Tdobc), None);
-            assert_ne!(
-                serde_json::to_string(&outs[0]).unwrap(),
-                serde_json::to_string(&plain).unwrap(),
-                "{window:?}"
-            );
-            fixed_equals_slice::<8, 16>(&{
-                let mut s8 = deployed(8, 1.0).scenario.clone();
-                s8.controller.as_mut().unwrap().encoder_model = em;
-                crate::runner::prepare(&s8).unwrap()
-            });
-        }
-    }
-
-    /// A drive model that nothing uses changes nothing, bit for bit; each use changes the run.
-    #[test]
-    fn a_drive_model_nobody_uses_changes_nothing() {
-        let mut plain = drive_aware(3, serde_json::json!([]));
-        let unused = plain.clone();
-        let mut s = plain.scenario.clone();
-        s.controller.as_mut().unwrap().drive_model = None;
-        plain = crate::runner::prepare(&s).unwrap();
-        for k in StrategyKind::ALL {
-            let spec = RunSpec::new(k);
-            assert_same_bits(
-                &plain.run(&spec, None),
-                &unused.run(&spec, None),
-                &format!("{k}"),
-            );
-        }
-        let base = plain.run(&RunSpec::new(StrategyKind::Tdobc), None);
-        for uses in [
-            serde_json::json!(["observer"]),
-            serde_json::json!(["feedforward"]),
-            serde_json::json!(["gain"]),
-        ] {
-            let p = drive_aware(3, uses.clone());
-            let o = p.run(&RunSpec::new(StrategyKind::Tdobc), None);
-            assert_ne!(
-                serde_json::to_string(&o).unwrap(),
-                serde_json::to_string(&base).unwrap(),
-                "{uses}"
-            );
-        }
-    }
-
-    #[test]
-    fn fixed_loop_diverges_where_the_slice_loop_does() {
-        let outs = fixed_equals_slice::<3, 6>(&deployed(3, -5.0));
-        assert!(outs.iter().all(|o| o.diverged_at_s.is_some()));
     }
 }

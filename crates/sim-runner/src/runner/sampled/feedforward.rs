@@ -102,12 +102,15 @@ impl<'a> DriveFeedforward<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::runner::testkit::scaled;
+    use crate::scenario::Scenario;
 
-    /// Through the exact lag, the asked force arrives as u_e at every sample D later.
+    /// Through the exact lag, the asked force arrives as u_e at every sample D later (the
+    /// paper case's three units and profile).
     #[test]
     fn the_lag_delivers_u_e_on_time() {
-        let p = scaled(3, 1.0, 75.0, 600.0, serde_json::json!({}));
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper.json");
+        let s = Scenario::load(std::path::Path::new(path)).expect("scenarios/paper.json");
+        let p = crate::runner::prepare(&s).expect("the paper case prepares");
         let (model, profile) = (&p.model, &p.profile);
         let (period, tau) = (0.02, [0.3, 0.3, 0.5]);
         let delay = [0.1, 0.1, 0.04];
