@@ -357,30 +357,33 @@ fn run_batch(b: &Batch<'_>, kernel: BatchKernel) -> Result<Vec<RunOutcome>, Unba
     }
 }
 
-/// No fused multiply-add is enabled (and rustc contracts none without `mul_add` anyway), so
-/// every operation rounds as in the scalar build.
+/// The AVX2 instances by size and strategy ([`go`], [`sampled_go`]).
+///
+/// # Safety
+/// The CPU must have AVX2.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn by_size_avx2<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
-    by_size::<W>(b)
+unsafe fn by_size_avx2<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
+    // SAFETY: this function's contract.
+    unsafe { by_size::<W>(b) }
 }
 
 /// The batched instances: for the sampled loop by n alone (its grid does not depend on the
 /// strategy: the observer runs in each lane's controller), for the continuous loop by
 /// (n, strategy code); the first group of [`unit_counts`] only.
+/// Expanded inside [`by_size`], whose contract (AVX2) makes each instance's call safe.
 macro_rules! batched_table {
     ($b:ident, $W:ident; $($a:literal),*; $($long:literal),*) => {
         if $b.p.scenario.is_sampled() {
             match $b.n() {
-                $($a => Ok(sampled_lanes::run::<$a, { 2 * $a }, $W>($b.p, $b.specs, &$b.dists)),)*
+                $($a => Ok(unsafe { sampled_go::<$a, { 2 * $a }, $W>($b.p, $b.specs, &$b.dists) }),)*
                 n => Err(Unbatched::Units(n)),
             }
         } else {
             match ($b.n(), code::of(&$b.strategy())) {
                 $(
-                    ($a, TDOBC) => go::<$a, { 2 * $a }, { code::state_len($a, TDOBC) }, TDOBC, $W>($b),
-                    ($a, ORACLE) => go::<$a, { 2 * $a }, { code::state_len($a, ORACLE) }, ORACLE, $W>($b),
-                    ($a, CAUSAL) => go::<$a, { 2 * $a }, { code::state_len($a, CAUSAL) }, CAUSAL, $W>($b),
+                    ($a, TDOBC) => unsafe { go::<$a, { 2 * $a }, { code::state_len($a, TDOBC) }, TDOBC, $W>($b) },
+                    ($a, ORACLE) => unsafe { go::<$a, { 2 * $a }, { code::state_len($a, ORACLE) }, ORACLE, $W>($b) },
+                    ($a, CAUSAL) => unsafe { go::<$a, { 2 * $a }, { code::state_len($a, CAUSAL) }, CAUSAL, $W>($b) },
                 )*
                 (n, _) => Err(Unbatched::Units(n)),
             }
@@ -398,13 +401,39 @@ const UNITS: &[usize] = {
     unit_counts!(first!())
 };
 
+/// # Safety
+/// On x86-64 the CPU must have AVX2 (every instance is compiled for it).
 #[inline(always)]
-fn by_size<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
+unsafe fn by_size<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
     unit_counts!(batched_table!(b, W))
 }
 
-#[inline(always)]
-fn go<const N: usize, const NX: usize, const D: usize, const S: u8, const W: usize>(
+/// One batched instance of the sampled loop. Each instance is a function of its own, not
+/// inlined into the dispatch: inlined, the 24 of them made one function that took LLVM twice
+/// as long as the same code in 24 (`docs/performance.md#build-time-instances`). Compiled for
+/// AVX2 (the one batched kernel, [`BatchKernel::Avx2x4`]); no fused multiply-add is enabled
+/// (and rustc contracts none without `mul_add`), so every operation rounds as in the scalar
+/// build.
+///
+/// # Safety
+/// On x86-64 the CPU must have AVX2.
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
+#[inline(never)]
+unsafe fn sampled_go<const N: usize, const NX: usize, const W: usize>(
+    p: &Prepared,
+    specs: &[RunSpec],
+    dists: &[crate::disturbance::Disturbance],
+) -> Vec<RunOutcome> {
+    sampled_lanes::run::<N, NX, W>(p, specs, dists)
+}
+
+/// One batched instance of the continuous loop, a function of its own as [`sampled_go`].
+///
+/// # Safety
+/// As [`sampled_go`].
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
+#[inline(never)]
+unsafe fn go<const N: usize, const NX: usize, const D: usize, const S: u8, const W: usize>(
     b: &Batch<'_>,
 ) -> Result<Vec<RunOutcome>, Unbatched> {
     let k: batch::Kernel<'_, N, NX, W> = b.kernel().ok_or(Unbatched::Observer)?;

@@ -71,32 +71,3 @@ impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
         Signals { e, power }
     }
 }
-
-/// [`Kernel::rhs`] without the truth (RK4's stages 2 to 4), out of line: each batched instance
-/// then holds two copies of the right-hand side (this one, and the sampling stage's inlined in
-/// [`super::rk4`]) instead of four. The 18 continuous batched instances had been about half of
-/// sim-runner's release build (`docs/performance.md#build-time`); the call costs 2.9 % more
-/// instructions on the 4-lane paper bench.
-///
-/// Compiled for AVX2, the instruction set of the one batched kernel
-/// ([`crate::runner::BatchKernel::Avx2x4`]): a function that is not inlined does not take its
-/// caller's target features.
-///
-/// # Safety
-/// On x86-64 the CPU must have AVX2 (as for every batched instance).
-#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
-#[inline(never)]
-pub(super) unsafe fn rhs_stage<
-    const N: usize,
-    const NX: usize,
-    const W: usize,
-    const D: usize,
-    const S: u8,
->(
-    k: &Kernel<'_, N, NX, W>,
-    at: &AtTime<N, W>,
-    y: &[[f64; W]; D],
-    dy: &mut [[f64; W]; D],
-) {
-    k.rhs::<D, S, false>(at, y, dy);
-}

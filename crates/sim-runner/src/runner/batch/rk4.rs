@@ -6,7 +6,7 @@
 //! with the divergence time, and its state is reset to y(0) so that it keeps computing
 //! harmless numbers until the batch ends. The other lanes go on unaffected (lanes never mix).
 
-use super::kernel::{Kernel, rhs_stage};
+use super::kernel::Kernel;
 use crate::metrics::lanes::MetricsLanes;
 use crate::metrics::{MetricsAccumulator, RecoveryWindow};
 use crate::runner::RunOutcome;
@@ -148,15 +148,13 @@ pub(in crate::runner) fn rk4<
                 tmp[j][l] = y[j][l] + h2 * k1[j][l];
             }
         }
-        // SAFETY: the batched instances run on AVX2 CPUs only (`rhs_stage`).
-        unsafe { rhs_stage::<N, NX, W, D, S>(k, &at_half, &tmp, &mut k2) };
+        k.rhs::<D, S, false>(&at_half, &tmp, &mut k2);
         for j in 0..D {
             for l in 0..W {
                 tmp[j][l] = y[j][l] + h2 * k2[j][l];
             }
         }
-        // SAFETY: as above.
-        unsafe { rhs_stage::<N, NX, W, D, S>(k, &at_half, &tmp, &mut k3) };
+        k.rhs::<D, S, false>(&at_half, &tmp, &mut k3);
         for j in 0..D {
             for l in 0..W {
                 tmp[j][l] = y[j][l] + dt * k3[j][l];
@@ -164,8 +162,7 @@ pub(in crate::runner) fn rk4<
         }
         let t1 = (step + 1) as f64 * dt;
         let at1 = k.plant.at(t1);
-        // SAFETY: as above.
-        unsafe { rhs_stage::<N, NX, W, D, S>(k, &at1, &tmp, &mut k4) };
+        k.rhs::<D, S, false>(&at1, &tmp, &mut k4);
         for j in 0..D {
             for l in 0..W {
                 y[j][l] += h6 * (k1[j][l] + 2.0 * (k2[j][l] + k3[j][l]) + k4[j][l]);
