@@ -2,7 +2,7 @@
 //! (both cases), padded leading dimensions, special alpha/beta and empty
 //! sizes, called through the Fortran symbols.
 
-mod common;
+use crate::common;
 
 use common::*;
 use faer_lapack as _;

@@ -1,7 +1,7 @@
 //! `dpotrf_` and `dpotrs_`: reconstruction `A = L Lᵀ` / `Uᵀ U`, solve
 //! residuals, untouched other triangle and padding, `info` codes.
 
-mod common;
+use crate::common;
 
 use common::*;
 use faer_lapack as _;

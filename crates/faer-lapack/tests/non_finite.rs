@@ -4,7 +4,7 @@
 //! returns `info > 0` for some of these, so that check is ours only), and
 //! `dpotrf_` reports the NaN pivot like reference LAPACK.
 
-mod common;
+use crate::common;
 
 use common::*;
 use faer_lapack as _;

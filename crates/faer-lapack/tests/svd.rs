@@ -1,7 +1,7 @@
 //! `dgesdd_` and `dgesvd_`: `U Σ Vᵀ = A`, orthonormal factors, descending
 //! singular values, every supported job, padding, queries, `info` codes.
 
-mod common;
+use crate::common;
 
 use common::*;
 use faer_lapack as _;

@@ -1,7 +1,7 @@
 //! `dsyevr_` (range 'A'): known spectra, `A Z = Z Λ`, `Zᵀ Z = I`, ascending
 //! order, `jobz` 'N' against 'V', padding, workspace queries, `info` codes.
 
-mod common;
+use crate::common;
 
 use common::*;
 use faer_lapack as _;

@@ -2,11 +2,11 @@
 //! system OpenBLAS gives the same objective to 1e-6 relative.
 //!
 //! Needs two builds (the symbols are chosen at link time), so it is `#[ignore]`d; run
-//! `cargo test -p lmi-synth --release --test backend -- --ignored` then the same with
+//! `cargo test -p lmi-synth --release --test integration backend:: -- --ignored` then the same with
 //! `--features system-openblas`. Each run writes its objective under CARGO_TARGET_TMPDIR;
 //! the run that finds the other backend's file compares.
 
-mod common;
+use crate::common;
 use lmi_synth::*;
 
 #[test]

@@ -3,9 +3,9 @@
 //! certificate, and `SdpMethod::Auto` choosing as documented.
 //!
 //! The larger plants (n = 12 and 24, minutes with Clarabel) are in the ignored test at the
-//! end: `cargo test --release -p lmi-synth --test normal_equations -- --ignored`.
+//! end: `cargo test --release -p lmi-synth --test integration normal_equations:: -- --ignored`.
 
-mod common;
+use crate::common;
 use faer::Mat;
 use lmi_synth::lmi::SdpMethod;
 use lmi_synth::*;

@@ -1,6 +1,6 @@
 //! The paper case (docs/reproduction.md#paper-case): n = 3, ρ = (1, 0.8, 0.6), v* = cruise speed.
 
-mod common;
+use crate::common;
 use lmi_synth::*;
 
 #[test]

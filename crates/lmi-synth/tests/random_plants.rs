@@ -1,6 +1,6 @@
 //! Random stabilizable plants synthesize and verify; an unstabilizable one is infeasible.
 
-mod common;
+use crate::common;
 
 use faer::Mat;
 use lmi_synth::*;

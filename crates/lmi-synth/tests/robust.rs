@@ -1,6 +1,6 @@
 //! Robust synthesis: one certificate over ρ̂ ∈ Π[ρ_min,i, 1] × v* ∈ [v_lo, v_hi].
 
-mod common;
+use crate::common;
 use faer::Mat;
 use lmi_synth::*;
 

@@ -1,7 +1,7 @@
 //! `Objective::TwoStage`: eliminated LMI for H1 (min trace above the floor), then the Finsler
 //! gain by bisection (docs/synthesis.md, section 2.1).
 
-mod common;
+use crate::common;
 use faer::Mat;
 use lmi_synth::*;
 use proptest::prelude::*;

@@ -57,7 +57,7 @@ fn encoder(q: f64) -> serde_json::Value {
 }
 
 /// The figures of `docs/deployment.md#ato-speed` (not a check; half a minute at 20 seeds):
-/// `cargo test --release -p sim-runner --test ato_sensors -- --ignored --nocapture`.
+/// `cargo test --release -p sim-runner --test integration ato_sensors:: -- --ignored --nocapture`.
 /// First the largest error of the edge-timed speed at constant speeds, then metro-b6 with its
 /// sensors replaced, every strategy over `ATO_SEEDS` seeds (default 5; the run's seed draws the
 /// disturbance's r and the sensor noise).

@@ -40,10 +40,10 @@ const LAYERS: &[&[&str]] = &[
     &["sweep"],
 ];
 
-/// Circles still to be removed, each as its modules (sorted). `runner/sampled/` was being
-/// changed by other work when the rest was untangled: `sampled.rs` holds the set-up that
-/// `sampled/fixed.rs` uses, and calls that loop.
-const KNOWN_CIRCLES: &[&[&str]] = &[&["runner::sampled", "runner::sampled::fixed"]];
+/// Circles still to be removed, each as its modules (sorted). None is left: the last,
+/// `runner::sampled` ↔ `runner::sampled::fixed`, went when the dispatch took the choice of the
+/// sampled loop (`runner/dispatch.rs`).
+const KNOWN_CIRCLES: &[&[&str]] = &[];
 
 type Key = Vec<String>;
 
@@ -316,13 +316,15 @@ fn uses(s: &str, children: &BTreeSet<String>) -> Vec<Use> {
             i += 1;
         }
     }
-    // Inline paths: a run of `ident :: ident …` outside `use` declarations.
+    // Inline paths: a run of `ident :: ident …` outside `use` declarations; not a method's
+    // turbofish (`x.fixed::<N, NX>()`, `fixed` being also a child module's name).
     let mut i = 0;
     while i < t.len() {
         let starts = !in_use[i]
             && t[i].1.chars().all(is_ident)
             && t.get(i + 1).is_some_and(|x| x.1 == "::")
-            && !(i > 0 && t[i - 1].1 == "::");
+            && t.get(i + 2).is_some_and(|x| x.1 != "<")
+            && !(i > 0 && (t[i - 1].1 == "::" || t[i - 1].1 == "."));
         if !starts {
             i += 1;
             continue;

@@ -371,7 +371,7 @@ fn resume_after_sigkill() {
             .args([
                 "--ignored",
                 "--exact",
-                "child_sweep",
+                "sweep::child_sweep",
                 "--test-threads=1",
                 "--quiet",
             ])

@@ -1,6 +1,6 @@
 //! The nonlinear plant (docs/model.md#plant) and the resistance formulas against hand computations.
 
-mod common;
+use crate::common;
 use common::*;
 use train_model::resistance::{
     additional_resistance, aerodynamic_drag, curve_resistance, davis, ramp_resistance,

@@ -1,7 +1,7 @@
 //! The linear error model A (docs/model.md#error-model) is the Jacobian of the nonlinear plant (docs/model.md#plant) at the
 //! equilibrium of docs/model.md#feedforward, checked by central finite differences.
 
-mod common;
+use crate::common;
 use train_model::{PerUnit, TrackParams, TrackSegment, TrainModel, TrainParams};
 
 fn train(n: usize, per_unit: bool) -> TrainParams {

@@ -1,6 +1,6 @@
 //! A, B, Bρ of the paper case (docs/model.md#error-model, docs/reproduction.md#paper-case) against numbers worked out by hand.
 
-mod common;
+use crate::common;
 use common::*;
 use train_model::TrainModel;
 

@@ -35,7 +35,7 @@ impl Prepared {
 /// controller, sensors or actuators, else the continuous loop with its integrator.
 fn run(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> RunOutcome {
     if p.scenario.is_sampled() {
-        return sampled::run(p, spec, rec);
+        return sampled_run(p, spec, rec);
     }
     continuous(p, spec, rec, false)
 }
@@ -69,10 +69,9 @@ fn continuous(
 }
 
 /// The one list of unit counts with compiled instances, handed to a table macro after its
-/// own arguments: first the counts with every instance (the continuous fixed-size loop and the
-/// batched loops, continuous and sampled), then those with the continuous fixed-size loop
-/// only. (The sampled loop's scalar fixed-size instances keep their list in `sampled.rs` for
-/// now.)
+/// own arguments: first the counts with every instance (the continuous and the sampled
+/// fixed-size loops, the batched loops, continuous and sampled), then those with the
+/// continuous fixed-size loop only.
 macro_rules! unit_counts {
     ($table:ident!($($arg:tt)*)) => {
         $table!($($arg)*; 2, 3, 4, 6, 8, 12; 24, 48)
@@ -138,7 +137,7 @@ impl Prepared {
             panic!("Prepared::run_reference: {e}");
         }
         if self.scenario.is_sampled() {
-            return sampled::run_reference(self, spec, traces);
+            return sampled::run_slice(self, spec, traces);
         }
         continuous(self, spec, traces, true)
     }
@@ -149,7 +148,7 @@ impl Prepared {
     pub fn fixed_instance(&self, strategy: StrategyKind) -> bool {
         let n = self.scenario.n();
         if self.scenario.is_sampled() {
-            return sampled::has_fixed(n);
+            return UNITS.contains(&n);
         }
         if self.scenario.sim.integrator != Integrator::Rk4 {
             return false;
@@ -162,6 +161,20 @@ impl Prepared {
         }
         unit_counts!(continuous_table!(probe, n, code::of(&obs.strategy()))).unwrap_or(false)
     }
+}
+
+/// The sampled loop: its fixed-size instance for the unit counts of the first group of
+/// [`unit_counts`], the slice loop otherwise.
+fn sampled_run(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> RunOutcome {
+    macro_rules! sampled_table {
+        ($p:ident, $spec:ident, $rec:ident; $($a:literal),*; $($b:literal),*) => {
+            match $p.scenario.n() {
+                $($a => sampled::fixed::run::<$a, { 2 * $a }>($p, $spec, $rec),)*
+                _ => sampled::run_slice($p, $spec, $rec),
+            }
+        };
+    }
+    unit_counts!(sampled_table!(p, spec, rec))
 }
 
 /// Why the runs of a design are not batched (they then take the scalar path).

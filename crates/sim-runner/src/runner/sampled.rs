@@ -30,17 +30,19 @@
 //! from the plant's acceleration there and d̂ the controller's latest estimate.
 //!
 //! Three loops share the controller ([`Controller`]: everything that happens at a sample) and
-//! differ in the grid part: [`fixed`] for n ∈ {2, 3, 4, 6, 8, 12} (unit count known at compile
-//! time, every grid signal in a fixed-size array, the fixed-size plant), the slice loop here
-//! for any n, and [`lanes`], the fixed-size loop for W runs at once (batched runs). All do the
-//! same operations in the same order, so they give the same bits (the unit tests below compare
-//! the first two, `tests/batch.rs` the batched one).
+//! differ in the grid part: [`fixed`] for the unit counts of the dispatch's table
+//! (`runner/dispatch.rs`; unit count known at compile time, every grid signal in a fixed-size
+//! array, the fixed-size plant), the slice loop here ([`run_slice`]) for any n, and [`lanes`],
+//! the fixed-size loop for W runs at once (batched runs). All do the same operations in the
+//! same order, so they give the same bits (`tests/fixed_instances.rs` compares the first two,
+//! `tests/batch.rs` the batched one). The dispatch picks the loop; nothing here imports the
+//! loops below it.
 //!
 //! Work buffers are allocated once per run; the step loop allocates nothing.
 
 mod encoder;
 mod feedforward;
-mod fixed;
+pub(in crate::runner) mod fixed;
 pub(in crate::runner) mod lanes;
 pub(crate) mod standalone;
 
@@ -516,35 +518,13 @@ impl Plant<'_> {
     }
 }
 
-/// Whether [`run`] takes the fixed-size loop for `n` units (the sizes of its table below).
-pub(super) fn has_fixed(n: usize) -> bool {
-    matches!(n, 2 | 3 | 4 | 6 | 8 | 12)
-}
-
-/// The slice loop for any n: the reference of the fixed-size loop ([`Prepared::run_reference`]).
-pub(super) fn run_reference(
+/// The slice loop, for any n (the reference of the fixed-size loop,
+/// [`Prepared::run_reference`]); the dispatch (`runner/dispatch.rs`) picks it or [`fixed`].
+pub(in crate::runner) fn run_slice(
     p: &Prepared,
     spec: &RunSpec,
     rec: Option<&mut TraceRecorder>,
 ) -> RunOutcome {
-    run_slice(p, spec, rec)
-}
-
-/// Runs one strategy of a prepared scenario with the sampled controller.
-pub(super) fn run(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> RunOutcome {
-    match p.scenario.n() {
-        2 => fixed::run::<2, 4>(p, spec, rec),
-        3 => fixed::run::<3, 6>(p, spec, rec),
-        4 => fixed::run::<4, 8>(p, spec, rec),
-        6 => fixed::run::<6, 12>(p, spec, rec),
-        8 => fixed::run::<8, 16>(p, spec, rec),
-        12 => fixed::run::<12, 24>(p, spec, rec),
-        _ => run_slice(p, spec, rec),
-    }
-}
-
-/// The slice loop, for any n.
-fn run_slice(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> RunOutcome {
     #[cfg(target_arch = "x86_64")]
     if p.isa() >= crate::isa::Isa::Avx2 {
         // SAFETY: the CPU supports AVX (a Prepared's instruction set is one the CPU runs).

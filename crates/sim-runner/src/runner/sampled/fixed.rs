@@ -5,7 +5,7 @@
 //! unrolls; the controller's held signals (d̂, the command sent, w_m) are copied into arrays
 //! at each sample. The controller itself ([`Controller`]) is the slice loop's, with the
 //! fixed-size observer. The operations and their order are those of
-//! [`super::run_slice_body`], so the results are bit-identical (tested in [`super`]).
+//! [`super::run_slice_body`], so the results are bit-identical (`tests/fixed_instances.rs`).
 
 use train_model::Reference;
 use train_model::model::FixedPlant;
@@ -74,7 +74,7 @@ impl<const N: usize, const NX: usize> Kernel<'_, N, NX> {
 }
 
 /// Runs one strategy with the sampled controller, `N` units, `NX = 2N`.
-pub(super) fn run<const N: usize, const NX: usize>(
+pub(in crate::runner) fn run<const N: usize, const NX: usize>(
     p: &Prepared,
     spec: &RunSpec,
     rec: Option<&mut TraceRecorder>,
