@@ -359,7 +359,7 @@ fn run_batch(b: &Batch<'_>, kernel: BatchKernel) -> Result<Vec<RunOutcome>, Unba
         // has the features each function is compiled for.
         unsafe {
             match kernel {
-                BatchKernel::Avx2x4 => by_size_avx2::<4>(b),
+                BatchKernel::Avx2x4 => by_size::<4>(b),
             }
         }
     }
@@ -370,19 +370,10 @@ fn run_batch(b: &Batch<'_>, kernel: BatchKernel) -> Result<Vec<RunOutcome>, Unba
     }
 }
 
-/// The AVX2 instances by size and strategy ([`go`], [`sampled_go`]).
-///
-/// # Safety
-/// The CPU must have AVX2.
-#[cfg(target_arch = "x86_64")]
-unsafe fn by_size_avx2<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
-    // SAFETY: this function's contract.
-    unsafe { by_size::<W>(b) }
-}
-
 /// The batched instances: for the sampled loop by n alone (its grid does not depend on the
 /// strategy: the observer runs in each lane's controller), for the continuous loop by
 /// (n, strategy code); the first group of [`unit_counts`] only.
+///
 /// Expanded inside [`by_size`], whose contract (AVX2) makes each instance's call safe.
 macro_rules! batched_table {
     ($b:ident, $W:ident; $($a:literal),*; $($long:literal),*) => {
@@ -414,6 +405,8 @@ const UNITS: &[usize] = {
     unit_counts!(first!())
 };
 
+/// The AVX2 instances by size and strategy ([`go`], [`sampled_go`]).
+///
 /// # Safety
 /// On x86-64 the CPU must have AVX2 (every instance is compiled for it).
 #[inline(always)]
