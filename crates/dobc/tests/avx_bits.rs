@@ -5,7 +5,7 @@
 //! values on the switching term's kinks, where `sat` must behave as `f64::clamp`.
 #![cfg(target_arch = "x86_64")]
 
-mod common;
+use crate::common;
 
 use dobc::{FixedObserver, Observer, Strategy};
 use faer::Mat;

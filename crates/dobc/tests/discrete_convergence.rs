@@ -3,7 +3,7 @@
 //! order of convergence: 4 when the held inputs really are constant (pure RK4), 1 when they
 //! vary (the hold itself is first order).
 
-mod common;
+use crate::common;
 
 use common::rk4_step;
 use dobc::{DiscreteObserver, Observer, Strategy};

@@ -1,7 +1,7 @@
 //! For a linear plant with a constant `d`, `d̂ → d` at the rate set by the eigenvalues of
 //! `L·B` (TDOBC: `e(t) = exp(−LB t) e(0)` exactly), or of the linearized switching loop.
 
-mod common;
+use crate::common;
 
 use common::{norm, rk4_step};
 use dobc::{Observer, Strategy};

@@ -12,7 +12,7 @@
 //! and the same `w_m`; it does not drive the plant, so the two estimates differ only by
 //! rounding.
 
-mod common;
+use crate::common;
 use common::{chain_A, chain_B, chain_L, noise, strategies, train_damping, train_mass};
 use dobc::{FixedDiscreteObserver, FixedMatrices, FixedObserver, Strategy};
 

@@ -3,7 +3,7 @@
 //! exports, stepped beside a [`DiscreteObserver`] on the same samples, for every strategy,
 //! on the train-like chain plant (banded matrices) and with a dense `L`.
 
-mod common;
+use crate::common;
 
 use dobc::{DiscreteObserver, FixedDiscreteObserver, FixedObserver, Observer, Strategy};
 use faer::Mat;

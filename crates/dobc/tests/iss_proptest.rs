@@ -10,7 +10,7 @@
 //! (pointwise `V̇ ≤ −(1−ϑ)σ_min(Q)‖e‖²`, and from sample to sample) whenever `‖e‖ > r`.
 //! The only slack is `1e-6` relative, for the RK4 integration error of the simulated path.
 
-mod common;
+use crate::common;
 
 use common::{norm, rk4_step};
 use dobc::{IssBound, Observer, Strategy as ObsStrategy, iss_bound};

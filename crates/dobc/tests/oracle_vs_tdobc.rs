@@ -1,7 +1,7 @@
 //! After a step in `d`, IDOBC with the oracle converges faster than TDOBC (and so does the
 //! causal surrogate), on a two-state plant with `L·B = 1`.
 
-mod common;
+use crate::common;
 
 use common::rk4_step;
 use dobc::{Observer, Strategy};

@@ -8,7 +8,7 @@
 //! integrated beside the same plant with the same RK4. The reduction is exact (ζ̇ = B⁺X̂̇ and
 //! RK4 commutes with the linear map B⁺), so the two d̂ trajectories agree to rounding.
 
-mod common;
+use crate::common;
 
 use common::rk4_step;
 use dobc::{Observer, Strategy};

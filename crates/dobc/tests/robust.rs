@@ -2,7 +2,7 @@
 //! noise, it equals the causal strategy when `noise_gain = 0` or without noise, and its
 //! parameters are checked like the others'.
 
-mod common;
+use crate::common;
 
 use dobc::{DiscreteObserver, Observer, ObserverError, Strategy};
 
