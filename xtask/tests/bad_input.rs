@@ -1,7 +1,7 @@
 //! Every bad input through the CLI: exit code 2, one line on stderr naming the field, nothing
 //! written. Failures while working (an infeasible LMI) exit with 1.
 
-mod common;
+use crate::common;
 use common::*;
 use serde_json::{Value, json};
 use std::path::Path;

@@ -5,12 +5,12 @@
 //! the percentiles have something to sort. Ignored (it writes about 5 GB and takes minutes):
 //!
 //! ```text
-//! cargo test --release -p xtask --test bookkeeping -- --ignored --nocapture
+//! cargo test --release -p xtask --test integration bookkeeping:: -- --ignored --nocapture
 //! ```
 //!
 //! Figures in docs/performance.md#sweep-bookkeeping. Limits checked: 1 GB and 60 s each.
 
-mod common;
+use crate::common;
 use common::*;
 use serde_json::Value;
 use sim_runner::sweep::{self, Manifest, RunRecord, Shard, SweepConfig};

@@ -1,7 +1,7 @@
 //! The commands on good input: paper, run, synth, model, and sweeps through the real binary
 //! (thread-count determinism, shard/merge equality, resume after SIGKILL, torn line, divergence).
 
-mod common;
+use crate::common;
 use common::*;
 use serde_json::{Value, json};
 use std::collections::BTreeSet;

@@ -9,10 +9,9 @@
 //! Needs what scripts/embedded/install.sh installs. Without it the test prints "skipped: …" and
 //! passes, except under CI=true, where a target that does not run fails the test.
 
-mod common;
+use crate::common;
+use crate::real_part;
 use common::*;
-#[path = "../../.ci/real_part.rs"]
-mod real_part;
 use serde_json::Value;
 
 const TARGETS: [&str; 4] = ["cortex-m4f", "cortex-m7", "riscv32imac", "wasm32"];

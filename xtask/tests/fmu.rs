@@ -2,12 +2,11 @@
 //! command end to end: `xtask fmu scenarios/metro-b6.json --out DIR`, then FMPy validates and
 //! simulates the FMU it wrote against the project's run (docs/fmu.md#the-test).
 
-mod common;
+use crate::common;
 use common::*;
 #[path = "../../crates/fmu/tests/fmpy_check/mod.rs"]
 mod fmpy_check;
-#[path = "../../.ci/real_part.rs"]
-mod real_part;
+use crate::real_part;
 
 use sim_runner::{Scenario, StrategyKind, prepare};
 

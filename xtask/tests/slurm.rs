@@ -8,9 +8,8 @@
 //! (`.ci/run` installs and starts the cluster). Every wait has a deadline; on failure the
 //! test's jobs are cancelled.
 
-mod common;
-#[path = "../../.ci/real_part.rs"]
-mod real_part;
+use crate::common;
+use crate::real_part;
 use common::*;
 use std::collections::BTreeSet;
 use std::fs;

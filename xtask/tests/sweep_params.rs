@@ -3,7 +3,7 @@
 //! runs of the scenario with that value; and sweeps without the new options write exactly the
 //! bytes they wrote before the options existed (outputs saved in tests/data/sweep-before).
 
-mod common;
+use crate::common;
 use common::*;
 use serde_json::{Value, json};
 use std::fs;
