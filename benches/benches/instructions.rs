@@ -11,8 +11,10 @@
 //! - `batch::paper_4_lanes`: four seeds of the paper case, idobc_causal, through
 //!   `Prepared::run_batch` (one group of 4 lanes on AVX2, four scalar runs otherwise);
 //! - `units::n12`: the paper case scaled to n = 12 units (`urt_benches::scaled`), 150 s, per
-//!   strategy; `units::n48`: n = 48 over a shortened 30 s profile (150 m), per strategy, to keep
-//!   the suite short under callgrind;
+//!   observer derivative; `units::n48`: n = 48 over a shortened 30 s profile (150 m), the same,
+//!   to keep the suite short under callgrind. Per derivative, not per strategy: in the
+//!   continuous loop idobc_robust runs idobc_causal's compiled instance with other parameters
+//!   (docs/observer.md#robust), so its counts were idobc_causal's to 0.005 %;
 //! - `synthesis::min_gain`: Theorem 2's default objective at n = 12 (the normal-equations
 //!   method).
 //!
@@ -101,7 +103,6 @@ fn paper_4_lanes(case: (Prepared, Vec<RunSpec>)) -> ((Prepared, Vec<RunSpec>), V
 #[bench::tdobc(args = (StrategyKind::Tdobc), setup = n12)]
 #[bench::idobc_oracle(args = (StrategyKind::IdobcOracle), setup = n12)]
 #[bench::idobc_causal(args = (StrategyKind::IdobcCausal), setup = n12)]
-#[bench::idobc_robust(args = (StrategyKind::IdobcRobust), setup = n12)]
 fn units_12(case: Case) -> (Case, RunOutcome) {
     run(case)
 }
@@ -110,7 +111,6 @@ fn units_12(case: Case) -> (Case, RunOutcome) {
 #[bench::tdobc(args = (StrategyKind::Tdobc), setup = n48)]
 #[bench::idobc_oracle(args = (StrategyKind::IdobcOracle), setup = n48)]
 #[bench::idobc_causal(args = (StrategyKind::IdobcCausal), setup = n48)]
-#[bench::idobc_robust(args = (StrategyKind::IdobcRobust), setup = n48)]
 fn units_48_30s(case: Case) -> (Case, RunOutcome) {
     run(case)
 }
