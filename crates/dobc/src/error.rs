@@ -223,8 +223,14 @@ impl core::error::Error for ObserverError {}
 
 #[cfg(test)]
 mod tests {
+    // The test harness links std even when the crate is built without its `std` feature.
+    extern crate std;
     use super::ObserverError;
-    use alloc_free::check;
+    use std::string::ToString;
+
+    fn check(e: &ObserverError, expected: &str) {
+        assert_eq!(e.to_string(), expected);
+    }
 
     /// The messages name the field and the value, with the number formats users see.
     #[test]
@@ -255,39 +261,5 @@ mod tests {
             &ObserverError::MissingOracleError,
             "the IdobcOracle strategy needs e_true = d̂ − d from the simulator's truth, got None",
         );
-    }
-
-    /// Formats into a fixed buffer, so that the test runs without `std` too.
-    mod alloc_free {
-        use core::fmt::Write;
-
-        struct Buf {
-            bytes: [u8; 256],
-            len: usize,
-        }
-
-        impl Write for Buf {
-            fn write_str(&mut self, s: &str) -> core::fmt::Result {
-                let end = self.len + s.len();
-                if end > self.bytes.len() {
-                    return Err(core::fmt::Error);
-                }
-                self.bytes[self.len..end].copy_from_slice(s.as_bytes());
-                self.len = end;
-                Ok(())
-            }
-        }
-
-        pub fn check(e: &super::ObserverError, expected: &str) {
-            let mut buf = Buf {
-                bytes: [0; 256],
-                len: 0,
-            };
-            write!(buf, "{e}").expect("message fits in 256 bytes");
-            assert_eq!(
-                core::str::from_utf8(&buf.bytes[..buf.len]).unwrap(),
-                expected
-            );
-        }
     }
 }
