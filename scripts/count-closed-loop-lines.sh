@@ -4,9 +4,10 @@
 # disturbance and drive, in train-model, dobc and sim-runner.
 #
 # A code line is a line that is not blank, not a comment (`//`, `///`, `//!`) and not inside an
-# inline test module (`#[cfg(test)]` followed by `mod NAME {`). Files are listed by the layout of
-# the repository when the figure was first taken; a file or directory that no longer exists is
-# skipped with a note, and new closed-loop modules must be added below to keep the figure honest.
+# inline test module (`#[cfg(test)]` followed by `mod NAME {`). The files are those counted when
+# the figure was first taken, at their paths now (sim-runner's layer folders moved them, not
+# their code); a file or directory that no longer exists is skipped with a note, and new
+# closed-loop modules must be added below to keep the figure honest.
 #
 # Usage: scripts/count-closed-loop-lines.sh [-v]   (-v: one line per file)
 set -euo pipefail
@@ -15,17 +16,20 @@ cd "$(dirname "$0")/.."
 # Directories: every .rs file below them. Files: as named.
 paths=(
     # sim-runner: the runner (set-up, continuous, fixed, AVX, batched, sampled, dopri5 loops)
-    crates/sim-runner/src/runner.rs
     crates/sim-runner/src/runner
     # sim-runner: the generic building blocks (products, control law, truth; any lane count)
-    crates/sim-runner/src/kernel.rs
-    # sim-runner: metrics (scalar, per-unit, lanes, deployment), disturbance and drive forms
-    crates/sim-runner/src/metrics.rs
-    crates/sim-runner/src/metrics
-    crates/sim-runner/src/disturbance.rs
-    crates/sim-runner/src/disturbance
-    crates/sim-runner/src/actuators.rs
-    crates/sim-runner/src/actuators
+    # and the slice loop's K X
+    crates/sim-runner/src/kernel
+    # sim-runner: metrics (scalar, per-unit, lanes, deployment; not the traces beside them),
+    # disturbance and drive forms
+    crates/sim-runner/src/metrics/mod.rs
+    crates/sim-runner/src/metrics/lanes.rs
+    crates/sim-runner/src/metrics/deployment.rs
+    crates/sim-runner/src/metrics/deployment
+    crates/sim-runner/src/blocks/disturbance.rs
+    crates/sim-runner/src/blocks/disturbance
+    crates/sim-runner/src/blocks/actuators.rs
+    crates/sim-runner/src/blocks/actuators
     # train-model: the plant acceleration (slice, fixed, AVX, lanes)
     crates/train-model/src/model.rs
     crates/train-model/src/model

@@ -10,26 +10,24 @@
 //! outputs::write_outputs("target/paper".as_ref(), &rep, traces.as_ref(), true).unwrap();
 //! ```
 
-pub mod actuators;
-pub mod disturbance;
-pub mod drive_model;
-pub mod encoder_model;
-pub mod error;
-pub mod html;
-pub mod isa;
+// The folders are the layers, bottom first (ARCHITECTURE.md, "sim-runner's layers"); a module
+// uses its own layer and those below it only, which `tests/module_graph.rs` checks. The
+// modules keep their flat public paths (`sim_runner::scenario`, `sim_runner::sensors`, …)
+// through the re-exports below, so the folders are not part of the API.
+mod base;
+mod blocks;
+mod config;
 mod kernel;
 pub mod metrics;
-pub mod outputs;
-pub mod per_unit;
-pub mod plot;
-pub mod report;
-pub mod report_page;
-pub mod rng;
+mod output;
 pub mod runner;
-pub mod scenario;
-pub mod sensors;
 pub mod sweep;
-pub mod trace;
+
+pub use base::{error, isa, per_unit};
+pub use blocks::{actuators, disturbance, drive_model, encoder_model, rng, sensors};
+pub use config::scenario;
+pub use metrics::trace;
+pub use output::{html, outputs, plot, report, report_page};
 
 pub use metrics::Metrics;
 pub use outputs::write_outputs;

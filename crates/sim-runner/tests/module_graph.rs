@@ -17,26 +17,19 @@ use std::path::Path;
 /// The top-level modules, bottom layer first: a module may use its own layer (without a
 /// circle) and the layers below it.
 const LAYERS: &[&[&str]] = &[
-    // Foundations: errors, random streams, instruction sets, per-unit values, HTML, traces.
-    &["error", "rng", "isa", "per_unit", "html", "trace"],
-    // Blocks: the drive, the disturbance, the controller's drive and encoder models, sensors,
-    // the generic kernel blocks, metrics.
-    &[
-        "actuators",
-        "disturbance",
-        "drive_model",
-        "encoder_model",
-        "sensors",
-        "kernel",
-        "metrics",
-    ],
-    // The scenario file, its defaults and validation.
-    &["scenario"],
-    // Preparing and running designs: every loop and kernel.
+    // Foundations (`base/`): the scenario error, instruction sets, per-unit values.
+    &["base"],
+    // The blocks (`blocks/`: drive and limiter, disturbance, the controller's drive and encoder
+    // models, sensors, random streams), the generic kernel (`kernel/`) and what a run records
+    // (`metrics/`: metrics, deployment metrics, traces).
+    &["blocks", "kernel", "metrics"],
+    // The scenario file, its defaults and validation (`config/`).
+    &["config"],
+    // Preparing and running designs: every loop (`runner/`).
     &["runner"],
-    // Reports, figures, the run page, writing outputs.
-    &["report", "plot", "report_page", "outputs"],
-    // Monte Carlo sweeps.
+    // Reports, figures, the run page, writing outputs (`output/`).
+    &["output"],
+    // Monte Carlo sweeps (`sweep/`).
     &["sweep"],
 ];
 

@@ -15,7 +15,6 @@
 //! Work buffers are allocated once per run; the step loop allocates nothing.
 
 pub(super) mod fixed;
-mod kx;
 
 use std::borrow::Cow;
 
@@ -23,10 +22,11 @@ use dobc::Observer;
 use train_model::{Profile, Reference, TrainModel};
 
 use super::{Prepared, RunSpec, StrategyKind};
-use crate::disturbance::Disturbance;
-use crate::isa::Isa;
+use crate::base::isa::Isa;
+use crate::blocks::disturbance::Disturbance;
+use crate::kernel::kx;
 use crate::metrics::MetricsAccumulator;
-use crate::trace::{TraceRecorder, TraceSample};
+use crate::metrics::trace::{TraceRecorder, TraceSample};
 
 /// Row-sparse copy of the lower (velocity) half of A, for [A X]_v in the truth.
 #[derive(Clone, Debug)]
@@ -227,7 +227,7 @@ impl<'a> Loop<'a> {
         let (d_hat, u_e, u) = (&self.d_hat[..n], &self.u_e[..n], &mut self.u[..n]);
         let inv = &self.inv_rho_hat[..n];
         if !self.KT.is_empty() {
-            // Several rows at once, each summed in the order of the loop below (kx.rs).
+            // Several rows at once, each summed in the order of the loop below (kernel/kx.rs).
             let kx = &mut self.kx[..n];
             (self.kx_fn)(&self.KT, X, kx);
             for i in 0..n {

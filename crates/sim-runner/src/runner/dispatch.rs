@@ -12,10 +12,10 @@ use super::closed_loop::{Loop, finish, fixed, rk4};
 use super::code::{self, CAUSAL, ORACLE, TDOBC};
 use super::sampled::{self, lanes as sampled_lanes};
 use super::{Prepared, RunOutcome, RunSpec, StrategyKind, dopri5};
-use crate::isa::Isa;
+use crate::base::isa::Isa;
+use crate::config::scenario::Integrator;
 use crate::metrics::MetricsAccumulator;
-use crate::scenario::Integrator;
-use crate::trace::TraceRecorder;
+use crate::metrics::trace::TraceRecorder;
 
 impl Prepared {
     /// Runs one strategy. `traces`: records the run's samples when given.
@@ -428,7 +428,7 @@ unsafe fn by_size<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unba
 unsafe fn sampled_go<const N: usize, const NX: usize, const W: usize>(
     p: &Prepared,
     specs: &[RunSpec],
-    dists: &[crate::disturbance::Disturbance],
+    dists: &[crate::blocks::disturbance::Disturbance],
 ) -> Vec<RunOutcome> {
     sampled_lanes::run::<N, NX, W>(p, specs, dists)
 }

@@ -12,7 +12,7 @@
 use super::Prepared;
 use super::closed_loop::{Loop, all_finite};
 use crate::metrics::MetricsAccumulator;
-use crate::trace::TraceRecorder;
+use crate::metrics::trace::TraceRecorder;
 
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;

@@ -20,8 +20,8 @@ use serde::{Deserialize, Serialize};
 use train_model::ErrorModel;
 
 use super::SimError;
-use crate::drive_model::DriveModelParams;
-use crate::scenario::Scenario;
+use crate::blocks::drive_model::DriveModelParams;
+use crate::config::scenario::Scenario;
 
 /// More τ̂ × plant vertices than this is refused (the robust design has 2 per plant vertex).
 const MAX_VERTICES: usize = 256;

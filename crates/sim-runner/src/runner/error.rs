@@ -3,8 +3,8 @@
 
 use train_model::ModelError;
 
-use crate::isa::IsaError;
-use crate::scenario::ScenarioError;
+use crate::base::isa::IsaError;
+use crate::config::scenario::ScenarioError;
 
 /// Why a scenario could not be prepared or its outputs written.
 #[derive(Debug, thiserror::Error)]

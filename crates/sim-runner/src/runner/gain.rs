@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use train_model::ErrorModel;
 
 use super::SimError;
-use crate::scenario::Scenario;
+use crate::config::scenario::Scenario;
 
 /// report.json's `"synthesis"` (docs/report.md#report-json).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -166,7 +166,7 @@ pub(crate) fn controller_gain(
         sampled_loop_spectral_radius: f64::NAN,
     });
     if let Some(rows) = &s.synthesis.K {
-        crate::scenario::check_gain(rows, s.n(), s.gain_columns())?;
+        crate::config::scenario::check_gain(rows, s.n(), s.gain_columns())?;
         let K = Matrix::from_rows(rows.clone()).map_err(|e| SimError::Invalid {
             field: "synthesis.K".into(),
             value: format!("row {}", e.row),

@@ -54,13 +54,13 @@ use feedforward::DriveFeedforward;
 use train_model::{Reference, TrainModel};
 
 use super::{Prepared, RunOutcome, RunSpec, StrategyKind};
-use crate::actuators::{ActuatorsParams, Drive, Limiter};
-use crate::disturbance::Disturbance;
-use crate::drive_model::DriveModelParams;
+use crate::blocks::actuators::{ActuatorsParams, Drive, Limiter};
+use crate::blocks::disturbance::Disturbance;
+use crate::blocks::drive_model::DriveModelParams;
+use crate::blocks::sensors::{Sensors, SensorsParams};
+use crate::metrics::trace::{TraceRecorder, TraceSample};
 use crate::metrics::{DeploymentAccumulator, MetricsAccumulator};
 use crate::runner::drive_gain::DriveLaw;
-use crate::sensors::{Sensors, SensorsParams};
-use crate::trace::{TraceRecorder, TraceSample};
 
 /// The controller's observer: the slice form, or the fixed-size form when n is known at
 /// compile time (the same arithmetic, bit for bit). One per run, on the stack: the size
@@ -526,7 +526,7 @@ pub(in crate::runner) fn run_slice(
     rec: Option<&mut TraceRecorder>,
 ) -> RunOutcome {
     #[cfg(target_arch = "x86_64")]
-    if p.isa() >= crate::isa::Isa::Avx2 {
+    if p.isa() >= crate::base::isa::Isa::Avx2 {
         // SAFETY: the CPU supports AVX (a Prepared's instruction set is one the CPU runs).
         return unsafe { run_slice_avx(p, spec, rec) };
     }

@@ -1,14 +1,14 @@
 //! SVG figures of a sweep: a metric against a swept parameter (median line, p5–p95 band, per
 //! strategy) and box plots of the distribution over seeds (per strategy and point).
 //!
-//! Hand-written SVG in the style of [`crate::plot`] (its tick rule, colours, no font files:
+//! Hand-written SVG in the style of [`crate::output::plot`] (its tick rule, colours, no font files:
 //! text uses the viewer's `sans-serif`), with what sweep figures need besides: logarithmic axes
 //! (a metric spanning decades across strategies, a `:log` grid), categorical abscissae (a swept
 //! string such as `sim.integrator`) and boxes.
 
 use std::fmt::Write as _;
 
-use crate::plot::{fmt_tick, ticks};
+use crate::output::plot::{fmt_tick, ticks};
 
 const COLORS: [&str; 6] = [
     "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",

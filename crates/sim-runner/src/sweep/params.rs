@@ -11,7 +11,7 @@
 //! slowest (see `docs/sweep.md#swept-parameters`).
 
 use super::error::SweepError;
-use crate::scenario::Scenario;
+use crate::config::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 

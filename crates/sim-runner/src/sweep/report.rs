@@ -17,7 +17,7 @@ use super::error::SweepError;
 use super::figures::{Abscissae, Band, BoxGroup, Quantiles, band_chart, box_chart};
 use super::files::{self, Manifest, config_of, read_manifest};
 use super::table::{RunTable, read_table};
-use crate::html::{Page, Table};
+use crate::output::html::{Page, Table};
 use serde_json::Value;
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -6,8 +6,8 @@ use super::params::{Points, expanded_json};
 use super::plan::{RunKey, ScenarioId, fnv1a64_hex};
 use super::record::RunRecordBody;
 use super::run::SweepRuns;
+use crate::config::scenario::Scenario;
 use crate::runner::{Prepared, RunSpec, SimError, StrategyKind, prepare_with_gain};
-use crate::scenario::Scenario;
 use rayon::prelude::*;
 
 impl RunRecordBody {

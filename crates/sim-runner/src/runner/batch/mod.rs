@@ -39,8 +39,8 @@ pub(in crate::runner) use plant::PlantLanes;
 pub(in crate::runner) use rk4::{bad_sample, rk4};
 
 use super::{Prepared, RunSpec};
-use crate::disturbance::Disturbance;
-use crate::disturbance::lanes::DisturbanceLanes;
+use crate::blocks::disturbance::Disturbance;
+use crate::blocks::disturbance::lanes::DisturbanceLanes;
 use crate::metrics::RecoveryWindow;
 
 /// One batch: the shared design and each lane's own disturbance.

@@ -9,7 +9,7 @@
 use train_model::model::FixedPlant;
 use train_model::{Profile, Reference};
 
-use crate::disturbance::lanes::DisturbanceLanes;
+use crate::blocks::disturbance::lanes::DisturbanceLanes;
 use crate::kernel::{self, mul_rows};
 
 /// Per-time inputs: the reference and u_e (shared by the lanes) and O (per lane).

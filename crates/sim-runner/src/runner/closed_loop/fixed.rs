@@ -14,8 +14,8 @@
 use super::{Loop, all_finite};
 use crate::metrics::MetricsAccumulator;
 use crate::metrics::lanes::MetricsLanes;
+use crate::metrics::trace::{TraceRecorder, TraceSample};
 use crate::runner::code::{ORACLE, TDOBC};
-use crate::trace::{TraceRecorder, TraceSample};
 
 #[cfg(target_arch = "x86_64")]
 mod avx;
@@ -170,7 +170,7 @@ pub(in crate::runner) fn rk4<const N: usize, const NX: usize, const D: usize, co
     rec: &mut Option<&mut TraceRecorder>,
 ) -> Option<Option<f64>> {
     #[cfg(target_arch = "x86_64")]
-    if lp.isa >= crate::isa::Isa::Avx2 {
+    if lp.isa >= crate::base::isa::Isa::Avx2 {
         // SAFETY: the CPU supports AVX (a Prepared's instruction set is one the CPU runs).
         return unsafe { rk4_avx::<N, NX, D, S>(lp, steps, dt, y_out, acc, rec) };
     }

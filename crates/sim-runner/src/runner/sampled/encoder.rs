@@ -20,7 +20,7 @@
 //!
 //! Buffers are allocated once; [`EncoderEstimate::apply`] allocates nothing.
 
-use crate::encoder_model::EncoderModelParams;
+use crate::blocks::encoder_model::EncoderModelParams;
 
 /// The estimate of every unit, with its state.
 #[derive(Clone, Debug)]

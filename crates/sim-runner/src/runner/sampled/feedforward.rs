@@ -102,7 +102,7 @@ impl<'a> DriveFeedforward<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::Scenario;
+    use crate::config::scenario::Scenario;
 
     /// Through the exact lag, the asked force arrives as u_e at every sample D later (the
     /// paper case's three units and profile).

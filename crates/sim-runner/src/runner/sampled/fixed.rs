@@ -11,11 +11,11 @@ use train_model::Reference;
 use train_model::model::FixedPlant;
 
 use super::{Controller, Setup, arr, outcome};
-use crate::actuators::{ActuatorsParams, Drive};
-use crate::disturbance::Disturbance;
+use crate::blocks::actuators::{ActuatorsParams, Drive};
+use crate::blocks::disturbance::Disturbance;
+use crate::metrics::trace::{TraceRecorder, TraceSample};
 use crate::metrics::{DeploymentAccumulator, MetricsAccumulator};
 use crate::runner::{Prepared, RunOutcome, RunSpec};
-use crate::trace::{TraceRecorder, TraceSample};
 
 /// Reference, feed-forward and external force at one time.
 #[derive(Clone, Copy)]
@@ -80,7 +80,7 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize>(
     rec: Option<&mut TraceRecorder>,
 ) -> RunOutcome {
     #[cfg(target_arch = "x86_64")]
-    if p.isa() >= crate::isa::Isa::Avx2 {
+    if p.isa() >= crate::base::isa::Isa::Avx2 {
         // SAFETY: the CPU supports AVX (a Prepared's instruction set is one the CPU runs).
         return unsafe { run_avx::<N, NX>(p, spec, rec) };
     }

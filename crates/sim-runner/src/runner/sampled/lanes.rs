@@ -19,10 +19,10 @@
 //! X = 0 under zero force, and its controller and drive are no longer stepped.
 
 use super::{Controller, Setup, arr, outcome};
-use crate::actuators::lanes::DriveLanes;
-use crate::actuators::{ActuatorsParams, Drive};
-use crate::disturbance::Disturbance;
-use crate::disturbance::lanes::DisturbanceLanes;
+use crate::blocks::actuators::lanes::DriveLanes;
+use crate::blocks::actuators::{ActuatorsParams, Drive};
+use crate::blocks::disturbance::Disturbance;
+use crate::blocks::disturbance::lanes::DisturbanceLanes;
 use crate::metrics::MetricsAccumulator;
 use crate::metrics::deployment::DeploymentAccumulator;
 use crate::metrics::deployment::lanes::DeploymentLanes;

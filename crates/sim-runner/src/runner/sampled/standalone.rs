@@ -15,9 +15,9 @@ use std::borrow::Cow;
 use train_model::{Profile, TrainModel};
 
 use super::{Controller, Setup};
-use crate::actuators::ActuatorsParams;
+use crate::blocks::actuators::ActuatorsParams;
+use crate::config::scenario::Scenario;
 use crate::runner::{Prepared, RunSpec, SimError, StrategyKind};
-use crate::scenario::Scenario;
 
 /// A prepared scenario's sampled controller, stepped sample by sample from outside.
 ///

@@ -15,8 +15,8 @@ pub(crate) mod lanes;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::ScenarioError;
-use crate::per_unit::PerUnit;
+use crate::base::error::ScenarioError;
+use crate::base::per_unit::PerUnit;
 
 /// Default of `min_speed_mps`: below it the power limit is P / v_min.
 pub const DEFAULT_MIN_SPEED_MPS: f64 = 1.0;

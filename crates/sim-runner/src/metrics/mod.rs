@@ -1,4 +1,5 @@
-//! Streaming metrics of docs/closed-loop.md#metrics, overall and per unit.
+//! What a run records as it goes: the streaming metrics of docs/closed-loop.md#metrics,
+//! overall and per unit, the deployment metrics ([`deployment`]) and the traces ([`trace`]).
 //!
 //! Every metric is computed on the samples pushed to a [`MetricsAccumulator`], which the
 //! simulator feeds at the grid t_k = k·dt, k = 0..N (t_N = T). Nothing is stored per sample.
@@ -17,6 +18,7 @@
 
 pub mod deployment;
 pub(crate) mod lanes;
+pub mod trace;
 
 use serde::{Deserialize, Serialize};
 

@@ -6,9 +6,9 @@
 
 use std::fmt::Write as _;
 
-use crate::actuators::{ActuatorsParams, DEFAULT_MIN_SPEED_MPS};
-use crate::scenario::Scenario;
-use crate::trace::{Trace, Traces};
+use crate::blocks::actuators::{ActuatorsParams, DEFAULT_MIN_SPEED_MPS};
+use crate::config::scenario::Scenario;
+use crate::metrics::trace::{Trace, Traces};
 
 /// One curve.
 #[derive(Clone, Debug)]
@@ -417,7 +417,7 @@ pub fn drive_figure(tr: &Trace, act: &ActuatorsParams) -> Option<Figure> {
         series.push(unit(&tr.f_model, "modelled F̂"));
     }
     series.push(unit(&tr.u, "applied"));
-    let first = |f: &Option<crate::per_unit::PerUnit<f64>>| f.as_ref().map(|p| *p.get(0));
+    let first = |f: &Option<crate::base::per_unit::PerUnit<f64>>| f.as_ref().map(|p| *p.get(0));
     let (traction, power) = (first(&act.max_traction_n), first(&act.max_power_w));
     if traction.is_some() || power.is_some() {
         let v_min = act.min_speed_mps.unwrap_or(DEFAULT_MIN_SPEED_MPS);

@@ -8,8 +8,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::ScenarioError;
-use crate::per_unit::PerUnit;
+use crate::base::error::ScenarioError;
+use crate::base::per_unit::PerUnit;
 
 /// The names of `controller.drive_model.use`, in their documented order.
 pub const USES: [&str; 3] = ["observer", "gain", "feedforward"];

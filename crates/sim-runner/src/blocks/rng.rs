@@ -10,7 +10,7 @@
 //! - [`STREAM_R`] + j: the draw r of disturbance term j (`paper_sine`).
 //! - [`STREAM_NOISE`] + j·2¹⁶ + i: the knots of the noise term j on unit i.
 //! - [`STREAM_SENSOR`] + q·2¹⁶ + i: the measurement noise of quantity q (0 speed, 1 position)
-//!   of unit i (see [`crate::sensors`]).
+//!   of unit i (see [`crate::blocks::sensors`]).
 //!
 //! ```
 //! use sim_runner::rng::Stream;

@@ -19,7 +19,7 @@
 //!   filter into the position and speed the controller uses (`docs/scenario.md#odometry`).
 //!
 //! Noise comes from the run's seed (or `sensors.seed` when the run has none) on the streams
-//! [`crate::rng::STREAM_SENSOR`] + q·2¹⁶ + i (q = 0 speed, 1 position; i the unit), which the
+//! [`crate::blocks::rng::STREAM_SENSOR`] + q·2¹⁶ + i (q = 0 speed, 1 position; i the unit), which the
 //! disturbance never reads: adding sensors leaves every disturbance draw of a seed as it was.
 
 mod edge;
@@ -29,9 +29,9 @@ use serde::{Deserialize, Serialize};
 
 pub use odometry::{EDGE_TIMEOUT_S, JERK_PSD, OdometryParams, POSITION_STD_M, SPEED_STD_MPS};
 
-use crate::error::ScenarioError;
-use crate::per_unit::PerUnit;
-use crate::rng::{STREAM_SENSOR, Stream};
+use crate::base::error::ScenarioError;
+use crate::base::per_unit::PerUnit;
+use crate::blocks::rng::{STREAM_SENSOR, Stream};
 
 /// A speed sensor of one unit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]

@@ -3,9 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::report::Report;
+use crate::metrics::trace::Traces;
+use crate::output::report::Report;
 use crate::runner::SimError;
-use crate::trace::Traces;
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
     move |source| SimError::Io {
@@ -16,7 +16,7 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
 
 /// Writes `report.json`, `traces.csv` (when `traces` is given) and, when `plots` (they need
 /// the traces), the SVG figures and `index.html`, one page holding the tables, the synthesis
-/// summary, every figure and the scenario (see [`crate::report_page`]) into `dir`, creating
+/// summary, every figure and the scenario (see [`crate::output::report_page`]) into `dir`, creating
 /// it. Every file is rendered in memory first, written to a temporary name and renamed, so a
 /// failure leaves no half-written output.
 pub fn write_outputs(
@@ -45,8 +45,8 @@ pub fn write_outputs(
                 expected: "traces to plot (run with traces)".into(),
             });
         };
-        let figures = crate::plot::run_figures(tr, &report.scenario);
-        let page = crate::report_page::index_html(report, &figures);
+        let figures = crate::output::plot::run_figures(tr, &report.scenario);
+        let page = crate::output::report_page::index_html(report, &figures);
         for f in figures {
             files.push((f.file, f.svg.into_bytes()));
         }

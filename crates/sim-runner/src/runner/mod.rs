@@ -24,9 +24,9 @@ use std::borrow::Cow;
 
 use train_model::{ErrorModel, Profile, TrainModel, validate_rho};
 
-use crate::isa::{Isa, IsaError};
+use crate::base::isa::{Isa, IsaError};
+use crate::config::scenario::Scenario;
 use crate::metrics::{Metrics, RecoveryWindow};
-use crate::scenario::Scenario;
 
 pub use dispatch::{BatchKernel, Unbatched};
 pub use drive_gain::DriveGainReport;
@@ -90,7 +90,7 @@ pub struct RunSpec {
     /// The observer.
     pub strategy: StrategyKind,
     /// Some(s): the disturbance draw r (and any noise) comes from seed s (docs/scenario.md#disturbance, via
-    /// [`crate::rng`]); None: the scenario's explicit values.
+    /// [`crate::blocks::rng`]); None: the scenario's explicit values.
     pub seed: Option<u64>,
     /// Overrides the physical ρ of `faults.rho`. The controller's ρ̂ follows it when the
     /// controller knows the faults, but K is the prepared one: use [`Prepared::with_rho`] to
@@ -296,7 +296,7 @@ fn build(
 /// `delay_samples` added to L̂) when `wanted` says that a part of the controller uses it.
 fn drive_coefficients(
     scenario: &Scenario,
-    wanted: impl Fn(crate::drive_model::DriveUses) -> bool,
+    wanted: impl Fn(crate::blocks::drive_model::DriveUses) -> bool,
 ) -> Result<Option<Vec<dobc::DriveCoefficients>>, SimError> {
     let Some(c) = &scenario.controller else {
         return Ok(None);

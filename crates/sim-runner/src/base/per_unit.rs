@@ -37,9 +37,13 @@ impl<T> PerUnit<T> {
     }
 
     /// An array must have exactly `n` entries.
-    pub fn check_len(&self, field: &str, n: usize) -> Result<(), crate::error::ScenarioError> {
+    pub fn check_len(
+        &self,
+        field: &str,
+        n: usize,
+    ) -> Result<(), crate::base::error::ScenarioError> {
         match self {
-            Self::Each(v) if v.len() != n => Err(crate::error::ScenarioError::Invalid {
+            Self::Each(v) if v.len() != n => Err(crate::base::error::ScenarioError::Invalid {
                 field: field.into(),
                 value: format!("an array of {}", v.len()),
                 expected: format!("one value for every unit or an array of n = {n}"),

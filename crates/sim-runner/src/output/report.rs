@@ -1,15 +1,15 @@
 //! report.json (docs/report.md#report-json) and the comparison with the paper's Tables 3 and 4;
-//! [`crate::outputs`] writes them.
+//! [`crate::output::outputs`] writes them.
 
 use std::fmt::Write as _;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::config::scenario::Scenario;
 use crate::metrics::Metrics;
+use crate::metrics::trace::{TraceRecorder, Traces};
 use crate::runner::{Prepared, RunSpec, SimError, StrategyKind, SynthesisReport};
-use crate::scenario::Scenario;
-use crate::trace::{TraceRecorder, Traces};
 
 /// One strategy's entry of `"strategies"`: the metrics (flattened, report.json names of docs/report.md#report-json) and the
 /// divergence time.

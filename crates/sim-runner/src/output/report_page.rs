@@ -1,11 +1,11 @@
 //! `index.html` of a scenario run: one self-contained page with the comparison with the
 //! paper's Tables 3 and 4, the metrics of every strategy, the synthesis summary (K, the
 //! closed-loop eigenvalues, the certificate's margins), every figure inline with a caption, and
-//! the scenario as run. Built with [`crate::html`]; written by [`crate::outputs::write_outputs`].
+//! the scenario as run. Built with [`crate::output::html`]; written by [`crate::output::outputs::write_outputs`].
 
-use crate::html::{Page, Table};
-use crate::plot::Figure;
-use crate::report::{PAPER_TABLE3, PAPER_TABLE4, Report, paper_row};
+use crate::output::html::{Page, Table};
+use crate::output::plot::Figure;
+use crate::output::report::{PAPER_TABLE3, PAPER_TABLE4, Report, paper_row};
 use crate::runner::StrategyKind;
 
 /// The synthesis certificate re-checked in f64 from the scenario's own model: eigenvalues of

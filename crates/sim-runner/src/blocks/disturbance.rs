@@ -23,7 +23,7 @@ pub(crate) mod lanes;
 
 use serde::{Deserialize, Serialize};
 
-use crate::rng::{STREAM_NOISE, STREAM_R, Stream};
+use crate::blocks::rng::{STREAM_NOISE, STREAM_R, Stream};
 
 /// The scenario's `"disturbance"` object (docs/scenario.md#disturbance), tagged by `"kind"`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]

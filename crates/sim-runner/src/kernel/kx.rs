@@ -7,18 +7,18 @@
 //! one row per lane, from K stored column-major (`kt[j·n + i] = K_ij`), so every lane performs
 //! the scalar row's operations in the scalar row's order and the results are bit-identical.
 //! AVX (4 rows per register) is picked once per run from the run's instruction set
-//! ([`crate::isa`]); the scalar form is the portable one. Up to 8 registers of rows are
+//! ([`crate::base::isa`]); the scalar form is the portable one. Up to 8 registers of rows are
 //! accumulated together over j, so that the adds of different registers overlap. (AVX-512
 //! would double the width, but its intrinsics need Rust 1.89, above the workspace's minimum
 //! version.)
 
-use crate::isa::Isa;
+use crate::base::isa::Isa;
 
 /// `out[i] = Σ_j kt[j·n + i]·x[j]` for i < n = `out.len()`, j < `x.len()`.
-pub(super) type KxFn = fn(kt: &[f64], x: &[f64], out: &mut [f64]);
+pub(crate) type KxFn = fn(kt: &[f64], x: &[f64], out: &mut [f64]);
 
 /// The form of instruction set `isa` (one this CPU runs).
-pub(super) fn select(isa: Isa) -> KxFn {
+pub(crate) fn select(isa: Isa) -> KxFn {
     #[cfg(target_arch = "x86_64")]
     {
         if isa >= Isa::Avx2 {
@@ -42,7 +42,7 @@ pub(super) fn kx_scalar(kt: &[f64], x: &[f64], out: &mut [f64]) {
 }
 
 /// K (n × 2n, row-major) to the column-major layout of [`KxFn`].
-pub(super) fn transpose(K: &[f64], n: usize) -> Vec<f64> {
+pub(crate) fn transpose(K: &[f64], n: usize) -> Vec<f64> {
     let nx = 2 * n;
     let mut kt = vec![0.0; n * nx];
     for i in 0..n {
@@ -58,7 +58,7 @@ mod x86 {
     use std::arch::x86_64::*;
 
     use super::kx_scalar;
-    use crate::isa::Isa;
+    use crate::base::isa::Isa;
 
     /// Rows `i0 .. i0 + 4A` with AVX: A registers of 4 rows.
     #[target_feature(enable = "avx")]

@@ -11,7 +11,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::ScenarioError;
+use crate::base::error::ScenarioError;
 
 /// `controller.encoder_model`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -32,7 +32,7 @@ pub struct EncoderModelParams {
 impl EncoderModelParams {
     /// Travel per pulse p̂ = πD̂/P̂ \[m\].
     pub fn pulse_m(&self) -> f64 {
-        crate::sensors::pulse_m(self.wheel_diameter_m, self.pulses_per_rev)
+        crate::blocks::sensors::pulse_m(self.wheel_diameter_m, self.pulses_per_rev)
     }
 
     /// The speed window in whole controller periods (0: the measured speed is used), for a
@@ -46,7 +46,7 @@ impl EncoderModelParams {
     /// `duration_s`.
     pub fn validate(&self, period_s: f64, duration_s: f64) -> Result<(), ScenarioError> {
         const F: &str = "controller.encoder_model";
-        crate::sensors::encoder(F, self.wheel_diameter_m, self.pulses_per_rev)?;
+        crate::blocks::sensors::encoder(F, self.wheel_diameter_m, self.pulses_per_rev)?;
         if let Some(w) = self.speed_window_s {
             let q = w / period_s;
             let whole = q.is_finite() && q.round() >= 1.0 && (q - q.round()).abs() <= 1e-9 * q;
