@@ -156,7 +156,7 @@ impl Prepared {
         let obs = &self.observers[strategy.index()];
         macro_rules! probe {
             ($n:literal, $s:ident) => {
-                obs.fixed::<$n, { 2 * $n }>().is_some() && self.model.fixed::<$n>().is_some()
+                super::fixed_forms::<$n, { 2 * $n }>(obs, &self.model).is_some()
             };
         }
         unit_counts!(continuous_table!(probe, n, code::of(&obs.strategy()))).unwrap_or(false)

@@ -22,6 +22,8 @@ mod sampled;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 
+use dobc::{FixedObserver, Observer};
+use train_model::model::FixedPlant;
 use train_model::{ErrorModel, Profile, TrainModel, validate_rho};
 
 use crate::base::isa::{Isa, IsaError};
@@ -381,4 +383,16 @@ impl Prepared {
         }
         Ok(())
     }
+}
+
+/// The fixed-size forms of a design's observer and plant for `N` units (`NX` = 2N), or None
+/// when either has none (another unit count; an observer matrix not stored by columns). The
+/// one condition under which a fixed-size continuous loop runs: the loops and the dispatch's
+/// [`Prepared::fixed_instance`] ask it here, so that they cannot disagree.
+#[inline(always)]
+pub(crate) fn fixed_forms<'m, const N: usize, const NX: usize>(
+    obs: &Observer,
+    model: &'m TrainModel,
+) -> Option<(FixedObserver<N, NX>, FixedPlant<'m, N>)> {
+    Some((obs.fixed::<N, NX>()?, model.fixed::<N>()?))
 }

@@ -133,6 +133,7 @@ impl<'a> Batch<'a> {
         let p = self.p;
         let n = N;
         let model = &*self.model;
+        let (obs, plant) = super::fixed_forms::<N, NX>(self.obs, model)?;
         let rows = |v: &dyn Fn(usize, usize) -> f64| -> [[f64; NX]; N] {
             std::array::from_fn(|i| std::array::from_fn(|j| v(i, j)))
         };
@@ -143,13 +144,13 @@ impl<'a> Batch<'a> {
                 profile: &p.profile,
                 accel: p.scenario.sim.feedforward_accel,
                 dist: DisturbanceLanes::new(std::array::from_fn(|l| &self.dists[l])),
-                plant: model.fixed::<N>()?,
+                plant,
                 offset: arr(&offset),
                 a_v: rows(&|i, j| p.error_model.A[(n + i, j)]),
                 rho: arr(model.rho()),
                 masses: arr(model.masses()),
             },
-            obs: self.obs.fixed::<N, NX>()?,
+            obs,
             K: rows(&|i, j| p.K[i * NX + j]),
             inv_rho_hat: arr(&inv_rho_hat),
             rho_hat: arr(&self.rho_hat),

@@ -202,8 +202,7 @@ fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8, const 
     rec: &mut Option<&mut TraceRecorder>,
 ) -> Option<Option<f64>> {
     debug_assert!(lp.n == N && NX == 2 * N && y_out.len() == D);
-    let obs = lp.obs.fixed::<N, NX>()?;
-    let plant = lp.model.fixed::<N>()?;
+    let (obs, plant) = super::super::fixed_forms::<N, NX>(lp.obs, &lp.model)?;
     let (K, a_v) = (rows(lp.K), rows(&lp.a_v_dense));
     let k = Kernel::<N, NX, AVX> {
         plant,
