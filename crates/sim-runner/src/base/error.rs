@@ -49,3 +49,18 @@ pub enum ScenarioError {
         source: std::io::Error,
     },
 }
+
+impl ScenarioError {
+    /// [`ScenarioError::Invalid`]: `field` = `value`, expected `expected`.
+    pub(crate) fn invalid(
+        field: impl Into<String>,
+        value: impl ToString,
+        expected: impl Into<String>,
+    ) -> Self {
+        Self::Invalid {
+            field: field.into(),
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
+}

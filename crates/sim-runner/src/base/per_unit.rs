@@ -43,11 +43,11 @@ impl<T> PerUnit<T> {
         n: usize,
     ) -> Result<(), crate::base::error::ScenarioError> {
         match self {
-            Self::Each(v) if v.len() != n => Err(crate::base::error::ScenarioError::Invalid {
-                field: field.into(),
-                value: format!("an array of {}", v.len()),
-                expected: format!("one value for every unit or an array of n = {n}"),
-            }),
+            Self::Each(v) if v.len() != n => Err(crate::base::error::ScenarioError::invalid(
+                field,
+                format!("an array of {}", v.len()),
+                format!("one value for every unit or an array of n = {n}"),
+            )),
             _ => Ok(()),
         }
     }

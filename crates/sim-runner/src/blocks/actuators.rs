@@ -68,36 +68,35 @@ impl ActuatorsParams {
 
     /// Checks every field for `n` units and a run of `duration_s`.
     pub fn validate(&self, n: usize, duration_s: f64) -> Result<(), ScenarioError> {
-        let bad = |field: String, v: f64, expected: &str| ScenarioError::Invalid {
-            field,
-            value: v.to_string(),
-            expected: expected.into(),
-        };
         for (name, f) in self.fields() {
             let Some(f) = f else { continue };
             f.check_len(name, n)?;
             for (path, &v) in f.entries(name) {
                 if name == "actuators.delay_s" {
                     if !(v.is_finite() && v >= 0.0) {
-                        return Err(bad(path, v, "a finite dead time >= 0"));
+                        return Err(ScenarioError::invalid(path, v, "a finite dead time >= 0"));
                     }
                     if v >= duration_s {
-                        return Err(bad(
+                        return Err(ScenarioError::invalid(
                             path,
                             v,
-                            &format!("a dead time shorter than the run ({duration_s} s)"),
+                            format!("a dead time shorter than the run ({duration_s} s)"),
                         ));
                     }
                 } else if v.is_nan() || v <= 0.0 {
-                    return Err(bad(path, v, "a number > 0 (a limit or time constant)"));
+                    return Err(ScenarioError::invalid(
+                        path,
+                        v,
+                        "a number > 0 (a limit or time constant)",
+                    ));
                 }
             }
         }
         if let Some(v) = self.min_speed_mps
             && !(v.is_finite() && v > 0.0)
         {
-            return Err(bad(
-                "actuators.min_speed_mps".into(),
+            return Err(ScenarioError::invalid(
+                "actuators.min_speed_mps",
                 v,
                 "a finite speed > 0",
             ));

@@ -72,20 +72,15 @@ impl DriveModelParams {
 
     /// Checks every field for `n` units, the grid `dt` and a run of `duration_s`.
     pub fn validate(&self, n: usize, dt: f64, duration_s: f64) -> Result<(), ScenarioError> {
-        let bad = |field: String, value: String, expected: String| ScenarioError::Invalid {
-            field,
-            value,
-            expected,
-        };
         const TAU: &str = "controller.drive_model.time_constant_s";
         const DELAY: &str = "controller.drive_model.delay_s";
         self.time_constant_s.check_len(TAU, n)?;
         for (path, &v) in self.time_constant_s.entries(TAU) {
             if !(v.is_finite() && v > 0.0) {
-                return Err(bad(
+                return Err(ScenarioError::invalid(
                     path,
                     v.to_string(),
-                    "a finite time constant > 0".into(),
+                    "a finite time constant > 0",
                 ));
             }
         }
@@ -93,10 +88,14 @@ impl DriveModelParams {
             d.check_len(DELAY, n)?;
             for (path, &v) in d.entries(DELAY) {
                 if !(v.is_finite() && v >= 0.0) {
-                    return Err(bad(path, v.to_string(), "a finite dead time >= 0".into()));
+                    return Err(ScenarioError::invalid(
+                        path,
+                        v.to_string(),
+                        "a finite dead time >= 0",
+                    ));
                 }
                 if v >= duration_s {
-                    return Err(bad(
+                    return Err(ScenarioError::invalid(
                         path,
                         v.to_string(),
                         format!("a dead time shorter than the run ({duration_s} s)"),
@@ -104,7 +103,7 @@ impl DriveModelParams {
                 }
                 let q = v / dt;
                 if (q - q.round()).abs() > 1e-9 * q.max(1.0) {
-                    return Err(bad(
+                    return Err(ScenarioError::invalid(
                         path,
                         v.to_string(),
                         format!("a whole multiple of sim.dt_s = {dt} s"),
@@ -116,29 +115,33 @@ impl DriveModelParams {
             for (i, name) in u.iter().enumerate() {
                 let path = format!("controller.drive_model.use[{i}]");
                 if !USES.contains(&name.as_str()) {
-                    return Err(bad(
+                    return Err(ScenarioError::invalid(
                         path,
                         format!("{name:?}"),
                         format!("one of {}", USES.map(|u| format!("{u:?}")).join(", ")),
                     ));
                 }
                 if u[..i].contains(name) {
-                    return Err(bad(path, format!("{name:?}"), "each entry once".into()));
+                    return Err(ScenarioError::invalid(
+                        path,
+                        format!("{name:?}"),
+                        "each entry once",
+                    ));
                 }
             }
         }
         if let Some([lo, hi]) = self.robust_time_constant_s {
             const RANGE: &str = "controller.drive_model.robust_time_constant_s";
             if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi) {
-                return Err(bad(
-                    RANGE.into(),
+                return Err(ScenarioError::invalid(
+                    RANGE,
                     format!("[{lo}, {hi}]"),
-                    "[lo, hi] with 0 < lo <= hi (finite, s)".into(),
+                    "[lo, hi] with 0 < lo <= hi (finite, s)",
                 ));
             }
             for (path, &v) in self.time_constant_s.entries(TAU) {
                 if v < lo || v > hi {
-                    return Err(bad(
+                    return Err(ScenarioError::invalid(
                         path,
                         v.to_string(),
                         format!("a time constant inside {RANGE} = [{lo}, {hi}]"),
@@ -146,10 +149,10 @@ impl DriveModelParams {
                 }
             }
             if !self.uses().gain {
-                return Err(bad(
-                    RANGE.into(),
+                return Err(ScenarioError::invalid(
+                    RANGE,
                     format!("[{lo}, {hi}]"),
-                    "absent unless \"gain\" is used (only the gain's design reads it)".into(),
+                    "absent unless \"gain\" is used (only the gain's design reads it)",
                 ));
             }
         }
@@ -159,7 +162,7 @@ impl DriveModelParams {
             // (docs/synthesis.md#drive-aware).
             let l0 = self.delay(0);
             if let Some(i) = (1..n).find(|&i| self.delay(i) != l0) {
-                return Err(bad(
+                return Err(ScenarioError::invalid(
                     format!("{DELAY}[{i}]"),
                     self.delay(i).to_string(),
                     format!(

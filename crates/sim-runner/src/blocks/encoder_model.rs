@@ -51,14 +51,14 @@ impl EncoderModelParams {
             let q = w / period_s;
             let whole = q.is_finite() && q.round() >= 1.0 && (q - q.round()).abs() <= 1e-9 * q;
             if !(w.is_finite() && w > 0.0 && whole && w <= duration_s) {
-                return Err(ScenarioError::Invalid {
-                    field: format!("{F}.speed_window_s"),
-                    value: w.to_string(),
-                    expected: format!(
+                return Err(ScenarioError::invalid(
+                    format!("{F}.speed_window_s"),
+                    w,
+                    format!(
                         "a whole multiple > 0 of controller.period_s = {period_s} s, at most \
                          the run ({duration_s} s)"
                     ),
-                });
+                ));
             }
         }
         Ok(())

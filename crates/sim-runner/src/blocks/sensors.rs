@@ -138,14 +138,6 @@ impl Default for SensorsParams {
     }
 }
 
-fn invalid(field: String, value: impl ToString, expected: &str) -> ScenarioError {
-    ScenarioError::Invalid {
-        field,
-        value: value.to_string(),
-        expected: expected.into(),
-    }
-}
-
 /// The common form of both quantities.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Kind {
@@ -232,21 +224,21 @@ impl Kind {
             Kind::Ideal => Ok(()),
             Kind::Noisy { std, bias, quantum } => {
                 if !(std.is_finite() && std >= 0.0) {
-                    return Err(invalid(
+                    return Err(ScenarioError::invalid(
                         format!("{field}.noise_std_{unit}"),
                         std,
                         "a finite σ >= 0",
                     ));
                 }
                 if !bias.is_finite() {
-                    return Err(invalid(
+                    return Err(ScenarioError::invalid(
                         format!("{field}.bias_{unit}"),
                         bias,
                         "a finite bias",
                     ));
                 }
                 if !(quantum.is_finite() && quantum >= 0.0) {
-                    return Err(invalid(
+                    return Err(ScenarioError::invalid(
                         format!("{field}.quantum_{unit}"),
                         quantum,
                         "a finite quantum >= 0 (0: none)",
@@ -272,14 +264,14 @@ impl Kind {
 /// encoder model's).
 pub(crate) fn encoder(field: &str, diameter: f64, pulses: u32) -> Result<(), ScenarioError> {
     if !(diameter.is_finite() && diameter > 0.0) {
-        return Err(invalid(
+        return Err(ScenarioError::invalid(
             format!("{field}.wheel_diameter_m"),
             diameter,
             "a finite diameter > 0 [m]",
         ));
     }
     if pulses == 0 {
-        return Err(invalid(
+        return Err(ScenarioError::invalid(
             format!("{field}.pulses_per_rev"),
             0,
             "an integer >= 1",
@@ -297,14 +289,14 @@ pub(crate) fn pulse_m(diameter: f64, pulses: u32) -> f64 {
 /// An edge timer's resolution and timeout.
 fn timer(field: &str, resolution: f64, timeout: f64) -> Result<(), ScenarioError> {
     if !(resolution.is_finite() && resolution > 0.0) {
-        return Err(invalid(
+        return Err(ScenarioError::invalid(
             format!("{field}.timer_resolution_s"),
             resolution,
             "a finite timer resolution > 0 [s]",
         ));
     }
     if !(timeout.is_finite() && timeout > 0.0) {
-        return Err(invalid(
+        return Err(ScenarioError::invalid(
             format!("{field}.timeout_s"),
             timeout,
             "a finite timeout > 0 [s]",
@@ -316,9 +308,11 @@ fn timer(field: &str, resolution: f64, timeout: f64) -> Result<(), ScenarioError
 /// A positive, finite optional setting of `sensors.odometry`.
 fn positive_opt(field: &str, name: &str, v: Option<f64>) -> Result<(), ScenarioError> {
     match v {
-        Some(x) if !(x.is_finite() && x > 0.0) => {
-            Err(invalid(format!("{field}.{name}"), x, "a finite number > 0"))
-        }
+        Some(x) if !(x.is_finite() && x > 0.0) => Err(ScenarioError::invalid(
+            format!("{field}.{name}"),
+            x,
+            "a finite number > 0",
+        )),
         _ => Ok(()),
     }
 }
@@ -352,7 +346,7 @@ impl SensorsParams {
                 ("sensors.position", self.position_is_ideal()),
             ] {
                 if !ideal {
-                    return Err(invalid(
+                    return Err(ScenarioError::invalid(
                         f.to_string(),
                         "a sensor",
                         "no speed or position sensor with sensors.odometry (the estimator \

@@ -323,13 +323,12 @@ impl Scenario {
         {
             // Without a period the block is no sampled controller: a continuous run has no
             // command to delay or lag, so its drive model would be ignored.
-            return Err(ScenarioError::Invalid {
-                field: "controller.drive_model".into(),
-                value: "given".into(),
-                expected: "a sampled controller (controller.period_s); the continuous loop has \
-                           no drive model"
-                    .into(),
-            });
+            return Err(ScenarioError::invalid(
+                "controller.drive_model",
+                "given",
+                "a sampled controller (controller.period_s); the continuous loop has no drive \
+                 model",
+            ));
         }
         let mut s =
             Self::sections(obj).map_err(|e| match (e, serde_json::from_str::<Scenario>(text)) {

@@ -6,23 +6,11 @@ use train_model::{Profile, validate_rho};
 use super::scenario::{Integrator, MAX_STEPS, Scenario};
 use crate::base::error::ScenarioError;
 
-fn invalid(
-    field: impl Into<String>,
-    value: impl ToString,
-    expected: impl Into<String>,
-) -> ScenarioError {
-    ScenarioError::Invalid {
-        field: field.into(),
-        value: value.to_string(),
-        expected: expected.into(),
-    }
-}
-
 fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(invalid(field, v, "a finite number > 0"))
+        Err(ScenarioError::invalid(field, v, "a finite number > 0"))
     }
 }
 
@@ -30,7 +18,7 @@ impl Scenario {
     /// Validates every field (called by [`Scenario::from_json_str`]).
     pub fn validate(&self) -> Result<(), ScenarioError> {
         if self.name.trim().is_empty() {
-            return Err(invalid("name", "\"\"", "a non-empty name"));
+            return Err(ScenarioError::invalid("name", "\"\"", "a non-empty name"));
         }
         self.train.validate()?;
         self.track.validate()?;
@@ -43,14 +31,18 @@ impl Scenario {
         let o = &self.observer;
         positive("observer.l_b", o.l_b)?;
         if !(o.c.is_finite() && o.c >= 0.0) {
-            return Err(invalid("observer.c", o.c, "a finite number >= 0"));
+            return Err(ScenarioError::invalid(
+                "observer.c",
+                o.c,
+                "a finite number >= 0",
+            ));
         }
         positive("observer.delta", o.delta)?;
         positive("observer.predictor_gain", o.predictor_gain)?;
         if let Some(g) = o.robust_noise_gain
             && !(g.is_finite() && g >= 0.0)
         {
-            return Err(invalid(
+            return Err(ScenarioError::invalid(
                 "observer.robust_noise_gain",
                 g,
                 "a finite number >= 0",
@@ -67,7 +59,11 @@ impl Scenario {
         if let Some(m) = sy.margin
             && !(m.is_finite() && m >= 0.0)
         {
-            return Err(invalid("synthesis.margin", m, "a finite number >= 0"));
+            return Err(ScenarioError::invalid(
+                "synthesis.margin",
+                m,
+                "a finite number >= 0",
+            ));
         }
         if let Some(l) = sy.lambda {
             positive("synthesis.lambda", l)?;
@@ -75,7 +71,11 @@ impl Scenario {
         if let Some(v) = sy.v_star_mps
             && !(v.is_finite() && v >= 0.0)
         {
-            return Err(invalid("synthesis.v_star_mps", v, "a finite speed >= 0"));
+            return Err(ScenarioError::invalid(
+                "synthesis.v_star_mps",
+                v,
+                "a finite speed >= 0",
+            ));
         }
         if let Some(K) = &sy.K {
             check_gain(K, n, self.gain_columns())?;
@@ -84,7 +84,7 @@ impl Scenario {
         let t = profile.duration();
         positive("sim.dt_s", s.dt_s)?;
         if s.dt_s > t {
-            return Err(invalid(
+            return Err(ScenarioError::invalid(
                 "sim.dt_s",
                 s.dt_s,
                 format!("a step <= the profile duration {t} s"),
@@ -92,7 +92,7 @@ impl Scenario {
         }
         let q = t / s.dt_s;
         if q > MAX_STEPS {
-            return Err(invalid(
+            return Err(ScenarioError::invalid(
                 "sim.dt_s",
                 s.dt_s,
                 format!(
@@ -106,7 +106,11 @@ impl Scenario {
         positive("sim.h_max_s", s.h_max_s)?;
         positive("sim.recovery_band_m", s.recovery_band_m)?;
         if s.trace_stride == 0 {
-            return Err(invalid("sim.trace_stride", 0, "an integer >= 1"));
+            return Err(ScenarioError::invalid(
+                "sim.trace_stride",
+                0,
+                "an integer >= 1",
+            ));
         }
         self.validate_deployment(n, t)
     }
@@ -118,14 +122,14 @@ impl Scenario {
             positive("controller.period_s", c.period_s)?;
             let q = c.period_s / dt;
             if q.round() < 1.0 || (q - q.round()).abs() > 1e-9 * q.max(1.0) {
-                return Err(invalid(
+                return Err(ScenarioError::invalid(
                     "controller.period_s",
                     c.period_s,
                     format!("a whole multiple of sim.dt_s = {dt} s"),
                 ));
             }
             if c.period_s > t {
-                return Err(invalid(
+                return Err(ScenarioError::invalid(
                     "controller.period_s",
                     c.period_s,
                     format!("a period <= the run ({t} s)"),
@@ -133,7 +137,7 @@ impl Scenario {
             }
             let delay = c.delay_samples as f64 * c.period_s;
             if delay >= t {
-                return Err(invalid(
+                return Err(ScenarioError::invalid(
                     "controller.delay_samples",
                     c.delay_samples,
                     format!("a delay shorter than the run ({delay} s >= {t} s)"),
@@ -153,7 +157,7 @@ impl Scenario {
             a.validate(n, t)?;
         }
         if self.is_sampled() && self.sim.integrator != Integrator::Rk4 {
-            return Err(invalid(
+            return Err(ScenarioError::invalid(
                 "sim.integrator",
                 "dopri5",
                 "rk4 with a controller, sensors or actuators block (the plant is integrated \
@@ -172,7 +176,7 @@ pub fn check_gain(K: &[Vec<f64>], n: usize, cols: usize) -> Result<(), ScenarioE
         "n × 2n"
     };
     if K.len() != n {
-        return Err(invalid(
+        return Err(ScenarioError::invalid(
             "synthesis.K",
             format!("{} rows", K.len()),
             format!("{n} rows of {cols} numbers ({shape})"),
@@ -180,7 +184,7 @@ pub fn check_gain(K: &[Vec<f64>], n: usize, cols: usize) -> Result<(), ScenarioE
     }
     for (i, row) in K.iter().enumerate() {
         if row.len() != cols {
-            return Err(invalid(
+            return Err(ScenarioError::invalid(
                 format!("synthesis.K[{i}]"),
                 format!("a row of {} numbers", row.len()),
                 format!("{cols} numbers ({shape})"),
@@ -188,7 +192,7 @@ pub fn check_gain(K: &[Vec<f64>], n: usize, cols: usize) -> Result<(), ScenarioE
         }
         for (j, v) in row.iter().enumerate() {
             if !v.is_finite() {
-                return Err(invalid(
+                return Err(ScenarioError::invalid(
                     format!("synthesis.K[{i}][{j}]"),
                     v,
                     "a finite number",
