@@ -169,7 +169,7 @@ fn sampled_run(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) ->
     macro_rules! sampled_table {
         ($p:ident, $spec:ident, $rec:ident; $($a:literal),*; $($b:literal),*) => {
             match $p.scenario.n() {
-                $($a => sampled::fixed::run::<$a, { 2 * $a }>($p, $spec, $rec),)*
+                $($a => sampled_lanes::run_one::<$a, { 2 * $a }>($p, $spec, $rec),)*
                 _ => sampled::run_slice($p, $spec, $rec),
             }
         };
@@ -430,7 +430,7 @@ unsafe fn sampled_go<const N: usize, const NX: usize, const W: usize>(
     specs: &[RunSpec],
     dists: &[crate::blocks::disturbance::Disturbance],
 ) -> Vec<RunOutcome> {
-    sampled_lanes::run::<N, NX, W>(p, specs, dists)
+    sampled_lanes::run::<N, NX, W>(p, specs, dists, None)
 }
 
 /// One batched instance of the continuous loop, a function of its own as [`sampled_go`].

@@ -29,20 +29,19 @@
 //! controller). Metrics and traces see every grid point t = j·dt, with the truth d computed
 //! from the plant's acceleration there and d̂ the controller's latest estimate.
 //!
-//! Three loops share the controller ([`Controller`]: everything that happens at a sample) and
-//! differ in the grid part: [`fixed`] for the unit counts of the dispatch's table
-//! (`runner/dispatch.rs`; unit count known at compile time, every grid signal in a fixed-size
-//! array, the fixed-size plant), the slice loop here ([`run_slice`]) for any n, and [`lanes`],
-//! the fixed-size loop for W runs at once (batched runs). All do the same operations in the
-//! same order, so they give the same bits (`tests/fixed_instances.rs` compares the first two,
-//! `tests/batch.rs` the batched one). The dispatch picks the loop; nothing here imports the
-//! loops below it.
+//! Two loops share the controller ([`Controller`]: everything that happens at a sample) and
+//! differ in the grid part: the slice loop here ([`run_slice`]) for any n, and [`lanes`], for
+//! the unit counts of the dispatch's table (`runner/dispatch.rs`): unit count known at compile
+//! time, every grid signal in a fixed-size array, the fixed-size plant, W runs side by side
+//! (W = 1 for a single run, 4 for batched runs). Both do the same operations in the same
+//! order, so they give the same bits (`tests/fixed_instances.rs` compares them for single
+//! runs, `tests/batch.rs` for batched ones). The dispatch picks the loop; nothing here imports
+//! the loops below it.
 //!
 //! Work buffers are allocated once per run; the step loop allocates nothing.
 
 mod encoder;
 mod feedforward;
-pub(in crate::runner) mod fixed;
 pub(in crate::runner) mod lanes;
 pub(crate) mod standalone;
 
@@ -519,7 +518,7 @@ impl Plant<'_> {
 }
 
 /// The slice loop, for any n (the reference of the fixed-size loop,
-/// [`Prepared::run_reference`]); the dispatch (`runner/dispatch.rs`) picks it or [`fixed`].
+/// [`Prepared::run_reference`]); the dispatch (`runner/dispatch.rs`) picks it or [`lanes`].
 pub(in crate::runner) fn run_slice(
     p: &Prepared,
     spec: &RunSpec,

@@ -49,7 +49,8 @@ impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
         let ev = self.plant.eval(at, &X, &u);
         let w_m = modelled_input(&self.rho_hat, &u, &at.u_e);
         let (e, power) = if TRUTH || S == ORACLE {
-            self.plant.truth(&X, &ev, &u, &w_m, &d_hat)
+            let (_, e, power) = self.plant.truth(&X, &ev, &u, &w_m, &d_hat);
+            (e, power)
         } else {
             ([[0.0; W]; N], [0.0; W])
         };

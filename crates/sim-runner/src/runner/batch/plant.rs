@@ -83,7 +83,6 @@ impl<const N: usize, const NX: usize, const W: usize> PlantLanes<'_, N, NX, W> {
 
     /// The truth at X, given its evaluation `ev` under the forces `f`, the observer's w_m and
     /// d̂: d = M·(dṽ/dt − [A X]_v) − w_m, e = d̂ − d, and the traction power Σ ρ_i f_i v_i.
-    /// Returns e and the power.
     #[inline(always)]
     pub(in crate::runner) fn truth(
         &self,
@@ -92,9 +91,9 @@ impl<const N: usize, const NX: usize, const W: usize> PlantLanes<'_, N, NX, W> {
         f: &[[f64; W]; N],
         w_m: &[[f64; W]; N],
         d_hat: &[[f64; W]; N],
-    ) -> ([[f64; W]; N], [f64; W]) {
+    ) -> ([[f64; W]; N], [[f64; W]; N], [f64; W]) {
         let ax = mul_rows(&self.a_v, X);
-        let (_, e, power) = kernel::truth(
+        kernel::truth(
             &ax,
             &ev.dX[N..],
             &self.masses,
@@ -103,7 +102,6 @@ impl<const N: usize, const NX: usize, const W: usize> PlantLanes<'_, N, NX, W> {
             &self.rho,
             f,
             &ev.v,
-        );
-        (e, power)
+        )
     }
 }

@@ -1,19 +1,21 @@
-//! The sampled loop of [`super`] for W runs at once, one per SIMD lane (the batched runs of
-//! `runner/batch`, `docs/performance.md#batched-sampled`).
+//! The grid part of the sampled loop of [`super`] with the unit count fixed at compile time,
+//! for W runs at once, one per SIMD lane: W = 4 for the batched runs of `runner/batch`
+//! (`docs/performance.md#batched-sampled`), W = 1 for a single run ([`run_one`], which also
+//! records traces).
 //!
 //! The grid part, which costs the most (four plant evaluations per step, the disturbance, the
 //! truth d and e, the metrics), runs on component-major lanes (`X[c][l]` = state `c` of lane
-//! `l`): the reference and the feed-forward once per time for every lane, each matrix entry
-//! applied to all lanes, the disturbance per lane through the scalar code (the batched
-//! continuous loop's [`PlantLanes`]). Everything that
-//! happens at a controller sample stays per lane and scalar: each lane has its own
-//! [`Controller`] (sensors with their own noise streams, observer, law, limiter, delay line),
-//! the very code of the scalar loop. The drives and the deployment metrics, which work at every
-//! grid step, run on lanes too ([`DriveLanes`], [`DeploymentLanes`]). Each lane performs the
-//! operations of [`super::fixed`] in the same order (no fused multiply-add, no reassociation),
-//! which makes it bit-identical to the scalar run (`tests/batch.rs`).
+//! `l`) in fixed-size arrays passed by value: the reference and the feed-forward once per time
+//! for every lane, each matrix entry applied to all lanes, the disturbance per lane through the
+//! scalar code (the batched continuous loop's [`PlantLanes`]). Everything that happens at a
+//! controller sample stays per lane and scalar: each lane has its own [`Controller`] (sensors
+//! with their own noise streams, observer, law, limiter, delay line), the very code of the
+//! slice loop. The drives and the deployment metrics, which work at every grid step, run on
+//! lanes too ([`DriveLanes`], [`DeploymentLanes`]). Each lane performs the operations of
+//! [`super::run_slice`] in the same order (no fused multiply-add, no reassociation), which
+//! makes it bit-identical to the slice run (`tests/fixed_instances.rs`, `tests/batch.rs`).
 //!
-//! A lane whose sample turns non-finite stops at the step where the scalar run stops: its
+//! A lane whose sample turns non-finite stops at the step where the slice run stops: its
 //! metrics, deployment metrics and saturation flags are taken then. From that step on, and for
 //! the padding lanes of a partial batch from the start, a lane is idle: its state is held at
 //! X = 0 under zero force, and its controller and drive are no longer stepped.
@@ -27,6 +29,7 @@ use crate::metrics::MetricsAccumulator;
 use crate::metrics::deployment::DeploymentAccumulator;
 use crate::metrics::deployment::lanes::DeploymentLanes;
 use crate::metrics::lanes::MetricsLanes;
+use crate::metrics::trace::{TraceRecorder, TraceSample};
 use crate::runner::batch::{PlantLanes, bad_sample};
 use crate::runner::{Prepared, RunOutcome, RunSpec};
 
@@ -66,17 +69,53 @@ fn axpy<const NX: usize, const W: usize>(
     out
 }
 
+/// Runs one strategy with the sampled controller, `N` units, `NX = 2N`: the instance W = 1.
+pub(in crate::runner) fn run_one<const N: usize, const NX: usize>(
+    p: &Prepared,
+    spec: &RunSpec,
+    rec: Option<&mut TraceRecorder>,
+) -> RunOutcome {
+    let s = &p.scenario;
+    let dist = [Disturbance::new(
+        &s.disturbance,
+        N,
+        p.steps as f64 * s.sim.dt_s,
+        spec.seed,
+    )];
+    let specs = std::slice::from_ref(spec);
+    #[cfg(target_arch = "x86_64")]
+    if p.isa() >= crate::base::isa::Isa::Avx2 {
+        // SAFETY: the CPU supports AVX (a Prepared's instruction set is one the CPU runs).
+        return unsafe { run_one_avx::<N, NX>(p, specs, &dist, rec) };
+    }
+    run::<N, NX, 1>(p, specs, &dist, rec).remove(0)
+}
+
+/// [`run_one`] compiled with AVX (no FMA, so every operation rounds as in the SSE2 build).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn run_one_avx<const N: usize, const NX: usize>(
+    p: &Prepared,
+    specs: &[RunSpec],
+    dist: &[Disturbance],
+    rec: Option<&mut TraceRecorder>,
+) -> RunOutcome {
+    run::<N, NX, 1>(p, specs, dist, rec).remove(0)
+}
+
 /// Runs `specs` (1 ≤ len ≤ W, one strategy and one ρ override) with the sampled controller,
 /// `N` units, `NX = 2N`; `dists` holds one disturbance per lane. Outcome k equals the scalar
-/// sampled run of `specs[k]` bit for bit.
+/// sampled run of `specs[k]` bit for bit. `rec` (W = 1 only) records the traces.
 #[inline(always)]
 pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
     p: &Prepared,
     specs: &[RunSpec],
     dists: &[Disturbance],
+    mut rec: Option<&mut TraceRecorder>,
 ) -> Vec<RunOutcome> {
     debug_assert_eq!(NX, 2 * N);
     debug_assert!(!specs.is_empty() && specs.len() <= W && dists.len() == W);
+    debug_assert!(rec.is_none() || W == 1);
     // Every spec of a batch has the same strategy and ρ override, so one setup serves all.
     let setup = Setup::new(p, &specs[0]);
     let s = &p.scenario;
@@ -115,6 +154,9 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
     let mut live_count = specs.len();
 
     let mut acc = MetricsLanes::<N, W>::new(p.recovery);
+    if let Some(r) = rec.as_deref_mut() {
+        r.start(specs[0].strategy.as_str(), N, steps as usize + 1);
+    }
     let mut at0 = plant.at(0.0);
     let mut X = [[0.0; W]; NX];
     // The controllers' held signals.
@@ -142,6 +184,9 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
                 for i in 0..N {
                     sat[i][l] = ctl.sat[i];
                 }
+                if let Some(r) = rec.as_deref_mut() {
+                    r.offer_controller(t, &ctl.x_m, &ctl.v_m, &ctl.u_sent, &ctl.d_hat);
+                }
             }
         }
         to_sample -= 1;
@@ -160,7 +205,7 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
             }
         }
         let k1 = plant.eval(&at0, &X, &f0);
-        let (e, power) = plant.truth(&X, &k1, &f0, &w_m, &d_hat);
+        let (d, e, power) = plant.truth(&X, &k1, &f0, &w_m, &d_hat);
         if sample {
             for (l, lane) in lanes.iter_mut().enumerate() {
                 if !live[l] {
@@ -189,6 +234,26 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
         }
         acc.push(t, &X[..N], &X[N..], &e, &power);
         dep.push(t, &X[..N], &k1.dv, &f0, &sat);
+        if let Some(rec) = rec.as_deref_mut() {
+            let ctl = &lanes[0].ctl;
+            let X: [f64; NX] = column(&X, 0);
+            rec.offer(
+                &TraceSample {
+                    t,
+                    x_r: at0.r.x,
+                    v_r: at0.r.v,
+                    x_err: &X[..N],
+                    v_err: &X[N..],
+                    d: &column::<N, W>(&d, 0),
+                    d_hat: &ctl.d_hat,
+                    u: &column::<N, W>(&f0, 0),
+                    o: &column::<N, W>(&at0.o, 0),
+                    command: &ctl.u_sent,
+                    f_model: ctl.f_model(),
+                },
+                j == steps,
+            );
+        }
         if j == steps {
             for (l, lane) in lanes.iter_mut().enumerate() {
                 lane.x_last = column(&X, l);
