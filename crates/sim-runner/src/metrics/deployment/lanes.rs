@@ -66,21 +66,30 @@ impl<const N: usize, const W: usize> DeploymentLanes<N, W> {
         force: &[[f64; W]; N],
         saturated: &[[bool; W]; N],
     ) {
-        let first = self.samples == 0;
+        // The first sample has no jerk: its "previous" acceleration is itself.
+        if self.samples == 0 {
+            for (u, a) in self.units.iter_mut().zip(accel) {
+                u.a_prev = *a;
+            }
+        }
+        // Without branches, so that the lanes go through the vector unit together. Each form
+        // below gives the scalar push's bits: `j_max` and `sat_s` are never NaN nor −0.0 (they
+        // start at +0.0 and take only |j|, which is never −0.0, or grow by dt), so
+        // `if |j| > j_max { |j| } else { j_max }` is `j_max.max(|j|)` (also for a NaN j), and
+        // adding +0.0 instead of skipping the addition leaves them as they are.
         let mut any = [false; W];
         for i in 0..N {
             let u = &mut self.units[i];
             for l in 0..W {
-                let a_prev = if first { accel[i][l] } else { u.a_prev[l] };
-                let j = (accel[i][l] - a_prev) * self.inv_dt;
+                let j = (accel[i][l] - u.a_prev[l]) * self.inv_dt;
                 u.j2[l] += j * j;
-                u.j_max[l] = u.j_max[l].max(j.abs());
+                let aj = j.abs();
+                u.j_max[l] = if aj > u.j_max[l] { aj } else { u.j_max[l] };
                 u.a_prev[l] = accel[i][l];
                 u.f2[l] += force[i][l] * force[i][l];
-                if saturated[i][l] {
-                    u.sat_s[l] += self.dt;
-                    any[l] = true;
-                }
+                let sat = saturated[i][l];
+                u.sat_s[l] += if sat { self.dt } else { 0.0 };
+                any[l] |= sat;
             }
         }
         if !self.stop_seen && t >= self.t_stop - 0.5 * self.dt {
@@ -90,9 +99,7 @@ impl<const N: usize, const W: usize> DeploymentLanes<N, W> {
             self.stop_seen = true;
         }
         for l in 0..W {
-            if any[l] {
-                self.any_sat_s[l] += self.dt;
-            }
+            self.any_sat_s[l] += if any[l] { self.dt } else { 0.0 };
         }
         self.samples += 1;
         self.t_last = t;
