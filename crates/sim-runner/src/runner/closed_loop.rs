@@ -90,7 +90,7 @@ pub(super) struct Loop<'a> {
     /// (i−1)·S.
     offset: Vec<f64>,
     a_v: SparseRows,
-    /// The same rows dense (n × 2n), for the unrolled small-n path.
+    /// The same rows dense (n × 2n), for the fixed-size loop (`fixed`).
     a_v_dense: Vec<f64>,
     accel: bool,
     /// Time of the cached reference, u_e and O (NaN: none yet).
@@ -191,17 +191,14 @@ impl<'a> Loop<'a> {
     /// dy/dt at (t, y); leaves the signals of this evaluation in the output fields.
     #[inline]
     pub(super) fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
-        self.rhs_n::<0, true>(t, y, dy)
+        self.rhs_stage::<true>(t, y, dy)
     }
 
-    /// [`Loop::rhs`] for a compile-time unit count `N` (0: the run's n). With N fixed every
-    /// short loop unrolls and its bounds checks vanish; `rk4` picks N for small trains.
-    /// `SAMPLE = false` (inner RK4 stages) skips the sample-only outputs (truth, power)
-    /// unless the oracle needs the truth.
+    /// [`Loop::rhs`]; `SAMPLE = false` (inner RK4 stages) skips the sample-only outputs
+    /// (truth, power) unless the oracle needs the truth.
     #[inline(always)]
-    fn rhs_n<const N: usize, const SAMPLE: bool>(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let n = if N == 0 { self.n } else { N };
-        debug_assert_eq!(n, self.n);
+    fn rhs_stage<const SAMPLE: bool>(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let n = self.n;
         // Reference, u_e and O depend on t only, and RK4 evaluates each time twice (k2/k3 at
         // t + h/2, k4 of one step and k1 of the next at t_{k+1}): compute them once per time.
         if t.to_bits() != self.t_cached.to_bits() {
@@ -259,17 +256,7 @@ impl<'a> Loop<'a> {
         if SAMPLE || self.oracle {
             let mut power = 0.0;
             for i in 0..n {
-                // Unrolled dense rows when n is a constant, the exact non-zeros otherwise.
-                let ax = if N != 0 {
-                    let a = &self.a_v_dense[i * 2 * n..(i + 1) * 2 * n];
-                    let mut ax = 0.0;
-                    for j in 0..2 * n {
-                        ax += a[j] * X[j];
-                    }
-                    ax
-                } else {
-                    self.a_v.row_dot(i, X)
-                };
+                let ax = self.a_v.row_dot(i, X);
                 d[i] = m[i] * (dX[n + i] - ax) - w_m[i];
                 e[i] = d_hat[i] - d[i];
                 power += rho[i] * u[i] * s[n + i];
@@ -352,16 +339,16 @@ pub(super) fn rk4(
         for j in 0..dim {
             tmp[j] = y[j] + h2 * k1[j];
         }
-        lp.rhs_n::<0, false>(t + h2, &tmp, &mut k2);
+        lp.rhs_stage::<false>(t + h2, &tmp, &mut k2);
         for j in 0..dim {
             tmp[j] = y[j] + h2 * k2[j];
         }
-        lp.rhs_n::<0, false>(t + h2, &tmp, &mut k3);
+        lp.rhs_stage::<false>(t + h2, &tmp, &mut k3);
         for j in 0..dim {
             tmp[j] = y[j] + dt * k3[j];
         }
         let t1 = (k + 1) as f64 * dt;
-        lp.rhs_n::<0, false>(t1, &tmp, &mut k4);
+        lp.rhs_stage::<false>(t1, &tmp, &mut k4);
         for j in 0..dim {
             y[j] += h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
         }

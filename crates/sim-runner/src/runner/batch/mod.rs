@@ -41,6 +41,7 @@ pub(in crate::runner) use rk4::{bad_sample, rk4};
 use super::{Prepared, RunSpec};
 use crate::blocks::disturbance::Disturbance;
 use crate::blocks::disturbance::lanes::DisturbanceLanes;
+use crate::kernel::VelocityChain;
 use crate::metrics::RecoveryWindow;
 
 /// One batch: the shared design and each lane's own disturbance.
@@ -139,6 +140,7 @@ impl<'a> Batch<'a> {
         };
         let offset: Vec<f64> = (0..n).map(|i| i as f64 * model.spacing()).collect();
         let inv_rho_hat: Vec<f64> = self.rho_hat.iter().map(|r| 1.0 / r).collect();
+        let a_v = rows(&|i, j| p.error_model.A[(n + i, j)]);
         Some(Kernel {
             plant: PlantLanes {
                 profile: &p.profile,
@@ -146,7 +148,8 @@ impl<'a> Batch<'a> {
                 dist: DisturbanceLanes::new(std::array::from_fn(|l| &self.dists[l])),
                 plant,
                 offset: arr(&offset),
-                a_v: rows(&|i, j| p.error_model.A[(n + i, j)]),
+                a_v_chain: VelocityChain::new(&a_v),
+                a_v,
                 rho: arr(model.rho()),
                 masses: arr(model.masses()),
             },

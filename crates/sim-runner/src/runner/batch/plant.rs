@@ -10,7 +10,7 @@ use train_model::model::FixedPlant;
 use train_model::{Profile, Reference};
 
 use crate::blocks::disturbance::lanes::DisturbanceLanes;
-use crate::kernel::{self, mul_rows};
+use crate::kernel::{self, VelocityChain, mul_rows};
 
 /// Per-time inputs: the reference and u_e (shared by the lanes) and O (per lane).
 #[derive(Clone, Copy)]
@@ -36,8 +36,10 @@ pub(in crate::runner) struct PlantLanes<'a, const N: usize, const NX: usize, con
     pub(in crate::runner) plant: FixedPlant<'a, N>,
     /// (i−1)·S.
     pub(in crate::runner) offset: [f64; N],
-    /// The velocity rows of A, for [A X]_v in the truth.
+    /// The velocity rows of A, for [A X]_v in the truth, and the same as a chain when they
+    /// are one (the train's are; the same bits, [`VelocityChain`]).
     pub(in crate::runner) a_v: [[f64; NX]; N],
+    pub(in crate::runner) a_v_chain: Option<VelocityChain<N>>,
     pub(in crate::runner) rho: [f64; N],
     pub(in crate::runner) masses: [f64; N],
 }
@@ -92,7 +94,10 @@ impl<const N: usize, const NX: usize, const W: usize> PlantLanes<'_, N, NX, W> {
         w_m: &[[f64; W]; N],
         d_hat: &[[f64; W]; N],
     ) -> ([[f64; W]; N], [[f64; W]; N], [f64; W]) {
-        let ax = mul_rows(&self.a_v, X);
+        let ax = match &self.a_v_chain {
+            Some(c) => c.mul(X),
+            None => mul_rows(&self.a_v, X),
+        };
         kernel::truth(
             &ax,
             &ev.dX[N..],

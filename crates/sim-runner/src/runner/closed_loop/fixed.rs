@@ -6,7 +6,7 @@
 //! Reference, feed-forward and O(t) are computed once per distinct time: RK4 evaluates at
 //! t_k (= the previous step's t_{k+1}), twice at t_k + h/2 and at t_{k+1}.
 //!
-//! The operations and their order are those of [`Loop::rhs_n`], so the results are
+//! The operations and their order are those of [`Loop::rhs`], so the results are
 //! bit-identical to the slice path (the fixed observer and plant are checked bit for bit by
 //! the unit tests of `dobc` and `train-model`; whole paper runs, seeded and with a ρ override,
 //! were compared against the slice path when this loop was written).

@@ -25,6 +25,7 @@ use crate::blocks::actuators::lanes::DriveLanes;
 use crate::blocks::actuators::{ActuatorsParams, Drive};
 use crate::blocks::disturbance::Disturbance;
 use crate::blocks::disturbance::lanes::DisturbanceLanes;
+use crate::kernel::VelocityChain;
 use crate::metrics::MetricsAccumulator;
 use crate::metrics::deployment::DeploymentAccumulator;
 use crate::metrics::deployment::lanes::DeploymentLanes;
@@ -131,6 +132,7 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
         dist: DisturbanceLanes::new(std::array::from_fn(|l| &dists[l])),
         plant: fixed,
         offset: arr(&setup.offset),
+        a_v_chain: VelocityChain::new(&a_v),
         a_v,
         rho: arr(&setup.rho),
         masses: arr(&setup.masses),
