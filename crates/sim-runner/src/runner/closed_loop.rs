@@ -123,7 +123,6 @@ impl<'a> Loop<'a> {
         let s = &p.scenario;
         let n = s.n();
         let (model, rho_hat) = p.plant_for(spec.rho.as_deref());
-        let horizon = p.steps as f64 * s.sim.dt_s;
         Self {
             n,
             rho: model.rho().to_vec(),
@@ -133,7 +132,7 @@ impl<'a> Loop<'a> {
             profile: &p.profile,
             obs: &p.observers[spec.strategy.index()],
             oracle: spec.strategy == StrategyKind::IdobcOracle,
-            dist: Disturbance::new(&s.disturbance, n, horizon, spec.seed),
+            dist: p.disturbance(spec.seed),
             K: &p.K,
             KT: if n >= KX_VECTOR_MIN_N {
                 kx::transpose(&p.K, n)

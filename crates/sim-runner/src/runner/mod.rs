@@ -27,6 +27,7 @@ use train_model::model::FixedPlant;
 use train_model::{ErrorModel, Profile, TrainModel, validate_rho};
 
 use crate::base::isa::{Isa, IsaError};
+use crate::blocks::disturbance::Disturbance;
 use crate::config::scenario::Scenario;
 use crate::metrics::{Metrics, RecoveryWindow};
 
@@ -167,6 +168,14 @@ pub fn prepare_with_gain(scenario: &Scenario, gain_of: &Prepared) -> Result<Prep
 }
 
 impl Prepared {
+    /// The external force O(t) of a run seeded with `seed`, over the run's horizon
+    /// (`steps`·dt). Shared by every loop, so that a seed draws the same disturbance in the
+    /// continuous, sampled and batched runs.
+    fn disturbance(&self, seed: Option<u64>) -> Disturbance {
+        let s = &self.scenario;
+        Disturbance::new(&s.disturbance, s.n(), self.steps as f64 * s.sim.dt_s, seed)
+    }
+
     /// The plant model and the controller's ρ̂ of a run: the prepared ones, or, for a ρ
     /// override (validated by [`Prepared::check_spec`] before any loop starts), the model
     /// rebuilt with that ρ and the ρ̂ the controller then believes. Shared by every loop, so

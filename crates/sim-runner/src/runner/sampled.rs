@@ -142,11 +142,6 @@ impl<'a> Setup<'a> {
             oracle: spec.strategy == StrategyKind::IdobcOracle,
         }
     }
-
-    fn disturbance(&self, p: &Prepared, spec: &RunSpec) -> Disturbance {
-        let horizon = self.steps as f64 * self.dt;
-        Disturbance::new(&p.scenario.disturbance, self.n, horizon, spec.seed)
-    }
 }
 
 /// The sampled controller: sensors, observer, control law, limiter and the delay line of its
@@ -550,7 +545,7 @@ fn run_slice_body(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
         n,
         model: &setup.model,
         profile: &p.profile,
-        dist: setup.disturbance(p, spec),
+        dist: p.disturbance(spec.seed),
         accel: s.sim.feedforward_accel,
         offset: &setup.offset,
     };

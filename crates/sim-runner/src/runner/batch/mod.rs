@@ -66,7 +66,6 @@ impl<'a> Batch<'a> {
     /// The runs `specs` (1 ≤ len ≤ lanes, one strategy and one ρ override) as a batch of
     /// `lanes` lanes.
     pub(in crate::runner) fn new(p: &'a Prepared, specs: &'a [RunSpec], lanes: usize) -> Self {
-        let s = &p.scenario;
         let first = &specs[0];
         debug_assert!(
             specs
@@ -75,12 +74,8 @@ impl<'a> Batch<'a> {
         );
         // As the scalar loop's setup (closed_loop::Loop::new).
         let (model, rho_hat) = p.plant_for(first.rho.as_deref());
-        let horizon = p.steps as f64 * s.sim.dt_s;
         let dists = (0..lanes)
-            .map(|l| {
-                let seed = specs.get(l).unwrap_or(first).seed;
-                Disturbance::new(&s.disturbance, s.n(), horizon, seed)
-            })
+            .map(|l| p.disturbance(specs.get(l).unwrap_or(first).seed))
             .collect();
         Self {
             p,

@@ -76,13 +76,7 @@ pub(in crate::runner) fn run_one<const N: usize, const NX: usize>(
     spec: &RunSpec,
     rec: Option<&mut TraceRecorder>,
 ) -> RunOutcome {
-    let s = &p.scenario;
-    let dist = [Disturbance::new(
-        &s.disturbance,
-        N,
-        p.steps as f64 * s.sim.dt_s,
-        spec.seed,
-    )];
+    let dist = [p.disturbance(spec.seed)];
     let specs = std::slice::from_ref(spec);
     #[cfg(target_arch = "x86_64")]
     if p.isa() >= crate::base::isa::Isa::Avx2 {
