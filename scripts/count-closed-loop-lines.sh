@@ -40,6 +40,8 @@ paths=(
     crates/dobc/src/fixed
     crates/dobc/src/discrete.rs
     crates/dobc/src/fixed_discrete.rs
+    # dobc: the lane type of the observer and the plant (arrays, AVX registers)
+    crates/dobc/src/lane.rs
 )
 
 verbose=0

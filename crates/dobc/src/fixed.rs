@@ -10,10 +10,9 @@
 
 #[cfg(target_arch = "x86_64")]
 mod avx;
-mod lanes;
 
 use crate::strategy::Gains;
-use crate::{ObserverError, Real, Strategy};
+use crate::{Lane, ObserverError, Real, Strategy};
 
 #[inline(always)]
 pub(crate) fn sat<T: Real>(x: T) -> T {
@@ -270,9 +269,10 @@ impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
         (P, zeta)
     }
 
-    /// `d̂ = P + L X` ([`Observer::d_hat`](crate::Observer::d_hat)).
+    /// `d̂ = P + L X` ([`Observer::d_hat`](crate::Observer::d_hat)), for one run (`V = T`) or
+    /// W runs side by side (any [`Lane`] of `T`, lane by lane the bits of one run).
     #[inline(always)]
-    pub fn d_hat(&self, P: &[T; M], X: &[T; NX]) -> [T; M] {
+    pub fn d_hat<V: Lane<Scalar = T>>(&self, P: &[V; M], X: &[V; NX]) -> [V; M] {
         let mut d = *P;
         self.L.add_mul(&mut d, X);
         d
@@ -280,62 +280,74 @@ impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
 
     /// The part of `Ṗ` common to every strategy, after the diagonal term.
     #[inline(always)]
-    fn linear_tail(&self, P: &[T; M], X: &[T; NX], w_m: &[T; M], dP: &mut [T; M]) {
+    fn linear_tail<V: Lane<Scalar = T>>(
+        &self,
+        P: &[V; M],
+        X: &[V; NX],
+        w_m: &[V; M],
+        dP: &mut [V; M],
+    ) {
         self.off_diagonal(P, w_m, dP);
         self.neg_G.add_mul(dP, X);
     }
 
     /// The off-diagonal part of `−L·B (P + w_m)`, if any.
     #[inline(always)]
-    fn off_diagonal(&self, P: &[T; M], w_m: &[T; M], dP: &mut [T; M]) {
+    fn off_diagonal<V: Lane<Scalar = T>>(&self, P: &[V; M], w_m: &[V; M], dP: &mut [V; M]) {
         if let Some(off) = &self.neg_LB_off {
-            let mut pw = [T::ZERO; M];
-            for i in 0..M {
-                pw[i] = P[i] + w_m[i];
-            }
+            let pw: [V; M] = core::array::from_fn(|i| P[i].add(w_m[i]));
             add_rows(dP, off, &pw);
         }
     }
 
-    /// `Ṗ` without the switching term (TDOBC, eq. 13 with `c = 0`).
+    /// `Ṗ` without the switching term (TDOBC, eq. 13 with `c = 0`); lanes as [`d_hat`](Self::d_hat).
     #[inline(always)]
-    pub fn derivative_tdobc(&self, P: &[T; M], X: &[T; NX], w_m: &[T; M], dP: &mut [T; M]) {
+    pub fn derivative_tdobc<V: Lane<Scalar = T>>(
+        &self,
+        P: &[V; M],
+        X: &[V; NX],
+        w_m: &[V; M],
+        dP: &mut [V; M],
+    ) {
         for i in 0..M {
-            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]);
+            dP[i] = P[i].add(w_m[i]).scaled(self.neg_LB_diag[i]);
         }
         self.linear_tail(P, X, w_m, dP);
     }
 
-    /// `Ṗ` of the oracle IDOBC, with `ê = e_true` from the truth.
+    /// `Ṗ` of the oracle IDOBC, with `ê = e_true` from the truth; lanes as
+    /// [`d_hat`](Self::d_hat).
     #[inline(always)]
-    pub fn derivative_oracle(
+    pub fn derivative_oracle<V: Lane<Scalar = T>>(
         &self,
-        P: &[T; M],
-        X: &[T; NX],
-        w_m: &[T; M],
-        e_true: &[T; M],
-        dP: &mut [T; M],
+        P: &[V; M],
+        X: &[V; NX],
+        w_m: &[V; M],
+        e_true: &[V; M],
+        dP: &mut [V; M],
     ) {
         if self.g.c == T::ZERO {
             return self.derivative_tdobc(P, X, w_m, dP);
         }
         let (c, k) = (self.g.c, self.g.inv_delta);
         for i in 0..M {
-            dP[i] = self.neg_LB_diag[i] * (P[i] + w_m[i]) - c * sat(e_true[i] * k);
+            let e = e_true[i];
+            let switching = e.mul(e.splat(k)).map(sat).scaled(c);
+            dP[i] = P[i].add(w_m[i]).scaled(self.neg_LB_diag[i]).sub(switching);
         }
         self.linear_tail(P, X, w_m, dP);
     }
 
-    /// `Ṗ` and `ζ̇` of the causal IDOBC (`z = [P, ζ]`).
+    /// `Ṗ` and `ζ̇` of the causal IDOBC (`z = [P, ζ]`); lanes as [`d_hat`](Self::d_hat).
     #[inline(always)]
-    pub fn derivative_causal(
+    pub fn derivative_causal<V: Lane<Scalar = T>>(
         &self,
-        P: &[T; M],
-        zeta: &[T; M],
-        X: &[T; NX],
-        w_m: &[T; M],
-        dP: &mut [T; M],
-        dzeta: &mut [T; M],
+        P: &[V; M],
+        zeta: &[V; M],
+        X: &[V; NX],
+        w_m: &[V; M],
+        dP: &mut [V; M],
+        dzeta: &mut [V; M],
     ) {
         let k = [self.g.ell_inv_delta; M];
         self.derivative_robust(P, zeta, X, w_m, &k, dP, dzeta);
@@ -344,30 +356,29 @@ impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
     /// `Ṗ` and `ζ̇` of the causal IDOBC with a boundary layer per channel: `ell_inv_delta[i]`
     /// is `ℓ/δ_i` (the robust strategy's, from its noise measurement; see
     /// [`FixedDiscreteObserver`](crate::FixedDiscreteObserver)). With every `δ_i = δ` this is
-    /// [`derivative_causal`](Self::derivative_causal).
+    /// [`derivative_causal`](Self::derivative_causal). Lanes as [`d_hat`](Self::d_hat).
     #[inline(always)]
-    pub fn derivative_robust(
+    #[allow(clippy::too_many_arguments)]
+    pub fn derivative_robust<V: Lane<Scalar = T>>(
         &self,
-        P: &[T; M],
-        zeta: &[T; M],
-        X: &[T; NX],
-        w_m: &[T; M],
+        P: &[V; M],
+        zeta: &[V; M],
+        X: &[V; NX],
+        w_m: &[V; M],
         ell_inv_delta: &[T; M],
-        dP: &mut [T; M],
-        dzeta: &mut [T; M],
+        dP: &mut [V; M],
+        dzeta: &mut [V; M],
     ) {
         // r = B⁺X − ζ (ê = −ℓr). Ṗ and ζ̇ are formed in local arrays and stored once.
         let r = self.residual(zeta, X);
         let (c, ell) = (self.g.c, self.g.ell);
-        let mut pw = [T::ZERO; M];
-        for i in 0..M {
-            pw[i] = P[i] + w_m[i];
-        }
-        let (mut p, mut z) = ([T::ZERO; M], [T::ZERO; M]);
-        for i in 0..M {
-            p[i] = self.neg_LB_diag[i] * pw[i] - c * sat(-r[i] * ell_inv_delta[i]);
-            z[i] = ell * r[i] + pw[i];
-        }
+        let pw: [V; M] = core::array::from_fn(|i| P[i].add(w_m[i]));
+        let mut p: [V; M] = core::array::from_fn(|i| {
+            let nr = r[i].neg();
+            let switching = nr.mul(nr.splat(ell_inv_delta[i])).map(sat).scaled(c);
+            pw[i].scaled(self.neg_LB_diag[i]).sub(switching)
+        });
+        let mut z: [V; M] = core::array::from_fn(|i| r[i].scaled(ell).add(pw[i]));
         // linear_tail, with the product H X (into ζ̇, which linear_tail does not touch) taken
         // together with −G X: both read the same X.
         self.off_diagonal(P, w_m, &mut p);
@@ -376,13 +387,10 @@ impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
         *dzeta = z;
     }
 
-    /// The predictor residual `r = B⁺X − ζ` (`ê = −ℓr`).
+    /// The predictor residual `r = B⁺X − ζ` (`ê = −ℓr`); lanes as [`d_hat`](Self::d_hat).
     #[inline(always)]
-    pub fn residual(&self, zeta: &[T; M], X: &[T; NX]) -> [T; M] {
-        let mut r = [T::ZERO; M];
-        for i in 0..M {
-            r[i] = -zeta[i];
-        }
+    pub fn residual<V: Lane<Scalar = T>>(&self, zeta: &[V; M], X: &[V; NX]) -> [V; M] {
+        let mut r: [V; M] = core::array::from_fn(|i| zeta[i].neg());
         self.Bplus.add_mul(&mut r, X);
         r
     }
@@ -487,37 +495,43 @@ impl<const M: usize, T: Real> ChainColumns<M, T> {
     /// `out[i] += sub[i]·x[i − 1] + diag[i]·x[i] + sup[i]·x[i + 1] + speed[i]·x[M + i]`, left
     /// to right.
     #[inline(always)]
-    fn add_mul<const NX: usize>(&self, speed: &[T; M], out: &mut [T; M], x: &[T; NX]) {
+    fn add_mul<V: Lane<Scalar = T>, const NX: usize>(
+        &self,
+        speed: &[T; M],
+        out: &mut [V; M],
+        x: &[V; NX],
+    ) {
         let (prev, next) = Self::shifted(x);
         self.add_mul_shifted(speed, out, x, &prev, &next);
     }
 
     /// `(x[i − 1], x[i + 1])` for each row, `+0.0` where the row has none.
     #[inline(always)]
-    fn shifted<const NX: usize>(x: &[T; NX]) -> ([T; M], [T; M]) {
-        let mut prev = [T::ZERO; M];
+    fn shifted<V: Lane<Scalar = T>, const NX: usize>(x: &[V; NX]) -> ([V; M], [V; M]) {
+        let zero = x[0].splat(T::ZERO);
+        let mut prev = [zero; M];
         prev[1..].copy_from_slice(&x[..M - 1]);
-        let mut next = [T::ZERO; M];
+        let mut next = [zero; M];
         next[..M - 1].copy_from_slice(&x[1..M]);
         (prev, next)
     }
 
     /// [`add_mul`](Self::add_mul) given [`shifted`](Self::shifted)`(x)`.
     #[inline(always)]
-    fn add_mul_shifted<const NX: usize>(
+    fn add_mul_shifted<V: Lane<Scalar = T>, const NX: usize>(
         &self,
         speed: &[T; M],
-        out: &mut [T; M],
-        x: &[T; NX],
-        prev: &[T; M],
-        next: &[T; M],
+        out: &mut [V; M],
+        x: &[V; NX],
+        prev: &[V; M],
+        next: &[V; M],
     ) {
         for i in 0..M {
             out[i] = out[i]
-                + self.sub[i] * prev[i]
-                + self.diag[i] * x[i]
-                + self.sup[i] * next[i]
-                + speed[i] * x[M + i];
+                .add(prev[i].scaled(self.sub[i]))
+                .add(x[i].scaled(self.diag[i]))
+                .add(next[i].scaled(self.sup[i]))
+                .add(x[M + i].scaled(speed[i]));
         }
     }
 }
@@ -526,14 +540,23 @@ impl<const M: usize, const NX: usize, T: Real> FixedRows<M, NX, T> {
     /// `out += self·x` and `out2 += other·x`, each as [`add_mul`](Self::add_mul); two chains
     /// share the shifted copies of x.
     #[inline(always)]
-    fn add_mul_pair(&self, out: &mut [T; M], other: &Self, out2: &mut [T; M], x: &[T; NX]) {
-        if let (Self::Chain(_, d1, c1), Self::Chain(_, d2, c2)) = (self, other) {
-            let (prev, next) = ChainColumns::<M, T>::shifted(x);
-            c1.add_mul_shifted(d1, out, x, &prev, &next);
-            c2.add_mul_shifted(d2, out2, x, &prev, &next);
-        } else {
-            self.add_mul(out, x);
-            other.add_mul(out2, x);
+    fn add_mul_pair<V: Lane<Scalar = T>>(
+        &self,
+        out: &mut [V; M],
+        other: &Self,
+        out2: &mut [V; M],
+        x: &[V; NX],
+    ) {
+        match (self, other) {
+            (Self::Chain(_, d1, c1), Self::Chain(_, d2, c2)) if V::LANES == 1 => {
+                let (prev, next) = ChainColumns::<M, T>::shifted(x);
+                c1.add_mul_shifted(d1, out, x, &prev, &next);
+                c2.add_mul_shifted(d2, out2, x, &prev, &next);
+            }
+            _ => {
+                self.add_mul(out, x);
+                other.add_mul(out2, x);
+            }
         }
     }
 
@@ -564,30 +587,54 @@ impl<const M: usize, const NX: usize, T: Real> FixedRows<M, NX, T> {
 
     /// `out[i] += Σ_j A[i][j]·x[j]`, j increasing (the order of the sparse kernels).
     #[inline(always)]
-    fn add_mul(&self, out: &mut [T; M], x: &[T; NX]) {
+    fn add_mul<V: Lane<Scalar = T>>(&self, out: &mut [V; M], x: &[V; NX]) {
         match self {
             Self::Dense(a) => add_rows(out, a, x),
-            Self::Chain(_, diag, cols) => cols.add_mul(diag, out, x),
+            Self::Chain(_, diag, cols) if V::LANES == 1 => cols.add_mul(diag, out, x),
+            Self::Chain(band, diag, _) => add_band(band, diag, out, x),
             Self::SpeedDiag(diag) => {
                 for i in 0..M {
-                    out[i] += diag[i] * x[M + i];
+                    out[i] = out[i].add(x[M + i].scaled(diag[i]));
                 }
             }
         }
     }
 }
 
+/// A chain product row by row, each row with only its own terms (the bits of
+/// [`ChainColumns::add_mul`]). For several lanes per value: a row then fills a vector by
+/// itself, and the boundary rows' `−0.0` terms of the column form would be work.
+#[inline(always)]
+fn add_band<T: Real, V: Lane<Scalar = T>, const M: usize, const NX: usize>(
+    band: &[[T; 3]; M],
+    speed: &[T; M],
+    out: &mut [V; M],
+    x: &[V; NX],
+) {
+    for i in 0..M {
+        let mut o = out[i];
+        if i > 0 {
+            o = o.add(x[i - 1].scaled(band[i][0]));
+        }
+        o = o.add(x[i].scaled(band[i][1]));
+        if i + 1 < M {
+            o = o.add(x[i + 1].scaled(band[i][2]));
+        }
+        out[i] = o.add(x[M + i].scaled(speed[i]));
+    }
+}
+
 /// `out[i] += Σ_j M[i][j]·x[j]`, j increasing (the order of the sparse kernels).
 #[inline(always)]
-fn add_rows<T: Real, const R: usize, const C: usize>(
-    out: &mut [T; R],
+fn add_rows<T: Real, V: Lane<Scalar = T>, const R: usize, const C: usize>(
+    out: &mut [V; R],
     M: &[[T; C]; R],
-    x: &[T; C],
+    x: &[V; C],
 ) {
     for i in 0..R {
         let mut o = out[i];
         for j in 0..C {
-            o += M[i][j] * x[j];
+            o = o.add(x[j].scaled(M[i][j]));
         }
         out[i] = o;
     }

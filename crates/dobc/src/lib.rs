@@ -24,6 +24,7 @@ mod fixed;
 mod fixed_discrete;
 #[cfg(feature = "std")]
 mod iss;
+mod lane;
 #[cfg(feature = "std")]
 mod lyapunov;
 #[cfg(feature = "std")]
@@ -44,6 +45,9 @@ pub use fixed::{FixedMatrices, FixedObserver};
 pub use fixed_discrete::{FixedDiscreteObserver, StepKind};
 #[cfg(feature = "std")]
 pub use iss::{IssBound, iss_bound};
+pub use lane::Lane;
+#[cfg(target_arch = "x86_64")]
+pub use lane::{Avx, F64x4};
 #[cfg(feature = "std")]
 pub use lyapunov::{KRONECKER_MAX_N, lyapunov, relative_residual};
 #[cfg(feature = "std")]

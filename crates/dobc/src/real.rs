@@ -33,6 +33,7 @@ pub trait Real:
     + Send
     + Sync
     + 'static
+    + crate::Lane<Scalar = Self>
 {
     /// `+0.0`.
     const ZERO: Self;

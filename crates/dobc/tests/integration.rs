@@ -23,6 +23,8 @@ mod fixed_core_bits;
 #[cfg(feature = "std")]
 mod iss_proptest;
 #[cfg(feature = "std")]
+mod lanes_bits;
+#[cfg(feature = "std")]
 mod lyapunov;
 #[cfg(feature = "std")]
 mod oracle_vs_tdobc;

@@ -311,15 +311,6 @@ pub struct FixedPlant<'a, const N: usize> {
 }
 
 impl<const N: usize> FixedPlant<'_, N> {
-    /// v̇ for positions `x`, speeds `v`, command `u` and disturbance `o` (ẋ = v), as
-    /// [`TrainModel::derivative`]: [`FixedPlant::acceleration_lanes`] on one lane.
-    #[inline(always)]
-    pub fn acceleration(&self, x: &[f64; N], v: &[f64; N], u: &[f64; N], o: &[f64; N]) -> [f64; N] {
-        let dv =
-            self.acceleration_lanes(lanes::one(x), lanes::one(v), lanes::one(u), lanes::one(o));
-        std::array::from_fn(|i| dv[i][0])
-    }
-
     /// u_e as [`TrainModel::feedforward`].
     #[inline(always)]
     pub fn feedforward(&self, v_r: f64, a_r: f64, include_accel: bool) -> [f64; N] {
@@ -391,15 +382,29 @@ pub(super) mod tests {
                 let two = |a: &[f64; 3], junk: f64| -> [[f64; 2]; 3] {
                     std::array::from_fn(|i| [junk * (i as f64 + 1.0), a[i]])
                 };
-                let dv = f.acceleration_lanes(
-                    &two(&x, 7.0),
-                    &two(&v, -3.0),
-                    &two(&u, 1e6),
-                    &two(&o, 9.0),
-                );
+                let dv =
+                    f.acceleration(&two(&x, 7.0), &two(&v, -3.0), &two(&u, 1e6), &two(&o, 9.0));
                 let lane1: Vec<u64> = dv.iter().map(|d| d[1].to_bits()).collect();
                 let bits: Vec<u64> = ds[3..].iter().map(|d| d.to_bits()).collect();
                 assert_eq!(lane1, bits);
+                // Lane 2 of four in AVX registers (x86-64 with AVX).
+                #[cfg(target_arch = "x86_64")]
+                if let Some(avx) = dobc::Avx::detect() {
+                    let four = |a: &[f64; 3], junk: f64| -> [dobc::F64x4; 3] {
+                        std::array::from_fn(|i| avx.load(&[junk, -junk, a[i], 2.0 * junk]))
+                    };
+                    let dv = f.acceleration(
+                        &four(&x, 7.0),
+                        &four(&v, -3.0),
+                        &four(&u, 1e6),
+                        &four(&o, 9.0),
+                    );
+                    let lane2: Vec<u64> = dv.iter().map(|d| d.store()[2].to_bits()).collect();
+                    assert_eq!(lane2, bits);
+                } else {
+                    assert!(std::env::var("CI").is_err(), "CI runs on AVX machines");
+                    eprintln!("skipped the AVX lanes: this CPU has no AVX");
+                }
                 let mut u_e = [0.0; 3];
                 model.feedforward(v[0], g(12), true, &mut u_e);
                 assert_eq!(f.feedforward(v[0], g(12), true), u_e);

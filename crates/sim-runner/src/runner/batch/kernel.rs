@@ -44,7 +44,7 @@ impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
         X.copy_from_slice(&y[..NX]);
         let mut P = [[0.0; W]; N];
         P.copy_from_slice(&y[NX..NX + N]);
-        let d_hat = self.obs.d_hat_lanes(&P, &X);
+        let d_hat = self.obs.d_hat(&P, &X);
         let u = law(&at.u_e, &d_hat, &self.inv_rho_hat, &mul_rows(&self.K, &X));
         let ev = self.plant.eval(at, &X, &u);
         let w_m = modelled_input(&self.rho_hat, &u, &at.u_e);
@@ -57,14 +57,14 @@ impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
         dy[..NX].copy_from_slice(&ev.dX);
         let mut dP = [[0.0; W]; N];
         match S {
-            TDOBC => self.obs.derivative_tdobc_lanes(&P, &X, &w_m, &mut dP),
-            ORACLE => self.obs.derivative_oracle_lanes(&P, &X, &w_m, &e, &mut dP),
+            TDOBC => self.obs.derivative_tdobc(&P, &X, &w_m, &mut dP),
+            ORACLE => self.obs.derivative_oracle(&P, &X, &w_m, &e, &mut dP),
             _ => {
                 let mut zeta = [[0.0; W]; N];
                 zeta.copy_from_slice(&y[NX + N..NX + 2 * N]);
                 let mut dzeta = [[0.0; W]; N];
                 self.obs
-                    .derivative_causal_lanes(&P, &zeta, &X, &w_m, &mut dP, &mut dzeta);
+                    .derivative_causal(&P, &zeta, &X, &w_m, &mut dP, &mut dzeta);
                 dy[NX + N..NX + 2 * N].copy_from_slice(&dzeta);
             }
         }

@@ -36,6 +36,8 @@ use train_model::TrainModel;
 
 pub(in crate::runner) use kernel::Kernel;
 pub(in crate::runner) use plant::PlantLanes;
+#[cfg(target_arch = "x86_64")]
+pub(in crate::runner) use plant::avx_token;
 pub(in crate::runner) use rk4::{bad_sample, rk4};
 
 use super::{Prepared, RunSpec};
@@ -147,6 +149,8 @@ impl<'a> Batch<'a> {
                 a_v,
                 rho: arr(model.rho()),
                 masses: arr(model.masses()),
+                #[cfg(target_arch = "x86_64")]
+                avx: crate::runner::batch::avx_token::<W>(p.isa()),
             },
             obs,
             K: rows(&|i, j| p.K[i * NX + j]),

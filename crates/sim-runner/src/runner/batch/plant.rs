@@ -6,6 +6,8 @@
 //! Each lane performs the scalar loops' operations in their order (no fused multiply-add, no
 //! reassociation), so every lane is bit-identical to a scalar run.
 
+#[cfg(target_arch = "x86_64")]
+use dobc::{Avx, F64x4};
 use train_model::model::FixedPlant;
 use train_model::{Profile, Reference};
 
@@ -42,6 +44,20 @@ pub(in crate::runner) struct PlantLanes<'a, const N: usize, const NX: usize, con
     pub(in crate::runner) a_v_chain: Option<VelocityChain<N>>,
     pub(in crate::runner) rho: [f64; N],
     pub(in crate::runner) masses: [f64; N],
+    /// For W = 4 on a CPU with AVX: the plant acceleration on [`F64x4`] registers, one per unit
+    /// (left to the arrays, LLVM splits a unit's four lanes into 2-wide halves).
+    #[cfg(target_arch = "x86_64")]
+    pub(in crate::runner) avx: Option<Avx>,
+}
+
+/// The [`Avx`] token for a W-lane plant: W = 4 and an instruction set that has AVX.
+#[cfg(target_arch = "x86_64")]
+pub(in crate::runner) fn avx_token<const W: usize>(isa: crate::base::isa::Isa) -> Option<Avx> {
+    if W == 4 && isa >= crate::base::isa::Isa::Avx2 {
+        Avx::detect()
+    } else {
+        None
+    }
 }
 
 impl<const N: usize, const NX: usize, const W: usize> PlantLanes<'_, N, NX, W> {
@@ -72,7 +88,7 @@ impl<const N: usize, const NX: usize, const W: usize> PlantLanes<'_, N, NX, W> {
                 v[i][l] = X[N + i][l] + r.v;
             }
         }
-        let dv = self.plant.acceleration_lanes(&x, &v, f, &at.o);
+        let dv = self.acceleration(&x, &v, f, &at.o);
         let mut dX = [[0.0; W]; NX];
         for i in 0..N {
             for l in 0..W {
@@ -81,6 +97,31 @@ impl<const N: usize, const NX: usize, const W: usize> PlantLanes<'_, N, NX, W> {
             }
         }
         PlantEval { dX, v, dv }
+    }
+
+    /// v̇ of every lane ([`FixedPlant::acceleration`]; on [`F64x4`] registers for W = 4).
+    #[inline(always)]
+    fn acceleration(
+        &self,
+        x: &[[f64; W]; N],
+        v: &[[f64; W]; N],
+        f: &[[f64; W]; N],
+        o: &[[f64; W]; N],
+    ) -> [[f64; W]; N] {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(avx) = self.avx {
+            let four = |a: &[[f64; W]; N]| -> [F64x4; N] {
+                std::array::from_fn(|i| avx.load(a[i].first_chunk().expect("W = 4")))
+            };
+            let dv = self
+                .plant
+                .acceleration(&four(x), &four(v), &four(f), &four(o));
+            return std::array::from_fn(|i| {
+                let d = dv[i].store();
+                std::array::from_fn(|l| d[l])
+            });
+        }
+        self.plant.acceleration(x, v, f, o)
     }
 
     /// The truth at X, given its evaluation `ev` under the forces `f`, the observer's w_m and

@@ -130,6 +130,8 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
         a_v,
         rho: arr(&setup.rho),
         masses: arr(&setup.masses),
+        #[cfg(target_arch = "x86_64")]
+        avx: crate::runner::batch::avx_token::<W>(p.isa()),
     };
     let default_actuators = ActuatorsParams::default();
     let act = s.actuators.as_ref().unwrap_or(&default_actuators);
