@@ -9,6 +9,7 @@
 //! operations of the scalar loops in their order: no fused multiply-add, no reassociation,
 //! every sum from 0.0 over increasing index, within one lane (so the bits do not depend on W).
 
+pub(crate) mod dim;
 pub(crate) mod kx;
 
 /// A run's `N` values as `N` rows of one lane (the same memory: `[[f64; 1]; N]` and

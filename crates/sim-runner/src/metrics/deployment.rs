@@ -16,6 +16,8 @@
 
 pub(crate) mod lanes;
 
+use crate::kernel::dim::{Dim, Dyn};
+use lanes::{DeploymentLanes, UnitLanes};
 use serde::{Deserialize, Serialize};
 
 /// ATO's usual stopping tolerance at the berth mark \[m\].
@@ -46,42 +48,15 @@ pub struct Deployment {
     pub effort_rms_n: f64,
 }
 
-#[derive(Clone, Copy, Debug, Default)]
-struct Unit {
-    stop: f64,
-    sat_s: f64,
-    a_prev: f64,
-    j2: f64,
-    j_max: f64,
-    f2: f64,
-}
-
-/// Streaming accumulator of [`Deployment`] (no allocation after `new`).
+/// Streaming accumulator of [`Deployment`] (no allocation after `new`): the one-run, n-unit
+/// instance of the accumulation every sampled loop shares (`deployment/lanes.rs`).
 #[derive(Clone, Debug)]
-pub struct DeploymentAccumulator {
-    units: Vec<Unit>,
-    t_stop: f64,
-    dt: f64,
-    inv_dt: f64,
-    samples: u64,
-    any_sat_s: f64,
-    stop_seen: bool,
-    t_last: f64,
-}
+pub struct DeploymentAccumulator(DeploymentLanes<Dyn, 1>);
 
 impl DeploymentAccumulator {
     /// For `n` units, a target arrival time `t_stop` = T and the grid step `dt`.
     pub fn new(n: usize, t_stop: f64, dt: f64) -> Self {
-        Self {
-            units: vec![Unit::default(); n],
-            t_stop,
-            dt,
-            inv_dt: 1.0 / dt,
-            samples: 0,
-            any_sat_s: 0.0,
-            stop_seen: false,
-            t_last: f64::NAN,
-        }
+        Self(DeploymentLanes::new(Dyn(n), t_stop, dt))
     }
 
     /// The sample at grid time `t`: position errors, accelerations v̇, applied forces, and
@@ -95,52 +70,26 @@ impl DeploymentAccumulator {
         force: &[f64],
         saturated: &[bool],
     ) {
-        let n = self.units.len();
-        let units = &mut self.units[..n];
-        let (x_err, accel, force, saturated) =
-            (&x_err[..n], &accel[..n], &force[..n], &saturated[..n]);
-        // The first sample has no jerk: its "previous" acceleration is itself.
-        let first = self.samples == 0;
-        let mut any = false;
-        for i in 0..n {
-            let u = &mut units[i];
-            let a_prev = if first { accel[i] } else { u.a_prev };
-            let j = (accel[i] - a_prev) * self.inv_dt;
-            u.j2 += j * j;
-            u.j_max = u.j_max.max(j.abs());
-            u.a_prev = accel[i];
-            u.f2 += force[i] * force[i];
-            if saturated[i] {
-                u.sat_s += self.dt;
-                any = true;
-            }
-        }
-        if !self.stop_seen && t >= self.t_stop - 0.5 * self.dt {
-            for (u, &x) in units.iter_mut().zip(x_err) {
-                u.stop = x;
-            }
-            self.stop_seen = true;
-        }
-        if any {
-            self.any_sat_s += self.dt;
-        }
-        self.samples += 1;
-        self.t_last = t;
+        let one = <[f64]>::as_chunks::<1>;
+        let sat = saturated.as_chunks::<1>().0;
+        self.0
+            .push(t, one(x_err).0, one(accel).0, one(force).0, sat);
     }
 
     /// The last sample's interval does not extend the run: its saturation is not counted.
-    fn unit(&self, u: &Unit, last_sat: bool, x_end: f64) -> Deployment {
-        let s = self.samples as f64;
-        let past = self.t_last > self.t_stop + 0.5 * self.dt;
+    fn unit(&self, u: &UnitLanes<1>, last_sat: bool, x_end: f64) -> Deployment {
+        let m = &self.0;
+        let s = m.samples as f64;
+        let past = m.t_last > m.t_stop + 0.5 * m.dt;
         Deployment {
-            stop_error_m: if self.stop_seen { u.stop } else { f64::NAN },
+            stop_error_m: if m.stop_seen { u.stop[0] } else { f64::NAN },
             stop_error_end_m: past.then_some(x_end),
-            saturated_s: u.sat_s - if last_sat { self.dt } else { 0.0 },
+            saturated_s: u.sat_s[0] - if last_sat { m.dt } else { 0.0 },
             jerk_mps3: JerkStats {
-                rms: (u.j2 / (s - 1.0).max(1.0)).sqrt(),
-                max: u.j_max,
+                rms: (u.j2[0] / (s - 1.0).max(1.0)).sqrt(),
+                max: u.j_max[0],
             },
-            effort_rms_n: (u.f2 / s).sqrt(),
+            effort_rms_n: (u.f2[0] / s).sqrt(),
         }
     }
 
@@ -148,7 +97,8 @@ impl DeploymentAccumulator {
     /// pushed (its interval lies past the run's end and is taken back out); `x_end`: the
     /// position errors of the last sample.
     pub fn finish(&self, last_saturated: &[bool], x_end: &[f64]) -> (Deployment, Vec<Deployment>) {
-        let per: Vec<Deployment> = self
+        let m = &self.0;
+        let per: Vec<Deployment> = m
             .units
             .iter()
             .zip(last_saturated)
@@ -156,12 +106,41 @@ impl DeploymentAccumulator {
             .map(|((u, &l), &x)| self.unit(u, l, x))
             .collect();
         let any_last = last_saturated.iter().any(|&b| b);
-        let n = self.units.len() as f64;
-        let s = self.samples as f64;
+        let n = m.units.len() as f64;
+        let s = m.samples as f64;
         let mut all = per[0].clone();
-        all.saturated_s = self.any_sat_s - if any_last { self.dt } else { 0.0 };
-        all.effort_rms_n = (self.units.iter().map(|u| u.f2).sum::<f64>() / (s * n)).sqrt();
+        all.saturated_s = m.any_sat_s[0] - if any_last { m.dt } else { 0.0 };
+        all.effort_rms_n = (m.units.iter().map(|u| u.f2[0]).sum::<f64>() / (s * n)).sqrt();
         (all, per)
+    }
+}
+
+impl<D: Dim, const W: usize> DeploymentLanes<D, W> {
+    /// Lane `l` as the accumulator of one run.
+    pub(crate) fn lane(&self, l: usize) -> DeploymentAccumulator {
+        let one = |x: [f64; W]| [x[l]];
+        let units = self.units.as_ref();
+        DeploymentAccumulator(DeploymentLanes {
+            n: Dyn(self.n.n()),
+            units: Dyn(self.n.n()).col(|i| {
+                let u = units[i];
+                UnitLanes {
+                    stop: one(u.stop),
+                    sat_s: one(u.sat_s),
+                    a_prev: one(u.a_prev),
+                    j2: one(u.j2),
+                    j_max: one(u.j_max),
+                    f2: one(u.f2),
+                }
+            }),
+            t_stop: self.t_stop,
+            dt: self.dt,
+            inv_dt: self.inv_dt,
+            samples: self.samples,
+            any_sat_s: [self.any_sat_s[l]],
+            stop_seen: self.stop_seen,
+            t_last: self.t_last,
+        })
     }
 }
 

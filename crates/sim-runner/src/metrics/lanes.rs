@@ -1,78 +1,117 @@
-//! [`MetricsAccumulator`] for a compile-time unit count `N` and `W` runs that sample together
-//! (one per SIMD lane; W = 1 for a single run), the form of every fixed-size loop.
+//! The accumulation of [`MetricsAccumulator`](super::MetricsAccumulator), written once for any
+//! unit count `D` ([`Fixed`] N or [`Dyn`] n) and `W` runs that sample together (one per SIMD
+//! lane; W = 1 for a single run). The accumulator of one run is the instance of n units and
+//! one lane, every fixed-size loop one of N units and W lanes.
 //!
-//! Laid out unit-major: every running sum or extremum is an array over the units of lane
+//! Laid out unit-major: every running sum or extremum is a column over the units of lane
 //! arrays (`x_sum[i][l]`, unit `i` of lane `l`), so that one update runs across units and lanes
-//! in vector registers, where [`MetricsAccumulator`] keeps one record per unit and chains
-//! scalar operations. Inputs are component-major (`x[i][l]`); [`lanes_of`] views a single
+//! in vector registers. Inputs are component-major (`x[i][l]`); [`lanes_of`] views a single
 //! run's `[f64; N]` as one lane.
 //!
-//! [`MetricsLanes::push`] performs, lane by lane and unit by unit, the operations of
-//! [`MetricsAccumulator::push`] in the same order (the units are independent, only their order
-//! of processing within a sample changes). So [`MetricsLanes::lane`] hands back, and for W = 1
-//! [`MetricsLanes::store`] leaves, the accumulator the scalar pushes would have given, bit for
-//! bit. A run that stops early (it diverged) takes its lane out with `lane` at that point; what
-//! the batch pushes into that lane afterwards is never read.
+//! Lane by lane and unit by unit, [`MetricsLanes::push`] performs the same operations on every
+//! instance (the units are independent, only their order of processing within a sample is
+//! not the sample order), so [`MetricsLanes::to`] hands back, for any lane, the accumulator of
+//! one run fed that lane's samples, bit for bit. A run that stops early (it diverged) takes
+//! its lane out with `to` at that point; what the batch pushes into that lane afterwards is
+//! never read.
 
-use super::{MetricsAccumulator, RecAcc, RecoveryWindow, UnitAcc};
+use crate::kernel::dim::Dim;
 #[cfg(doc)]
-use crate::kernel::lanes_of;
+use crate::kernel::{dim::Dyn, dim::Fixed, lanes_of};
 
-/// W accumulators of `N` units that receive their samples at the same times.
-#[derive(Clone, Debug)]
-pub(crate) struct MetricsLanes<const N: usize, const W: usize> {
-    samples: u64,
-    x_sum: [[f64; W]; N],
-    x_max: [[f64; W]; N],
-    x_min: [[f64; W]; N],
-    v_sum: [[f64; W]; N],
-    v_max: [[f64; W]; N],
-    v_min: [[f64; W]; N],
-    e_sum: [[f64; W]; N],
-    e_max: [[f64; W]; N],
-    /// Coupler behind unit i; entry N − 1 is computed on a dummy zero deformation and never
-    /// read (`lane` and `store` give the scalar accumulator's own value instead).
-    c_min: [[f64; W]; N],
-    c_max: [[f64; W]; N],
-    energy_j: [f64; W],
-    last: Option<(f64, [f64; W])>,
-    recovery: Option<RecoveryWindow>,
-    /// Per unit, then (`worst`) max_i |x̃_i|.
-    rec: [[RecAcc; W]; N],
-    worst: [RecAcc; W],
-    rec_seen: bool,
+/// Where and how the recovery time is measured.
+///
+/// The window is [t_on, t_end]: t_on is the disturbance onset and t_end the next breakpoint of
+/// the disturbance after it (e.g. the paper sine's t_off) or the end of the run. The recovery
+/// time is t_rec − t_on, where t_rec is the first sample time in the window from which the
+/// error stays within ±`band` for every later sample of the window. It is 0 when the error
+/// never leaves the band in the window, and None when it is still outside at the window's last
+/// sample (or the run has no onset).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RecoveryWindow {
+    /// Disturbance onset \[s\].
+    pub t_on: f64,
+    /// End of the window \[s\].
+    pub t_end: f64,
+    /// Band half-width \[m\].
+    pub band: f64,
 }
 
-impl<const N: usize, const W: usize> MetricsLanes<N, W> {
-    /// W empty accumulators ([`MetricsAccumulator::new`]).
-    pub(crate) fn new(recovery: Option<RecoveryWindow>) -> Self {
+impl RecoveryWindow {
+    /// Whether the sample at `t` lies in the window [t_on, t_end].
+    #[inline(always)]
+    pub fn contains(&self, t: f64) -> bool {
+        t >= self.t_on && t <= self.t_end
+    }
+}
+
+/// Recovery tracking of one signal: the sample after its last exceedance in the window
+/// (NaN: never exceeded) and whether the latest window sample was outside the band.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct RecAcc {
+    pub(super) from: f64,
+    pub(super) out: bool,
+}
+
+/// W accumulators of `D` units that receive their samples at the same times.
+#[derive(Clone, Debug)]
+pub(crate) struct MetricsLanes<D: Dim, const W: usize> {
+    pub(super) n: D,
+    pub(super) samples: u64,
+    pub(super) x_sum: D::Col<[f64; W]>,
+    pub(super) x_max: D::Col<[f64; W]>,
+    pub(super) x_min: D::Col<[f64; W]>,
+    pub(super) v_sum: D::Col<[f64; W]>,
+    pub(super) v_max: D::Col<[f64; W]>,
+    pub(super) v_min: D::Col<[f64; W]>,
+    pub(super) e_sum: D::Col<[f64; W]>,
+    pub(super) e_max: D::Col<[f64; W]>,
+    /// Coupler behind unit i; entry n − 1 is computed on a dummy zero deformation and never
+    /// read.
+    pub(super) c_min: D::Col<[f64; W]>,
+    pub(super) c_max: D::Col<[f64; W]>,
+    pub(super) energy_j: [f64; W],
+    pub(super) last: Option<(f64, [f64; W])>,
+    pub(super) recovery: Option<RecoveryWindow>,
+    /// Per unit, then (`worst`) max_i |x̃_i|.
+    pub(super) rec: D::Col<[RecAcc; W]>,
+    pub(super) worst: [RecAcc; W],
+    pub(super) rec_seen: bool,
+}
+
+impl<D: Dim, const W: usize> MetricsLanes<D, W> {
+    /// W empty accumulators of `n` units.
+    pub(crate) fn new(n: D, recovery: Option<RecoveryWindow>) -> Self {
         let fresh = RecAcc {
             from: f64::NAN,
             out: false,
         };
+        let col = |v: f64| n.col(|_| [v; W]);
         Self {
+            n,
             samples: 0,
-            x_sum: [[0.0; W]; N],
-            x_max: [[f64::NEG_INFINITY; W]; N],
-            x_min: [[f64::INFINITY; W]; N],
-            v_sum: [[0.0; W]; N],
-            v_max: [[f64::NEG_INFINITY; W]; N],
-            v_min: [[f64::INFINITY; W]; N],
-            e_sum: [[0.0; W]; N],
-            e_max: [[0.0; W]; N],
-            c_min: [[f64::INFINITY; W]; N],
-            c_max: [[f64::NEG_INFINITY; W]; N],
+            x_sum: col(0.0),
+            x_max: col(f64::NEG_INFINITY),
+            x_min: col(f64::INFINITY),
+            v_sum: col(0.0),
+            v_max: col(f64::NEG_INFINITY),
+            v_min: col(f64::INFINITY),
+            e_sum: col(0.0),
+            e_max: col(0.0),
+            c_min: col(f64::INFINITY),
+            c_max: col(f64::NEG_INFINITY),
             energy_j: [0.0; W],
             last: None,
             recovery,
-            rec: [[fresh; W]; N],
+            rec: n.col(|_| [fresh; W]),
             worst: [fresh; W],
             rec_seen: false,
         }
     }
 
-    /// [`MetricsAccumulator::push`] of every lane: errors `x_err`, `v_err`, estimation error
-    /// `e` (N rows each) and traction power `power_w`, all at time `t`.
+    /// Adds every lane's sample at time `t` (times must increase): errors `x_err` = x̃,
+    /// `v_err` = ṽ, estimation error `e` = d̂ − d (n rows each) and traction power
+    /// `power_w` = Σ ρ_i u_i v_i.
     #[inline(always)]
     pub(crate) fn push(
         &mut self,
@@ -82,36 +121,49 @@ impl<const N: usize, const W: usize> MetricsLanes<N, W> {
         e: &[[f64; W]],
         power_w: &[f64; W],
     ) {
-        let (x_err, v_err, e) = (&x_err[..N], &v_err[..N], &e[..N]);
-        for i in 0..N {
+        let n = self.n.n();
+        let (x_err, v_err, e) = (&x_err[..n], &v_err[..n], &e[..n]);
+        let (x_sum, x_max, x_min) = (
+            &mut self.x_sum.as_mut()[..n],
+            &mut self.x_max.as_mut()[..n],
+            &mut self.x_min.as_mut()[..n],
+        );
+        for i in 0..n {
             for l in 0..W {
                 let x = x_err[i][l];
-                self.x_sum[i][l] += x.abs();
-                self.x_max[i][l] = self.x_max[i][l].max(x);
-                self.x_min[i][l] = self.x_min[i][l].min(x);
+                x_sum[i][l] += x.abs();
+                x_max[i][l] = x_max[i][l].max(x);
+                x_min[i][l] = x_min[i][l].min(x);
             }
         }
-        for i in 0..N {
+        let (v_sum, v_max, v_min) = (
+            &mut self.v_sum.as_mut()[..n],
+            &mut self.v_max.as_mut()[..n],
+            &mut self.v_min.as_mut()[..n],
+        );
+        for i in 0..n {
             for l in 0..W {
                 let v = v_err[i][l];
-                self.v_sum[i][l] += v.abs();
-                self.v_max[i][l] = self.v_max[i][l].max(v);
-                self.v_min[i][l] = self.v_min[i][l].min(v);
+                v_sum[i][l] += v.abs();
+                v_max[i][l] = v_max[i][l].max(v);
+                v_min[i][l] = v_min[i][l].min(v);
             }
         }
-        for i in 0..N {
+        let (e_sum, e_max) = (&mut self.e_sum.as_mut()[..n], &mut self.e_max.as_mut()[..n]);
+        for i in 0..n {
             for l in 0..W {
                 let a = e[i][l].abs();
-                self.e_sum[i][l] += a;
-                self.e_max[i][l] = self.e_max[i][l].max(a);
+                e_sum[i][l] += a;
+                e_max[i][l] = e_max[i][l].max(a);
             }
         }
-        for i in 0..N {
-            let next = if i + 1 < N { x_err[i + 1] } else { x_err[i] };
+        let (c_min, c_max) = (&mut self.c_min.as_mut()[..n], &mut self.c_max.as_mut()[..n]);
+        for i in 0..n {
+            let next = if i + 1 < n { x_err[i + 1] } else { x_err[i] };
             for l in 0..W {
                 let c = x_err[i][l] - next[l];
-                self.c_min[i][l] = self.c_min[i][l].min(c);
-                self.c_max[i][l] = self.c_max[i][l].max(c);
+                c_min[i][l] = c_min[i][l].min(c);
+                c_max[i][l] = c_max[i][l].max(c);
             }
         }
         let mut p = [0.0; W];
@@ -132,7 +184,6 @@ impl<const N: usize, const W: usize> MetricsLanes<N, W> {
         self.samples += 1;
     }
 
-    /// [`MetricsAccumulator::track_recovery`] of every lane.
     #[cold]
     #[inline(never)]
     fn track_recovery(&mut self, t: f64, band: f64, x_err: &[[f64; W]]) {
@@ -145,7 +196,7 @@ impl<const N: usize, const W: usize> MetricsLanes<N, W> {
             r.out = out;
         };
         let mut worst = [0.0f64; W];
-        for (rec, x) in self.rec.iter_mut().zip(x_err) {
+        for (rec, x) in self.rec.as_mut().iter_mut().zip(x_err) {
             for l in 0..W {
                 worst[l] = worst[l].max(x[l].abs());
                 step(&mut rec[l], x[l].abs());
@@ -156,90 +207,31 @@ impl<const N: usize, const W: usize> MetricsLanes<N, W> {
         }
     }
 
-    /// Unit `i` of lane `l` as the scalar accumulator's record (`c` for the last unit: the
-    /// coupler behind it does not exist).
-    fn unit(&self, i: usize, l: usize, c: (f64, f64)) -> UnitAcc {
-        let last = i + 1 == N;
-        UnitAcc {
-            x_sum: self.x_sum[i][l],
-            x_max: self.x_max[i][l],
-            x_min: self.x_min[i][l],
-            v_sum: self.v_sum[i][l],
-            v_max: self.v_max[i][l],
-            v_min: self.v_min[i][l],
-            e_sum: self.e_sum[i][l],
-            e_max: self.e_max[i][l],
-            c_min: if last { c.0 } else { self.c_min[i][l] },
-            c_max: if last { c.1 } else { self.c_max[i][l] },
-        }
-    }
-
-    /// Lane `l` as a scalar accumulator (for [`MetricsAccumulator::finish`]).
-    pub(crate) fn lane(&self, l: usize) -> MetricsAccumulator {
-        let none = (f64::INFINITY, f64::NEG_INFINITY);
-        MetricsAccumulator {
-            n: N,
+    /// Lane `l` as the accumulator of one run, with its units stored as `to` says (which
+    /// must be as many).
+    pub(crate) fn to<E: Dim>(&self, l: usize, to: E) -> MetricsLanes<E, 1> {
+        assert_eq!(to.n(), self.n.n(), "MetricsLanes::to another unit count");
+        let col = |c: &D::Col<[f64; W]>| to.col(|i| [c.as_ref()[i][l]]);
+        MetricsLanes {
+            n: to,
             samples: self.samples,
-            units: (0..N).map(|i| self.unit(i, l, none)).collect(),
-            energy_j: self.energy_j[l],
-            last: self.last.map(|(t, p)| (t, p[l])),
+            x_sum: col(&self.x_sum),
+            x_max: col(&self.x_max),
+            x_min: col(&self.x_min),
+            v_sum: col(&self.v_sum),
+            v_max: col(&self.v_max),
+            v_min: col(&self.v_min),
+            e_sum: col(&self.e_sum),
+            e_max: col(&self.e_max),
+            c_min: col(&self.c_min),
+            c_max: col(&self.c_max),
+            energy_j: [self.energy_j[l]],
+            last: self.last.map(|(t, p)| (t, [p[l]])),
             recovery: self.recovery,
-            rec: (0..N)
-                .map(|i| self.rec[i][l])
-                .chain([self.worst[l]])
-                .collect(),
+            rec: to.col(|i| [self.rec.as_ref()[i][l]]),
+            worst: [self.worst[l]],
             rec_seen: self.rec_seen,
         }
-    }
-}
-
-impl<const N: usize> MetricsLanes<N, 1> {
-    /// The state of `acc` (which must have N units) as one lane.
-    pub(crate) fn load(acc: &MetricsAccumulator) -> Self {
-        assert_eq!(
-            acc.n, N,
-            "MetricsLanes::<N, 1>::load of an accumulator of other size"
-        );
-        let u = &acc.units;
-        let f = |g: fn(&UnitAcc) -> f64| -> [[f64; 1]; N] { std::array::from_fn(|i| [g(&u[i])]) };
-        Self {
-            samples: acc.samples,
-            x_sum: f(|u| u.x_sum),
-            x_max: f(|u| u.x_max),
-            x_min: f(|u| u.x_min),
-            v_sum: f(|u| u.v_sum),
-            v_max: f(|u| u.v_max),
-            v_min: f(|u| u.v_min),
-            e_sum: f(|u| u.e_sum),
-            e_max: f(|u| u.e_max),
-            c_min: f(|u| u.c_min),
-            c_max: f(|u| u.c_max),
-            energy_j: [acc.energy_j],
-            last: acc.last.map(|(t, p)| (t, [p])),
-            recovery: acc.recovery,
-            rec: std::array::from_fn(|i| [acc.rec[i]]),
-            worst: [acc.rec[N]],
-            rec_seen: acc.rec_seen,
-        }
-    }
-
-    /// Writes the state back into `acc` (the one it was loaded from).
-    pub(crate) fn store(&self, acc: &mut MetricsAccumulator) {
-        assert_eq!(
-            acc.n, N,
-            "MetricsLanes::<N, 1>::store into an accumulator of other size"
-        );
-        for (i, u) in acc.units.iter_mut().enumerate() {
-            *u = self.unit(i, 0, (u.c_min, u.c_max));
-        }
-        acc.samples = self.samples;
-        acc.energy_j = self.energy_j[0];
-        acc.last = self.last.map(|(t, p)| (t, p[0]));
-        for (r, s) in acc.rec.iter_mut().zip(&self.rec) {
-            *r = s[0];
-        }
-        acc.rec[N] = self.worst[0];
-        acc.rec_seen = self.rec_seen;
     }
 }
 
@@ -247,6 +239,7 @@ impl<const N: usize> MetricsLanes<N, 1> {
 mod tests {
     use super::super::{MetricsAccumulator, RecoveryWindow};
     use super::MetricsLanes;
+    use crate::kernel::dim::{Dyn, Fixed};
     use crate::kernel::lanes_of;
 
     const WINDOW: Option<RecoveryWindow> = Some(RecoveryWindow {
@@ -280,7 +273,7 @@ mod tests {
                 }
                 let p = 1e5 * g(20);
                 if k == n_split {
-                    units = Some(MetricsLanes::<5, 1>::load(&fixed));
+                    units = Some(fixed.0.to(0, Fixed::<5>));
                 }
                 match units.as_mut() {
                     Some(u) => u.push(t, lanes_of(&x), lanes_of(&v), lanes_of(&e), &[p]),
@@ -288,7 +281,7 @@ mod tests {
                 }
                 scalar.push(t, &x, &v, &e, p);
             }
-            units.unwrap().store(&mut fixed);
+            fixed.0 = units.unwrap().to(0, Dyn(5));
             let bits = |m: &crate::Metrics| serde_json::to_string(m).unwrap();
             let (want, got) = (scalar.finish(), fixed.finish());
             assert_eq!(bits(&got), bits(&want), "split at {n_split}");
@@ -307,7 +300,7 @@ mod tests {
     #[test]
     fn lanes_equal_scalar_bits() {
         const W: usize = 3;
-        let mut lanes = MetricsLanes::<3, W>::new(WINDOW);
+        let mut lanes = MetricsLanes::<Fixed<3>, W>::new(Fixed, WINDOW);
         let mut scalar: Vec<MetricsAccumulator> =
             (0..W).map(|_| MetricsAccumulator::new(3, WINDOW)).collect();
         let mut early = None;

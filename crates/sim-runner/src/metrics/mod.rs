@@ -20,9 +20,12 @@ pub mod deployment;
 pub(crate) mod lanes;
 pub mod trace;
 
+use crate::kernel::dim::{Dim, Dyn};
+use lanes::MetricsLanes;
 use serde::{Deserialize, Serialize};
 
 pub use deployment::{ATO_TOLERANCE_M, Deployment, DeploymentAccumulator, JerkStats};
+pub use lanes::RecoveryWindow;
 
 /// MPE, MNE and MAE of an error signal.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -97,172 +100,38 @@ pub struct Metrics {
     pub deployment: Option<Deployment>,
 }
 
-/// Where and how the recovery time is measured.
-///
-/// The window is [t_on, t_end]: t_on is the disturbance onset and t_end the next breakpoint of
-/// the disturbance after it (e.g. the paper sine's t_off) or the end of the run. The recovery
-/// time is t_rec − t_on, where t_rec is the first sample time in the window from which the
-/// error stays within ±`band` for every later sample of the window. It is 0 when the error
-/// never leaves the band in the window, and None when it is still outside at the window's last
-/// sample (or the run has no onset).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RecoveryWindow {
-    /// Disturbance onset \[s\].
-    pub t_on: f64,
-    /// End of the window \[s\].
-    pub t_end: f64,
-    /// Band half-width \[m\].
-    pub band: f64,
-}
-
-impl RecoveryWindow {
-    /// Whether the sample at `t` lies in the window [t_on, t_end].
-    #[inline(always)]
-    pub fn contains(&self, t: f64) -> bool {
-        t >= self.t_on && t <= self.t_end
-    }
-}
-
-/// Per-unit running sums and extrema (array of structs: one bounds check per unit and sample).
-#[derive(Clone, Copy, Debug)]
-struct UnitAcc {
-    x_sum: f64,
-    x_max: f64,
-    x_min: f64,
-    v_sum: f64,
-    v_max: f64,
-    v_min: f64,
-    e_sum: f64,
-    e_max: f64,
-    /// Coupler behind this unit (unused for the last unit).
-    c_min: f64,
-    c_max: f64,
-}
-
-/// Recovery tracking of one signal: the sample after its last exceedance in the window
-/// (NaN: never exceeded) and whether the latest window sample was outside the band.
-#[derive(Clone, Copy, Debug)]
-struct RecAcc {
-    from: f64,
-    out: bool,
-}
-
 /// Streaming accumulator of [`Metrics`]: O(n) work per sample, no allocation after `new`.
+///
+/// The one-run, n-unit instance of the accumulation every loop shares (`lanes.rs`).
 #[derive(Clone, Debug)]
-pub struct MetricsAccumulator {
-    n: usize,
-    samples: u64,
-    units: Vec<UnitAcc>,
-    energy_j: f64,
-    last: Option<(f64, f64)>,
-    recovery: Option<RecoveryWindow>,
-    /// Per unit, then (index n) for max_i |x̃_i|.
-    rec: Vec<RecAcc>,
-    rec_seen: bool,
-}
+pub struct MetricsAccumulator(pub(crate) MetricsLanes<Dyn, 1>);
 
 impl MetricsAccumulator {
     /// An empty accumulator for `n` units.
     pub fn new(n: usize, recovery: Option<RecoveryWindow>) -> Self {
-        let u = UnitAcc {
-            x_sum: 0.0,
-            x_max: f64::NEG_INFINITY,
-            x_min: f64::INFINITY,
-            v_sum: 0.0,
-            v_max: f64::NEG_INFINITY,
-            v_min: f64::INFINITY,
-            e_sum: 0.0,
-            e_max: 0.0,
-            c_min: f64::INFINITY,
-            c_max: f64::NEG_INFINITY,
-        };
-        Self {
-            n,
-            samples: 0,
-            units: vec![u; n],
-            energy_j: 0.0,
-            last: None,
-            recovery,
-            rec: vec![
-                RecAcc {
-                    from: f64::NAN,
-                    out: false
-                };
-                n + 1
-            ],
-            rec_seen: false,
-        }
+        Self(MetricsLanes::new(Dyn(n), recovery))
     }
 
     /// Adds the sample at time `t` (times must increase): errors `x_err` = x̃, `v_err` = ṽ,
     /// estimation error `e` = d̂ − d (each of length n) and traction power `power_w` = Σ ρ_i u_i v_i.
     #[inline]
     pub fn push(&mut self, t: f64, x_err: &[f64], v_err: &[f64], e: &[f64], power_w: f64) {
-        let n = self.n;
-        let (x_err, v_err, e) = (&x_err[..n], &v_err[..n], &e[..n]);
-        let units = &mut self.units[..n];
-        for i in 0..n {
-            let u = &mut units[i];
-            let x = x_err[i];
-            u.x_sum += x.abs();
-            u.x_max = u.x_max.max(x);
-            u.x_min = u.x_min.min(x);
-            let v = v_err[i];
-            u.v_sum += v.abs();
-            u.v_max = u.v_max.max(v);
-            u.v_min = u.v_min.min(v);
-            let a = e[i].abs();
-            u.e_sum += a;
-            u.e_max = u.e_max.max(a);
-            if i + 1 < n {
-                let c = x - x_err[i + 1];
-                u.c_min = u.c_min.min(c);
-                u.c_max = u.c_max.max(c);
-            }
-        }
-        let p = power_w.max(0.0);
-        if let Some((t0, p0)) = self.last {
-            self.energy_j += 0.5 * (t - t0) * (p0 + p);
-        }
-        self.last = Some((t, p));
-        if let Some(w) = self.recovery
-            && w.contains(t)
-        {
-            self.track_recovery(t, w.band, x_err);
-        }
-        self.samples += 1;
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn track_recovery(&mut self, t: f64, band: f64, x_err: &[f64]) {
-        self.rec_seen = true;
-        let mut worst: f64 = 0.0;
-        for (i, r) in self.rec.iter_mut().enumerate() {
-            let a = match x_err.get(i) {
-                Some(x) => {
-                    worst = worst.max(x.abs());
-                    x.abs()
-                }
-                None => worst,
-            };
-            let out = a > band;
-            if r.out && !out {
-                r.from = t;
-            }
-            r.out = out;
-        }
+        let one = <[f64]>::as_chunks::<1>;
+        self.0
+            .push(t, one(x_err).0, one(v_err).0, one(e).0, &[power_w]);
     }
 
     /// Number of samples pushed so far.
     pub fn samples(&self) -> u64 {
-        self.samples
+        self.0.samples
     }
 
-    fn recovery_of(&self, i: usize) -> Option<f64> {
-        let w = self.recovery?;
-        let r = self.rec[i];
-        if !self.rec_seen || r.out {
+    /// Recovery time of unit `i`, or for `None` of max_i |x̃_i|.
+    fn recovery_of(&self, i: Option<usize>) -> Option<f64> {
+        let m = &self.0;
+        let w = m.recovery?;
+        let r = i.map_or(m.worst[0], |i| m.rec[i][0]);
+        if !m.rec_seen || r.out {
             return None;
         }
         Some(if r.from.is_nan() {
@@ -274,76 +143,74 @@ impl MetricsAccumulator {
 
     /// The metrics of the samples pushed so far (NaN statistics when there are none).
     pub fn finish(&self) -> Metrics {
-        let n = self.n;
-        let s = self.samples as f64;
+        let m = &self.0;
+        let n = m.n.0;
+        let s = m.samples as f64;
         let stats = |sum: f64, max: f64, min: f64, count: f64| ErrorStats {
             mpe: max,
             mne: min,
             mae: sum / count,
         };
-        let per_unit: Vec<UnitMetrics> = self
-            .units
-            .iter()
-            .enumerate()
-            .map(|(i, u)| UnitMetrics {
-                position_m: stats(u.x_sum, u.x_max, u.x_min, s),
-                speed_mps: stats(u.v_sum, u.v_max, u.v_min, s),
+        let per_unit: Vec<UnitMetrics> = (0..n)
+            .map(|i| UnitMetrics {
+                position_m: stats(m.x_sum[i][0], m.x_max[i][0], m.x_min[i][0], s),
+                speed_mps: stats(m.v_sum[i][0], m.v_max[i][0], m.v_min[i][0], s),
                 estimation_n: EstimationStats {
-                    mae: u.e_sum / s,
-                    max_abs: u.e_max,
+                    mae: m.e_sum[i][0] / s,
+                    max_abs: m.e_max[i][0],
                 },
                 coupler_m: (i + 1 < n).then_some(Range {
-                    min: u.c_min,
-                    max: u.c_max,
+                    min: m.c_min[i][0],
+                    max: m.c_max[i][0],
                 }),
-                recovery_time_s: self.recovery_of(i),
+                recovery_time_s: self.recovery_of(Some(i)),
                 deployment: None,
             })
             .collect();
         let total = s * n as f64;
-        let u = &self.units;
-        let max = |f: fn(&UnitAcc) -> f64, init: f64| u.iter().map(f).fold(init, f64::max);
-        let min = |f: fn(&UnitAcc) -> f64| u.iter().map(f).fold(f64::INFINITY, f64::min);
-        let sum = |f: fn(&UnitAcc) -> f64| u.iter().map(f).sum::<f64>();
-        let couplers = &u[..n.saturating_sub(1)];
+        let max = |c: &[[f64; 1]], init: f64| c.iter().map(|v| v[0]).fold(init, f64::max);
+        let min = |c: &[[f64; 1]]| c.iter().map(|v| v[0]).fold(f64::INFINITY, f64::min);
+        let sum = |c: &[[f64; 1]]| c.iter().map(|v| v[0]).sum::<f64>();
+        let couplers = ..n.saturating_sub(1);
         let coupler_m = if n > 1 {
             Range {
-                min: couplers
-                    .iter()
-                    .map(|c| c.c_min)
-                    .fold(f64::INFINITY, f64::min),
-                max: couplers
-                    .iter()
-                    .map(|c| c.c_max)
-                    .fold(f64::NEG_INFINITY, f64::max),
+                min: min(&m.c_min[couplers]),
+                max: max(&m.c_max[couplers], f64::NEG_INFINITY),
             }
         } else {
             Range { min: 0.0, max: 0.0 }
         };
         Metrics {
             position_m: stats(
-                sum(|u| u.x_sum),
-                max(|u| u.x_max, f64::NEG_INFINITY),
-                min(|u| u.x_min),
+                sum(&m.x_sum),
+                max(&m.x_max, f64::NEG_INFINITY),
+                min(&m.x_min),
                 total,
             ),
             speed_mps: stats(
-                sum(|u| u.v_sum),
-                max(|u| u.v_max, f64::NEG_INFINITY),
-                min(|u| u.v_min),
+                sum(&m.v_sum),
+                max(&m.v_max, f64::NEG_INFINITY),
+                min(&m.v_min),
                 total,
             ),
             coupler_m,
             estimation_n: EstimationStats {
-                mae: sum(|u| u.e_sum) / total,
-                max_abs: max(|u| u.e_max, 0.0),
+                mae: sum(&m.e_sum) / total,
+                max_abs: max(&m.e_max, 0.0),
             },
-            energy_kwh: self.energy_j / 3.6e6,
-            recovery_time_s: self.recovery_of(n),
-            samples: self.samples,
+            energy_kwh: m.energy_j[0] / 3.6e6,
+            recovery_time_s: self.recovery_of(None),
+            samples: m.samples,
             per_unit,
             deployment: None,
         }
+    }
+}
+
+impl<D: Dim, const W: usize> MetricsLanes<D, W> {
+    /// Lane `l` as a [`MetricsAccumulator`] (for [`MetricsAccumulator::finish`]).
+    pub(crate) fn lane(&self, l: usize) -> MetricsAccumulator {
+        MetricsAccumulator(self.to(l, Dyn(self.n.n())))
     }
 }
 

@@ -1,51 +1,56 @@
-//! [`DeploymentAccumulator`] for W runs that sample together (one per SIMD lane),
-//! component-major inputs (`x[i][l]` = unit `i` of lane `l`).
+//! The accumulation of [`DeploymentAccumulator`](super::DeploymentAccumulator), written once
+//! for any unit count `D` and W runs that sample together (one per SIMD lane; W = 1 for a
+//! single run), component-major inputs (`x[i][l]` = unit `i` of lane `l`). The accumulator of
+//! one run is the instance of n units and one lane, the batched sampled loop one of N units
+//! and W lanes.
 //!
-//! [`DeploymentLanes::push`] performs, lane by lane, the operations of
-//! [`DeploymentAccumulator::push`] in the same order, and [`DeploymentLanes::lane`] hands one
-//! lane back as a [`DeploymentAccumulator`], whose `finish` then gives the metrics of a scalar
-//! accumulator fed the same samples, bit for bit. A run that stops early takes its lane out
-//! with `lane` at that point.
+//! Lane by lane, [`DeploymentLanes::push`] performs the same operations on every instance, and
+//! `DeploymentLanes::lane` hands one lane back as the accumulator of one run, whose `finish`
+//! then gives the metrics of one run fed the same samples, bit for bit. A run that stops
+//! early takes its lane out with `lane` at that point.
 
-use super::{DeploymentAccumulator, Unit};
+use crate::kernel::dim::Dim;
 
 /// One unit's running sums, per lane.
 #[derive(Clone, Copy, Debug)]
-struct UnitLanes<const W: usize> {
-    stop: [f64; W],
-    sat_s: [f64; W],
-    a_prev: [f64; W],
-    j2: [f64; W],
-    j_max: [f64; W],
-    f2: [f64; W],
+pub(super) struct UnitLanes<const W: usize> {
+    pub(super) stop: [f64; W],
+    pub(super) sat_s: [f64; W],
+    pub(super) a_prev: [f64; W],
+    pub(super) j2: [f64; W],
+    pub(super) j_max: [f64; W],
+    pub(super) f2: [f64; W],
 }
 
-/// W accumulators of `N` units that receive their samples at the same times.
+/// W accumulators of `D` units that receive their samples at the same times.
 #[derive(Clone, Debug)]
-pub(crate) struct DeploymentLanes<const N: usize, const W: usize> {
-    units: [UnitLanes<W>; N],
-    t_stop: f64,
-    dt: f64,
-    inv_dt: f64,
-    samples: u64,
-    any_sat_s: [f64; W],
-    stop_seen: bool,
-    t_last: f64,
+pub(crate) struct DeploymentLanes<D: Dim, const W: usize> {
+    pub(super) n: D,
+    pub(super) units: D::Col<UnitLanes<W>>,
+    pub(super) t_stop: f64,
+    pub(super) dt: f64,
+    pub(super) inv_dt: f64,
+    pub(super) samples: u64,
+    pub(super) any_sat_s: [f64; W],
+    pub(super) stop_seen: bool,
+    pub(super) t_last: f64,
 }
 
-impl<const N: usize, const W: usize> DeploymentLanes<N, W> {
-    /// W empty accumulators ([`DeploymentAccumulator::new`]).
-    pub(crate) fn new(t_stop: f64, dt: f64) -> Self {
+impl<D: Dim, const W: usize> DeploymentLanes<D, W> {
+    /// W empty accumulators of `n` units, for a target arrival time `t_stop` = T and the grid
+    /// step `dt`.
+    pub(crate) fn new(n: D, t_stop: f64, dt: f64) -> Self {
         let z = [0.0; W];
         Self {
-            units: [UnitLanes {
+            n,
+            units: n.col(|_| UnitLanes {
                 stop: z,
                 sat_s: z,
                 a_prev: z,
                 j2: z,
                 j_max: z,
                 f2: z,
-            }; N],
+            }),
             t_stop,
             dt,
             inv_dt: 1.0 / dt,
@@ -56,30 +61,35 @@ impl<const N: usize, const W: usize> DeploymentLanes<N, W> {
         }
     }
 
-    /// [`DeploymentAccumulator::push`] of every lane, all at time `t`; `x_err` has N rows.
+    /// The sample at grid time `t` of every lane: position errors, accelerations v̇, applied
+    /// forces, and whether each unit's command is saturated over [t, t + dt) (n rows each).
     #[inline(always)]
     pub(crate) fn push(
         &mut self,
         t: f64,
         x_err: &[[f64; W]],
-        accel: &[[f64; W]; N],
-        force: &[[f64; W]; N],
-        saturated: &[[bool; W]; N],
+        accel: &[[f64; W]],
+        force: &[[f64; W]],
+        saturated: &[[bool; W]],
     ) {
+        let n = self.n.n();
+        let units = &mut self.units.as_mut()[..n];
+        let (x_err, accel, force, saturated) =
+            (&x_err[..n], &accel[..n], &force[..n], &saturated[..n]);
         // The first sample has no jerk: its "previous" acceleration is itself.
         if self.samples == 0 {
-            for (u, a) in self.units.iter_mut().zip(accel) {
+            for (u, a) in units.iter_mut().zip(accel) {
                 u.a_prev = *a;
             }
         }
-        // Without branches, so that the lanes go through the vector unit together. Each form
-        // below gives the scalar push's bits: `j_max` and `sat_s` are never NaN nor −0.0 (they
-        // start at +0.0 and take only |j|, which is never −0.0, or grow by dt), so
-        // `if |j| > j_max { |j| } else { j_max }` is `j_max.max(|j|)` (also for a NaN j), and
-        // adding +0.0 instead of skipping the addition leaves them as they are.
+        // Without branches, so that the lanes go through the vector unit together. `j_max`
+        // and `sat_s` are never NaN nor −0.0 (they start at +0.0 and take only |j|, which is
+        // never −0.0, or grow by dt), so `if |j| > j_max { |j| } else { j_max }` is
+        // `j_max.max(|j|)` (also for a NaN j), and adding +0.0 for an unsaturated sample
+        // leaves `sat_s` as it is.
         let mut any = [false; W];
-        for i in 0..N {
-            let u = &mut self.units[i];
+        for i in 0..n {
+            let u = &mut units[i];
             for l in 0..W {
                 let j = (accel[i][l] - u.a_prev[l]) * self.inv_dt;
                 u.j2[l] += j * j;
@@ -93,7 +103,7 @@ impl<const N: usize, const W: usize> DeploymentLanes<N, W> {
             }
         }
         if !self.stop_seen && t >= self.t_stop - 0.5 * self.dt {
-            for (u, x) in self.units.iter_mut().zip(x_err) {
+            for (u, x) in units.iter_mut().zip(x_err) {
                 u.stop = *x;
             }
             self.stop_seen = true;
@@ -104,37 +114,13 @@ impl<const N: usize, const W: usize> DeploymentLanes<N, W> {
         self.samples += 1;
         self.t_last = t;
     }
-
-    /// Lane `l` as a scalar accumulator.
-    pub(crate) fn lane(&self, l: usize) -> DeploymentAccumulator {
-        DeploymentAccumulator {
-            units: self
-                .units
-                .iter()
-                .map(|u| Unit {
-                    stop: u.stop[l],
-                    sat_s: u.sat_s[l],
-                    a_prev: u.a_prev[l],
-                    j2: u.j2[l],
-                    j_max: u.j_max[l],
-                    f2: u.f2[l],
-                })
-                .collect(),
-            t_stop: self.t_stop,
-            dt: self.dt,
-            inv_dt: self.inv_dt,
-            samples: self.samples,
-            any_sat_s: self.any_sat_s[l],
-            stop_seen: self.stop_seen,
-            t_last: self.t_last,
-        }
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::super::DeploymentAccumulator;
     use super::DeploymentLanes;
+    use crate::kernel::dim::Fixed;
 
     /// Lanes fed different signals (saturation on and off, the stop sample, a run past T)
     /// finish with the metrics of scalar accumulators fed the same samples, bit for bit, also
@@ -143,7 +129,7 @@ mod tests {
     fn lanes_equal_scalar_bits() {
         const W: usize = 3;
         let (t_stop, dt) = (1.5, 0.01);
-        let mut lanes = DeploymentLanes::<2, W>::new(t_stop, dt);
+        let mut lanes = DeploymentLanes::<Fixed<2>, W>::new(Fixed, t_stop, dt);
         let mut scalar: Vec<DeploymentAccumulator> = (0..W)
             .map(|_| DeploymentAccumulator::new(2, t_stop, dt))
             .collect();

@@ -7,6 +7,7 @@
 //! harmless numbers until the batch ends. The other lanes go on unaffected (lanes never mix).
 
 use super::kernel::Kernel;
+use crate::kernel::dim::Fixed;
 use crate::metrics::lanes::MetricsLanes;
 use crate::metrics::{MetricsAccumulator, RecoveryWindow};
 use crate::runner::RunOutcome;
@@ -59,7 +60,12 @@ impl<const W: usize> Lanes<W> {
     /// Retires the live lanes flagged in `bad` at time `t`: their metrics so far and t.
     /// Returns whether any lane was retired.
     #[inline(always)]
-    fn retire<const N: usize>(&mut self, bad: [bool; W], t: f64, acc: &MetricsLanes<N, W>) -> bool {
+    fn retire<const N: usize>(
+        &mut self,
+        bad: [bool; W],
+        t: f64,
+        acc: &MetricsLanes<Fixed<N>, W>,
+    ) -> bool {
         if !bad.contains(&true) {
             return false;
         }
@@ -72,7 +78,7 @@ impl<const W: usize> Lanes<W> {
         &mut self,
         bad: [bool; W],
         t: f64,
-        acc: &MetricsLanes<N, W>,
+        acc: &MetricsLanes<Fixed<N>, W>,
     ) -> bool {
         let mut any = false;
         for l in 0..self.used {
@@ -128,7 +134,7 @@ pub(in crate::runner) fn rk4<
         ([[0.0; W]; D], [[0.0; W]; D], [[0.0; W]; D], [[0.0; W]; D]);
     let mut tmp = [[0.0; W]; D];
     let (h2, h6) = (0.5 * dt, dt / 6.0);
-    let mut acc = MetricsLanes::<N, W>::new(recovery);
+    let mut acc = MetricsLanes::<Fixed<N>, W>::new(Fixed, recovery);
     let mut lanes = Lanes::<W> {
         done: std::array::from_fn(|_| None),
         live: used,

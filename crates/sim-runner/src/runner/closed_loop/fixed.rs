@@ -12,6 +12,7 @@
 //! were compared against the slice path when this loop was written).
 
 use super::{Loop, all_finite};
+use crate::kernel::dim::{Dyn, Fixed};
 use crate::metrics::MetricsAccumulator;
 use crate::metrics::lanes::MetricsLanes;
 use crate::metrics::trace::{TraceRecorder, TraceSample};
@@ -117,7 +118,7 @@ fn sample<const N: usize, const NX: usize, const D: usize>(
     at: &AtTime<N>,
     y: &[f64; D],
     s: &Signals<N>,
-    acc: &mut MetricsLanes<N, 1>,
+    acc: &mut MetricsLanes<Fixed<N>, 1>,
     rec: &mut Option<&mut TraceRecorder>,
 ) -> bool {
     let X: &[f64; NX] = y[..NX].try_into().unwrap();
@@ -225,7 +226,7 @@ fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8, const 
     let (h2, h6) = (0.5 * dt, dt / 6.0);
     let mut at0 = k.at(0.0);
     let mut result = None;
-    let mut m = MetricsLanes::<N, 1>::load(acc);
+    let mut m = acc.0.to(0, Fixed::<N>);
     let mut s = Signals::ZERO;
     for step in 0..steps {
         let t = step as f64 * dt;
@@ -258,7 +259,7 @@ fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8, const 
         }
         at0 = at1;
     }
-    m.store(acc);
+    acc.0 = m.to(0, Dyn(N));
     y_out.copy_from_slice(&y);
     Some(result)
 }

@@ -26,6 +26,7 @@ use crate::blocks::actuators::{ActuatorsParams, Drive};
 use crate::blocks::disturbance::Disturbance;
 use crate::blocks::disturbance::lanes::DisturbanceLanes;
 use crate::kernel::VelocityChain;
+use crate::kernel::dim::Fixed;
 use crate::metrics::MetricsAccumulator;
 use crate::metrics::deployment::DeploymentAccumulator;
 use crate::metrics::deployment::lanes::DeploymentLanes;
@@ -146,12 +147,12 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
     let drive = Drive::new(act, N, dt);
     let direct = drive.is_direct();
     let mut drives = DriveLanes::<N, W>::new(&drive).expect("N is the run's unit count");
-    let mut dep = DeploymentLanes::<N, W>::new(p.profile.duration(), dt);
+    let mut dep = DeploymentLanes::<Fixed<N>, W>::new(Fixed, p.profile.duration(), dt);
     // Lanes that still run (padding lanes never do).
     let mut live: [bool; W] = std::array::from_fn(|l| l < specs.len());
     let mut live_count = specs.len();
 
-    let mut acc = MetricsLanes::<N, W>::new(p.recovery);
+    let mut acc = MetricsLanes::<Fixed<N>, W>::new(Fixed, p.recovery);
     if let Some(r) = rec.as_deref_mut() {
         r.start(specs[0].strategy.as_str(), N, steps as usize + 1);
     }
