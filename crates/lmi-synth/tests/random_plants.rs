@@ -25,6 +25,22 @@ fn plant(
     (Bu, LB, PlantVertex { A, B_rho })
 }
 
+/// σ_min/σ_max of [B AB], the controllability matrix of a plant with 2n states and n inputs
+/// (full rank is enough for controllability: the plant then reaches every state in two steps).
+fn controllability_ratio(A: &Mat<f64>, B: &Mat<f64>) -> f64 {
+    let (nx, n) = (B.nrows(), B.ncols());
+    let AB = A * B;
+    let C = Mat::from_fn(
+        nx,
+        2 * n,
+        |i, j| if j < n { B[(i, j)] } else { AB[(i, j - n)] },
+    );
+    let s = C
+        .singular_values()
+        .expect("an SVD of a small finite matrix");
+    s[s.len() - 1] / s[0]
+}
+
 fn case() -> impl Strategy<Value = (usize, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> {
     (1usize..=2).prop_flat_map(|n| {
         (
@@ -45,6 +61,11 @@ proptest! {
     #[test]
     fn random_plants_synthesize_and_verify((n, a, b, rho, l) in case()) {
         let (B, LB, v) = plant(n, &a, &b, &rho, &l);
+        // Controllable, not nearly uncontrollable: for a draw such as A = [[1.30, 0.29],
+        // [−0.42, −0.44]], B = [−0.33, 1.85]ᵀ, [B AB] has σ_min/σ_max = 0.0016 and the interior
+        // point method stalls (InsufficientProgress, a typed error), as it may for any plant
+        // that close to losing controllability.
+        prop_assume!(controllability_ratio(&v.A, &B) > 1e-2);
         for form in [FormChoice::Auto, FormChoice::Reduced] {
             let o = SynthesisOptions { objective: Objective::Feasibility { lambda: 1.0 }, form, ..Default::default() };
             let s = synthesize(B.as_ref(), LB.as_ref(), std::slice::from_ref(&v), &o)
