@@ -101,6 +101,18 @@ fn run_is_the_reference(p: &Prepared, instance: bool) -> Vec<RunOutcome> {
 /// the reference. None diverges.
 #[test]
 fn continuous_instances_are_the_reference_loop_bit_for_bit() {
+    // The n = 48 instance holds its observer and its matrices inline (a `FixedObserver<48, 96>`
+    // is about 160 KiB), and an unoptimised build keeps several copies of them in one frame
+    // while it builds them: more than a test thread's 2 MiB (`cargo test` without --release).
+    std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(continuous_instances)
+        .expect("a test thread")
+        .join()
+        .expect("the checks");
+}
+
+fn continuous_instances() {
     for (n, instance) in [
         (2, true),
         (3, true),

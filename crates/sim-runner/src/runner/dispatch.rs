@@ -156,11 +156,22 @@ impl Prepared {
         let obs = &self.observers[strategy.index()];
         macro_rules! probe {
             ($n:literal, $s:ident) => {
-                super::fixed_forms::<$n, { 2 * $n }>(obs, &self.model).is_some()
+                has_fixed_forms::<$n, { 2 * $n }>(obs, &self.model)
             };
         }
         unit_counts!(continuous_table!(probe, n, code::of(&obs.strategy()))).unwrap_or(false)
     }
+}
+
+/// Whether the observer and the plant have fixed forms of size N. Not inlined: an unoptimized
+/// build would otherwise give each arm of the table its own stack slot for the forms (a
+/// `FixedObserver<48, 96>` alone is 150 kB), more than a test thread's 2 MiB of stack.
+#[inline(never)]
+fn has_fixed_forms<const N: usize, const NX: usize>(
+    obs: &dobc::Observer,
+    model: &train_model::TrainModel,
+) -> bool {
+    super::fixed_forms::<N, NX>(obs, model).is_some()
 }
 
 /// The sampled loop: its fixed-size instance for the unit counts of the first group of
