@@ -11,6 +11,7 @@
 
 pub(crate) mod dim;
 pub(crate) mod kx;
+pub(crate) mod slice;
 
 /// A run's `N` values as `N` rows of one lane (the same memory: `[[f64; 1]; N]` and
 /// `[f64; N]` have one layout).

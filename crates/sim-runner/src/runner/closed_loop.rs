@@ -16,52 +16,16 @@
 
 pub(super) mod fixed;
 
-use std::borrow::Cow;
-
 use dobc::Observer;
-use train_model::{Profile, Reference, TrainModel};
+use train_model::{Profile, Reference};
 
 use super::{Prepared, RunSpec, StrategyKind};
 use crate::base::isa::Isa;
 use crate::blocks::disturbance::Disturbance;
 use crate::kernel::kx;
+use crate::kernel::slice::SlicePlant;
 use crate::metrics::MetricsAccumulator;
 use crate::metrics::trace::{TraceRecorder, TraceSample};
-
-/// Row-sparse copy of the lower (velocity) half of A, for [A X]_v in the truth.
-#[derive(Clone, Debug)]
-struct SparseRows {
-    ptr: Vec<usize>,
-    col: Vec<usize>,
-    val: Vec<f64>,
-}
-
-impl SparseRows {
-    fn velocity_rows(A: faer::MatRef<'_, f64>, n: usize) -> Self {
-        let (mut ptr, mut col, mut val) = (vec![0], Vec::new(), Vec::new());
-        for i in n..2 * n {
-            for j in 0..2 * n {
-                let a = A[(i, j)];
-                if a != 0.0 {
-                    col.push(j);
-                    val.push(a);
-                }
-            }
-            ptr.push(col.len());
-        }
-        Self { ptr, col, val }
-    }
-
-    #[inline(always)]
-    fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
-        let (a, b) = (self.ptr[i], self.ptr[i + 1]);
-        let mut s = 0.0;
-        for (c, v) in self.col[a..b].iter().zip(&self.val[a..b]) {
-            s += v * x[*c];
-        }
-        s
-    }
-}
 
 /// From this many units on, the slice loop computes K X with the vectorised product of
 /// [`kx`] (for fewer, the call costs more than it saves).
@@ -70,7 +34,8 @@ const KX_VECTOR_MIN_N: usize = 8;
 /// Everything one run needs, plus the outputs of the latest right-hand-side evaluation.
 pub(super) struct Loop<'a> {
     pub(super) n: usize,
-    model: Cow<'a, TrainModel>,
+    /// The plant, with the run's ρ.
+    pub(super) plant: SlicePlant<'a>,
     profile: &'a Profile,
     pub(super) obs: &'a Observer,
     oracle: bool,
@@ -83,15 +48,8 @@ pub(super) struct Loop<'a> {
     kx_fn: kx::KxFn,
     /// The instruction set of the run's dispatch ([`Prepared::isa`]).
     pub(super) isa: Isa,
-    rho: Vec<f64>,
     rho_hat: Vec<f64>,
     inv_rho_hat: Vec<f64>,
-    masses: Vec<f64>,
-    /// (i−1)·S.
-    offset: Vec<f64>,
-    a_v: SparseRows,
-    /// The same rows dense (n × 2n), for the fixed-size loop (`fixed`).
-    a_v_dense: Vec<f64>,
     accel: bool,
     /// Time of the cached reference, u_e and O (NaN: none yet).
     t_cached: f64,
@@ -100,9 +58,6 @@ pub(super) struct Loop<'a> {
     pub(super) x_r: f64,
     pub(super) v_r: f64,
     pub(super) X: Vec<f64>,
-    /// Absolute state [x, v] and its derivative, for the plant.
-    abs: Vec<f64>,
-    ds: Vec<f64>,
     pub(super) d_hat: Vec<f64>,
     u_e: Vec<f64>,
     pub(super) u: Vec<f64>,
@@ -125,10 +80,7 @@ impl<'a> Loop<'a> {
         let (model, rho_hat) = p.plant_for(spec.rho.as_deref());
         Self {
             n,
-            rho: model.rho().to_vec(),
-            masses: model.masses().to_vec(),
-            offset: (0..n).map(|i| i as f64 * model.spacing()).collect(),
-            model,
+            plant: SlicePlant::new(model, p.error_model.A.as_ref()),
             profile: &p.profile,
             obs: &p.observers[spec.strategy.index()],
             oracle: spec.strategy == StrategyKind::IdobcOracle,
@@ -144,11 +96,6 @@ impl<'a> Loop<'a> {
             isa: p.isa,
             inv_rho_hat: rho_hat.iter().map(|r| 1.0 / r).collect(),
             rho_hat,
-            a_v: SparseRows::velocity_rows(p.error_model.A.as_ref(), n),
-            a_v_dense: (n..2 * n)
-                .flat_map(|i| (0..2 * n).map(move |j| (i, j)))
-                .map(|(i, j)| p.error_model.A[(i, j)])
-                .collect(),
             accel: s.sim.feedforward_accel,
             t_cached: f64::NAN,
             r: Reference {
@@ -159,8 +106,6 @@ impl<'a> Loop<'a> {
             x_r: 0.0,
             v_r: 0.0,
             X: vec![0.0; 2 * n],
-            abs: vec![0.0; 2 * n],
-            ds: vec![0.0; 2 * n],
             d_hat: vec![0.0; n],
             u_e: vec![0.0; n],
             u: vec![0.0; n],
@@ -202,7 +147,8 @@ impl<'a> Loop<'a> {
         // t + h/2, k4 of one step and k1 of the next at t_{k+1}): compute them once per time.
         if t.to_bits() != self.t_cached.to_bits() {
             self.r = self.profile.sample(t);
-            self.model
+            self.plant
+                .model
                 .feedforward(self.r.v, self.r.a, self.accel, &mut self.u_e);
             self.dist.eval(t, &mut self.o);
             self.t_cached = t;
@@ -212,13 +158,6 @@ impl<'a> Loop<'a> {
         let (dX, dz) = dy.split_at_mut(2 * n);
         let X = &mut self.X[..2 * n];
         X.copy_from_slice(&Xs[..2 * n]);
-        // The plant works on absolute positions and speeds (docs/model.md#plant).
-        let s = &mut self.abs[..2 * n];
-        let offset = &self.offset[..n];
-        for i in 0..n {
-            s[i] = X[i] + r.x - offset[i];
-            s[n + i] = X[n + i] + r.v;
-        }
         self.obs.d_hat(z, X, &mut self.d_hat);
         let (d_hat, u_e, u) = (&self.d_hat[..n], &self.u_e[..n], &mut self.u[..n]);
         let inv = &self.inv_rho_hat[..n];
@@ -239,32 +178,19 @@ impl<'a> Loop<'a> {
                 u[i] = (u_e[i] - d_hat[i]) * inv[i] + kx;
             }
         }
-        let ds = &mut self.ds[..2 * n];
-        self.model.derivative(t, s, u, &self.o, ds);
-        let dX = &mut dX[..2 * n];
-        for i in 0..n {
-            dX[i] = ds[i] - r.v;
-            dX[n + i] = ds[n + i] - r.a;
-        }
-        let (w_m, d, e) = (&mut self.w_m[..n], &mut self.d[..n], &mut self.e[..n]);
-        let (rho, rho_hat, m) = (&self.rho[..n], &self.rho_hat[..n], &self.masses[..n]);
+        self.plant.rhs(t, r, X, u, &self.o, dX);
+        let (w_m, rho_hat) = (&mut self.w_m[..n], &self.rho_hat[..n]);
         for i in 0..n {
             w_m[i] = rho_hat[i] * u[i] - u_e[i];
         }
         // The truth is needed by the oracle at every stage, by the others only at samples.
+        let e = &mut self.e;
         if SAMPLE || self.oracle {
-            let mut power = 0.0;
-            for i in 0..n {
-                let ax = self.a_v.row_dot(i, X);
-                d[i] = m[i] * (dX[n + i] - ax) - w_m[i];
-                e[i] = d_hat[i] - d[i];
-                power += rho[i] * u[i] * s[n + i];
-            }
-            self.power = power;
+            self.power = self.plant.truth(X, dX, u, w_m, d_hat, &mut self.d, e);
             self.x_r = r.x;
             self.v_r = r.v;
         }
-        let e_true = if self.oracle { Some(&*e) } else { None };
+        let e_true = if self.oracle { Some(&e[..n]) } else { None };
         self.obs.derivative(z, X, w_m, e_true, dz);
     }
 

@@ -45,8 +45,6 @@ mod feedforward;
 pub(in crate::runner) mod lanes;
 pub(crate) mod standalone;
 
-use std::borrow::Cow;
-
 use dobc::{DiscreteObserver, DriveModel, FixedDiscreteObserver};
 use encoder::EncoderEstimate;
 use feedforward::DriveFeedforward;
@@ -57,6 +55,7 @@ use crate::blocks::actuators::{ActuatorsParams, Drive, Limiter};
 use crate::blocks::disturbance::Disturbance;
 use crate::blocks::drive_model::DriveModelParams;
 use crate::blocks::sensors::{Sensors, SensorsParams};
+use crate::kernel::slice::SlicePlant;
 use crate::metrics::trace::{TraceRecorder, TraceSample};
 use crate::metrics::{DeploymentAccumulator, MetricsAccumulator};
 use crate::runner::drive_gain::DriveLaw;
@@ -108,37 +107,23 @@ struct Setup<'a> {
     steps: u64,
     /// Grid steps per controller sample.
     m: u64,
-    model: Cow<'a, TrainModel>,
+    /// The plant, with the run's ρ.
+    plant: SlicePlant<'a>,
     rho_hat: Vec<f64>,
-    rho: Vec<f64>,
-    masses: Vec<f64>,
-    /// (i−1)·S.
-    offset: Vec<f64>,
-    /// The velocity rows of A, dense (n × 2n), for [A X]_v in the truth.
-    a_v: Vec<f64>,
     oracle: bool,
 }
 
 impl<'a> Setup<'a> {
     fn new(p: &'a Prepared, spec: &RunSpec) -> Self {
         let s = &p.scenario;
-        let n = s.n();
-        let nx = 2 * n;
         let (model, rho_hat) = p.plant_for(spec.rho.as_deref());
         Self {
-            n,
+            n: s.n(),
             dt: s.sim.dt_s,
             steps: p.steps,
             m: s.period_steps(),
-            rho: model.rho().to_vec(),
-            masses: model.masses().to_vec(),
-            offset: (0..n).map(|i| i as f64 * model.spacing()).collect(),
-            model,
+            plant: SlicePlant::new(model, p.error_model.A.as_ref()),
             rho_hat,
-            a_v: (n..nx)
-                .flat_map(|i| (0..nx).map(move |j| (i, j)))
-                .map(|(i, j)| p.error_model.A[(i, j)])
-                .collect(),
             oracle: spec.strategy == StrategyKind::IdobcOracle,
         }
     }
@@ -218,7 +203,7 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
             Some(f) if N != 0 => Obs::Fixed(FixedDiscreteObserver::new(f, &arr(&X0))),
             _ => Obs::Slice(DiscreteObserver::new(observer.clone(), &X0)),
         };
-        let x0: Vec<f64> = setup.offset.iter().map(|o| -o).collect();
+        let x0: Vec<f64> = setup.plant.offset.iter().map(|o| -o).collect();
         let default_sensors = SensorsParams::default();
         let sensors = Sensors::new(
             s.sensors.as_ref().unwrap_or(&default_sensors),
@@ -462,53 +447,19 @@ struct AtTime {
     o: Vec<f64>,
 }
 
-/// The plant side of the slice loop: model, reference and disturbance, with the right-hand
-/// side of the error state under a given force.
-struct Plant<'a> {
-    n: usize,
-    model: &'a TrainModel,
+/// The inputs of the slice loop's plant at one time: reference, feed-forward and disturbance.
+struct Inputs<'a> {
     profile: &'a train_model::Profile,
     dist: Disturbance,
     accel: bool,
-    offset: &'a [f64],
 }
 
-impl Plant<'_> {
+impl Inputs<'_> {
     #[inline(always)]
-    fn at(&self, t: f64, out: &mut AtTime) {
+    fn at(&self, model: &TrainModel, t: f64, out: &mut AtTime) {
         out.r = self.profile.sample(t);
-        self.model
-            .feedforward(out.r.v, out.r.a, self.accel, &mut out.u_e);
+        model.feedforward(out.r.v, out.r.a, self.accel, &mut out.u_e);
         self.dist.eval(t, &mut out.o);
-    }
-
-    /// dX/dt at X under the force `f`; leaves the absolute state in `abs` and its derivative
-    /// in `ds`.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn rhs(
-        &self,
-        t: f64,
-        at: &AtTime,
-        X: &[f64],
-        f: &[f64],
-        abs: &mut [f64],
-        ds: &mut [f64],
-        dX: &mut [f64],
-    ) {
-        let n = self.n;
-        let r = at.r;
-        let (X, dX, f, o) = (&X[..2 * n], &mut dX[..2 * n], &f[..n], &at.o[..n]);
-        let (abs, ds, offset) = (&mut abs[..2 * n], &mut ds[..2 * n], &self.offset[..n]);
-        for i in 0..n {
-            abs[i] = X[i] + r.x - offset[i];
-            abs[n + i] = X[n + i] + r.v;
-        }
-        self.model.derivative(t, abs, f, o, ds);
-        for i in 0..n {
-            dX[i] = ds[i] - r.v;
-            dX[n + i] = ds[n + i] - r.a;
-        }
     }
 }
 
@@ -537,19 +488,15 @@ fn run_slice_avx(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) 
 
 #[inline(always)]
 fn run_slice_body(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecorder>) -> RunOutcome {
-    let setup = Setup::new(p, spec);
+    let mut setup = Setup::new(p, spec);
     let s = &p.scenario;
     let (n, dt, steps) = (setup.n, setup.dt, setup.steps);
     let nx = 2 * n;
-    let plant = Plant {
-        n,
-        model: &setup.model,
+    let inputs = Inputs {
         profile: &p.profile,
         dist: p.disturbance(spec.seed),
         accel: s.sim.feedforward_accel,
-        offset: &setup.offset,
     };
-    let (rho, masses, a_v) = (&setup.rho[..n], &setup.masses[..n], &setup.a_v[..n * nx]);
     let default_actuators = ActuatorsParams::default();
     let act = s.actuators.as_ref().unwrap_or(&default_actuators);
     let mut ctl = Controller::<0, 0>::new(p, spec, &setup, act);
@@ -571,13 +518,13 @@ fn run_slice_body(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
         o: vec![0.0; n],
     };
     let (mut at0, mut at_h, mut at1) = (new_at(), new_at(), new_at());
-    plant.at(0.0, &mut at0);
+    inputs.at(&setup.plant.model, 0.0, &mut at0);
     let zero = || vec![0.0; nx];
     let mut X = zero();
     // Grid signals.
-    let (mut d, mut e, mut accel) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut d, mut e) = (vec![0.0; n], vec![0.0; n]);
     let (mut k1, mut k2, mut k3, mut k4) = (zero(), zero(), zero(), zero());
-    let (mut tmp, mut abs, mut ds) = (zero(), zero(), zero());
+    let mut tmp = zero();
     let (h2, h6) = (0.5 * dt, dt / 6.0);
     let mut diverged_at_s = None;
     // Grid steps to the next controller sample.
@@ -588,7 +535,7 @@ fn run_slice_body(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
         let sample = to_sample == 0;
         if sample {
             to_sample = setup.m;
-            if let Some(u0) = ctl.sample(&X, at0.r, &at0.u_e, &setup.offset) {
+            if let Some(u0) = ctl.sample(&X, at0.r, &at0.u_e, &setup.plant.offset) {
                 drive.start(u0);
             }
             if let Some(r) = rec.as_deref_mut() {
@@ -602,21 +549,11 @@ fn run_slice_body(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
             drive.step(&ctl.u_sent);
             drive.forces()
         };
-        plant.rhs(t, &at0, &X, f0, &mut abs, &mut ds, &mut k1);
+        setup.plant.rhs(t, at0.r, &X, f0, &at0.o, &mut k1);
         // The truth at t: d = M·(dṽ/dt − [A X]_v) − w_m, e = d̂ − d.
-        let (w_m, d_hat) = (&ctl.w_m[..n], &ctl.d_hat[..n]);
-        let mut power = 0.0;
-        for i in 0..n {
-            let row = &a_v[i * nx..(i + 1) * nx];
-            let mut ax = 0.0;
-            for c in 0..nx {
-                ax += row[c] * X[c];
-            }
-            d[i] = masses[i] * (k1[n + i] - ax) - w_m[i];
-            e[i] = d_hat[i] - d[i];
-            power += rho[i] * f0[i] * abs[n + i];
-            accel[i] = ds[n + i];
-        }
+        let power = setup
+            .plant
+            .truth(&X, &k1, f0, &ctl.w_m, &ctl.d_hat, &mut d, &mut e);
         if sample {
             // The observer steps over the period with X_m and w_m held; the oracle is given
             // the truth e at the sample.
@@ -629,7 +566,7 @@ fn run_slice_body(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
             break;
         }
         acc.push(t, &X[..n], &X[n..], &e, power);
-        dep.push(t, &X[..n], &accel, f0, &ctl.sat);
+        dep.push(t, &X[..n], &setup.plant.ds[n..], f0, &ctl.sat);
         if j == steps {
             x_last.copy_from_slice(&X[..n]);
         }
@@ -654,15 +591,15 @@ fn run_slice_body(p: &Prepared, spec: &RunSpec, mut rec: Option<&mut TraceRecord
         if j == steps {
             break;
         }
-        plant.at(t + h2, &mut at_h);
+        inputs.at(&setup.plant.model, t + h2, &mut at_h);
         let t1 = (j + 1) as f64 * dt;
-        plant.at(t1, &mut at1);
+        inputs.at(&setup.plant.model, t1, &mut at1);
         axpy(&mut tmp, &X, h2, &k1);
-        plant.rhs(t + h2, &at_h, &tmp, fh, &mut abs, &mut ds, &mut k2);
+        setup.plant.rhs(t + h2, at_h.r, &tmp, fh, &at_h.o, &mut k2);
         axpy(&mut tmp, &X, h2, &k2);
-        plant.rhs(t + h2, &at_h, &tmp, fh, &mut abs, &mut ds, &mut k3);
+        setup.plant.rhs(t + h2, at_h.r, &tmp, fh, &at_h.o, &mut k3);
         axpy(&mut tmp, &X, dt, &k3);
-        plant.rhs(t1, &at1, &tmp, f1, &mut abs, &mut ds, &mut k4);
+        setup.plant.rhs(t1, at1.r, &tmp, f1, &at1.o, &mut k4);
         for ((x, a), (b, (c, d))) in X.iter_mut().zip(&k1).zip(k2.iter().zip(k3.iter().zip(&k4))) {
             *x += h6 * (a + 2.0 * (b + c) + d);
         }

@@ -29,10 +29,7 @@ mod kernel;
 mod plant;
 mod rk4;
 
-use std::borrow::Cow;
-
 use dobc::Observer;
-use train_model::TrainModel;
 
 pub(in crate::runner) use kernel::Kernel;
 pub(in crate::runner) use plant::PlantLanes;
@@ -43,14 +40,15 @@ pub(in crate::runner) use rk4::{bad_sample, rk4};
 use super::{Prepared, RunSpec};
 use crate::blocks::disturbance::Disturbance;
 use crate::blocks::disturbance::lanes::DisturbanceLanes;
-use crate::kernel::VelocityChain;
+use crate::kernel::slice::SlicePlant;
+use crate::kernel::{VelocityChain, rows};
 use crate::metrics::RecoveryWindow;
 
 /// One batch: the shared design and each lane's own disturbance.
 pub(in crate::runner) struct Batch<'a> {
     pub(in crate::runner) p: &'a Prepared,
     obs: &'a Observer,
-    model: Cow<'a, TrainModel>,
+    plant: SlicePlant<'a>,
     rho_hat: Vec<f64>,
     /// The runs (1 ≤ len ≤ lanes).
     pub(in crate::runner) specs: &'a [RunSpec],
@@ -82,7 +80,7 @@ impl<'a> Batch<'a> {
         Self {
             p,
             obs: &p.observers[first.strategy.index()],
-            model,
+            plant: SlicePlant::new(model, p.error_model.A.as_ref()),
             rho_hat,
             specs,
             dists,
@@ -128,32 +126,26 @@ impl<'a> Batch<'a> {
         if self.dists.len() != W {
             return None;
         }
-        let p = self.p;
-        let n = N;
-        let model = &*self.model;
-        let (obs, plant) = super::fixed_forms::<N, NX>(self.obs, model)?;
-        let rows = |v: &dyn Fn(usize, usize) -> f64| -> [[f64; NX]; N] {
-            std::array::from_fn(|i| std::array::from_fn(|j| v(i, j)))
-        };
-        let offset: Vec<f64> = (0..n).map(|i| i as f64 * model.spacing()).collect();
+        let (p, sp) = (self.p, &self.plant);
+        let (obs, plant) = super::fixed_forms::<N, NX>(self.obs, &sp.model)?;
         let inv_rho_hat: Vec<f64> = self.rho_hat.iter().map(|r| 1.0 / r).collect();
-        let a_v = rows(&|i, j| p.error_model.A[(n + i, j)]);
+        let a_v = rows(&sp.a_v_dense);
         Some(Kernel {
             plant: PlantLanes {
                 profile: &p.profile,
                 accel: p.scenario.sim.feedforward_accel,
                 dist: DisturbanceLanes::new(std::array::from_fn(|l| &self.dists[l])),
                 plant,
-                offset: arr(&offset),
+                offset: arr(&sp.offset),
                 a_v_chain: VelocityChain::new(&a_v),
                 a_v,
-                rho: arr(model.rho()),
-                masses: arr(model.masses()),
+                rho: arr(&sp.rho),
+                masses: arr(&sp.masses),
                 #[cfg(target_arch = "x86_64")]
                 avx: crate::runner::batch::avx_token::<W>(p.isa()),
             },
             obs,
-            K: rows(&|i, j| p.K[i * NX + j]),
+            K: rows(&p.K),
             inv_rho_hat: arr(&inv_rho_hat),
             rho_hat: arr(&self.rho_hat),
         })

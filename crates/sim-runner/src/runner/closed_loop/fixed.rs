@@ -203,8 +203,8 @@ fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8, const 
     rec: &mut Option<&mut TraceRecorder>,
 ) -> Option<Option<f64>> {
     debug_assert!(lp.n == N && NX == 2 * N && y_out.len() == D);
-    let (obs, plant) = super::super::fixed_forms::<N, NX>(lp.obs, &lp.model)?;
-    let (K, a_v) = (rows(lp.K), rows(&lp.a_v_dense));
+    let (obs, plant) = super::super::fixed_forms::<N, NX>(lp.obs, &lp.plant.model)?;
+    let (K, a_v) = (rows(lp.K), rows(&lp.plant.a_v_dense));
     let k = Kernel::<N, NX, AVX> {
         plant,
         obs,
@@ -215,9 +215,9 @@ fn rk4_body<const N: usize, const NX: usize, const D: usize, const S: u8, const 
         a_v,
         inv_rho_hat: arr(&lp.inv_rho_hat),
         rho_hat: arr(&lp.rho_hat),
-        rho: arr(&lp.rho),
-        masses: arr(&lp.masses),
-        offset: arr(&lp.offset),
+        rho: arr(&lp.plant.rho),
+        masses: arr(&lp.plant.masses),
+        offset: arr(&lp.plant.offset),
         lp,
     };
     let mut y: [f64; D] = arr(y_out);

@@ -25,8 +25,8 @@ use crate::blocks::actuators::lanes::DriveLanes;
 use crate::blocks::actuators::{ActuatorsParams, Drive};
 use crate::blocks::disturbance::Disturbance;
 use crate::blocks::disturbance::lanes::DisturbanceLanes;
-use crate::kernel::VelocityChain;
 use crate::kernel::dim::Fixed;
+use crate::kernel::{VelocityChain, rows};
 use crate::metrics::MetricsAccumulator;
 use crate::metrics::deployment::DeploymentAccumulator;
 use crate::metrics::deployment::lanes::DeploymentLanes;
@@ -116,21 +116,22 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
     let setup = Setup::new(p, &specs[0]);
     let s = &p.scenario;
     let (dt, steps) = (setup.dt, setup.steps);
-    let fixed = setup.model.fixed::<N>().expect("N is the run's unit count");
-    let mut a_v = [[0.0; NX]; N];
-    for (i, row) in a_v.iter_mut().enumerate() {
-        row.copy_from_slice(&setup.a_v[i * NX..(i + 1) * NX]);
-    }
+    let fixed = setup
+        .plant
+        .model
+        .fixed::<N>()
+        .expect("N is the run's unit count");
+    let a_v = rows(&setup.plant.a_v_dense);
     let plant = PlantLanes::<N, NX, W> {
         profile: &p.profile,
         accel: s.sim.feedforward_accel,
         dist: DisturbanceLanes::new(std::array::from_fn(|l| &dists[l])),
         plant: fixed,
-        offset: arr(&setup.offset),
+        offset: arr(&setup.plant.offset),
         a_v_chain: VelocityChain::new(&a_v),
         a_v,
-        rho: arr(&setup.rho),
-        masses: arr(&setup.masses),
+        rho: arr(&setup.plant.rho),
+        masses: arr(&setup.plant.masses),
         #[cfg(target_arch = "x86_64")]
         avx: crate::runner::batch::avx_token::<W>(p.isa()),
     };
@@ -174,7 +175,7 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
                 }
                 let ctl = &mut lane.ctl;
                 let X_l: [f64; NX] = column(&X, l);
-                if let Some(u0) = ctl.sample(&X_l, at0.r, &at0.u_e, &setup.offset) {
+                if let Some(u0) = ctl.sample(&X_l, at0.r, &at0.u_e, &setup.plant.offset) {
                     drives.start(l, u0);
                 }
                 set_column(&mut d_hat, l, &ctl.d_hat);

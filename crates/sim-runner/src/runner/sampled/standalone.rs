@@ -80,10 +80,10 @@ impl<'a> SampledController<'a> {
         Ok(Self {
             ctl,
             u_e: vec![0.0; setup.n],
-            offset: setup.offset,
+            offset: setup.plant.offset,
             m: setup.m,
             dt: setup.dt,
-            model: setup.model,
+            model: setup.plant.model,
             profile: &p.profile,
             accel: s.sim.feedforward_accel,
         })
