@@ -2,6 +2,7 @@
 
 use core::ffi::c_char;
 
+use faer::dyn_stack::StackReq;
 use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::{ColMut, MatMut, Par};
 
@@ -92,7 +93,13 @@ pub unsafe extern "C" fn dsyevr_(
         } else {
             ComputeEigenvectors::No
         };
-        let req = evd::self_adjoint_evd_scratch::<f64>(nu, compute, Par::Seq, Default::default());
+        // faer's scratch formula takes n − 1 and would wrap (panic unoptimized) at n = 0,
+        // which needs no scratch: LAPACK returns at once.
+        let req = if nu == 0 {
+            StackReq::EMPTY
+        } else {
+            evd::self_adjoint_evd_scratch::<f64>(nu, compute, Par::Seq, Default::default())
+        };
         let lwmin = (26 * nu).max(1);
         let liwmin = (10 * n).max(1);
         let lquery = lwork == -1 || liwork == -1;
