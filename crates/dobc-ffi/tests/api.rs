@@ -392,6 +392,17 @@ fn status_messages_and_the_last_error_buffer() {
 
 #[test]
 fn every_supported_size_builds_and_steps_on_a_chain_plant() {
+    // The m = 48 creation needs 3 MiB unoptimized (the_largest_size_is_created_on_a_small_stack),
+    // more than a test thread's 2 MiB.
+    std::thread::Builder::new()
+        .stack_size(8 << 20)
+        .spawn(every_supported_size)
+        .expect("a test thread")
+        .join()
+        .expect("the checks");
+}
+
+fn every_supported_size() {
     for &(m, nx) in SUPPORTED {
         // ẋ_i = v_i (when nx = 2m), v̇ = −v + w + d, L = 10·[0, I], B⁺ = [0, I]; the
         // single-channel plants put the channel on the last state.
@@ -434,12 +445,13 @@ fn every_supported_size_builds_and_steps_on_a_chain_plant() {
 }
 
 /// Creating the largest observer (m = 48, nx = 96: about 0.2 MB of matrices, built on the
-/// stack and moved into the handle) fits in a 1 MiB stack when optimized, 2 MiB (Rust's
-/// default for a spawned thread) in a debug build. Measured: 512 KiB overflows in both.
+/// stack and moved into the handle) fits in a 1 MiB stack when optimized, 3 MiB in a debug
+/// build. Measured: 512 KiB overflows in both, and 2 MiB (Rust's default for a spawned
+/// thread) in a debug build (Rust 1.95).
 #[test]
 fn the_largest_size_is_created_on_a_small_stack() {
     let stack = if cfg!(debug_assertions) {
-        2 << 20
+        3 << 20
     } else {
         1 << 20
     };
