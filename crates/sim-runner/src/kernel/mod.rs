@@ -159,6 +159,14 @@ pub(crate) fn transpose<const N: usize, const NX: usize>(a: &[[f64; NX]; N]) -> 
     t
 }
 
+/// The first N values of `v` as an array.
+#[inline(always)]
+pub(crate) fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
+    let mut a = [0.0; N];
+    a.copy_from_slice(&v[..N]);
+    a
+}
+
 /// The N × NX matrix stored row-major in `v`.
 pub(crate) fn rows<const N: usize, const NX: usize>(v: &[f64]) -> [[f64; NX]; N] {
     let mut a = [[0.0; NX]; N];

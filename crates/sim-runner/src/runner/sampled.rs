@@ -55,6 +55,7 @@ use crate::blocks::actuators::{ActuatorsParams, Drive, Limiter};
 use crate::blocks::disturbance::Disturbance;
 use crate::blocks::drive_model::DriveModelParams;
 use crate::blocks::sensors::{Sensors, SensorsParams};
+use crate::kernel::arr;
 use crate::kernel::slice::SlicePlant;
 use crate::metrics::trace::{TraceRecorder, TraceSample};
 use crate::metrics::{DeploymentAccumulator, MetricsAccumulator};
@@ -91,13 +92,6 @@ impl<const N: usize, const NX: usize> Obs<N, NX> {
             }
         }
     }
-}
-
-#[inline(always)]
-fn arr<const K: usize>(v: &[f64]) -> [f64; K] {
-    let mut a = [0.0; K];
-    a.copy_from_slice(&v[..K]);
-    a
 }
 
 /// The run's constants, common to both loops.

@@ -33,15 +33,12 @@ use dobc::Observer;
 
 pub(in crate::runner) use kernel::Kernel;
 pub(in crate::runner) use plant::PlantLanes;
-#[cfg(target_arch = "x86_64")]
-pub(in crate::runner) use plant::avx_token;
 pub(in crate::runner) use rk4::{bad_sample, rk4};
 
 use super::{Prepared, RunSpec};
 use crate::blocks::disturbance::Disturbance;
-use crate::blocks::disturbance::lanes::DisturbanceLanes;
 use crate::kernel::slice::SlicePlant;
-use crate::kernel::{VelocityChain, rows};
+use crate::kernel::{arr, rows};
 use crate::metrics::RecoveryWindow;
 
 /// One batch: the shared design and each lane's own disturbance.
@@ -54,12 +51,6 @@ pub(in crate::runner) struct Batch<'a> {
     pub(in crate::runner) specs: &'a [RunSpec],
     /// One per lane (padding lanes repeat the first run).
     pub(in crate::runner) dists: Vec<Disturbance>,
-}
-
-fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
-    let mut a = [0.0; N];
-    a.copy_from_slice(&v[..N]);
-    a
 }
 
 impl<'a> Batch<'a> {
@@ -126,26 +117,12 @@ impl<'a> Batch<'a> {
         if self.dists.len() != W {
             return None;
         }
-        let (p, sp) = (self.p, &self.plant);
-        let (obs, plant) = super::fixed_forms::<N, NX>(self.obs, &sp.model)?;
+        let (obs, plant) = super::fixed_forms::<N, NX>(self.obs, &self.plant.model)?;
         let inv_rho_hat: Vec<f64> = self.rho_hat.iter().map(|r| 1.0 / r).collect();
-        let a_v = rows(&sp.a_v_dense);
         Some(Kernel {
-            plant: PlantLanes {
-                profile: &p.profile,
-                accel: p.scenario.sim.feedforward_accel,
-                dist: DisturbanceLanes::new(std::array::from_fn(|l| &self.dists[l])),
-                plant,
-                offset: arr(&sp.offset),
-                a_v_chain: VelocityChain::new(&a_v),
-                a_v,
-                rho: arr(&sp.rho),
-                masses: arr(&sp.masses),
-                #[cfg(target_arch = "x86_64")]
-                avx: crate::runner::batch::avx_token::<W>(p.isa()),
-            },
+            plant: PlantLanes::new(self.p, &self.plant, plant, &self.dists),
             obs,
-            K: rows(&p.K),
+            K: rows(&self.p.K),
             inv_rho_hat: arr(&inv_rho_hat),
             rho_hat: arr(&self.rho_hat),
         })

@@ -11,8 +11,11 @@ use dobc::{Avx, F64x4};
 use train_model::model::FixedPlant;
 use train_model::{Profile, Reference};
 
+use crate::blocks::disturbance::Disturbance;
 use crate::blocks::disturbance::lanes::DisturbanceLanes;
-use crate::kernel::{self, VelocityChain, mul_rows};
+use crate::kernel::slice::SlicePlant;
+use crate::kernel::{self, VelocityChain, arr, mul_rows, rows};
+use crate::runner::Prepared;
 
 /// Per-time inputs: the reference and u_e (shared by the lanes) and O (per lane).
 #[derive(Clone, Copy)]
@@ -52,7 +55,7 @@ pub(in crate::runner) struct PlantLanes<'a, const N: usize, const NX: usize, con
 
 /// The [`Avx`] token for a W-lane plant: W = 4 and an instruction set that has AVX.
 #[cfg(target_arch = "x86_64")]
-pub(in crate::runner) fn avx_token<const W: usize>(isa: crate::base::isa::Isa) -> Option<Avx> {
+fn avx_token<const W: usize>(isa: crate::base::isa::Isa) -> Option<Avx> {
     if W == 4 && isa >= crate::base::isa::Isa::Avx2 {
         Avx::detect()
     } else {
@@ -60,7 +63,33 @@ pub(in crate::runner) fn avx_token<const W: usize>(isa: crate::base::isa::Isa) -
     }
 }
 
-impl<const N: usize, const NX: usize, const W: usize> PlantLanes<'_, N, NX, W> {
+impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, W> {
+    /// The plant `sp` of a run of `p` as W lanes, with its fixed form `plant` and one
+    /// disturbance per lane. Inlined, so that the loops that make one know its constants
+    /// (the AVX token, the track) as when they built it themselves.
+    #[inline(always)]
+    pub(in crate::runner) fn new(
+        p: &'a Prepared,
+        sp: &SlicePlant<'_>,
+        plant: FixedPlant<'a, N>,
+        dists: &'a [Disturbance],
+    ) -> Self {
+        let a_v = rows(&sp.a_v_dense);
+        Self {
+            profile: &p.profile,
+            accel: p.scenario.sim.feedforward_accel,
+            dist: DisturbanceLanes::new(std::array::from_fn(|l| &dists[l])),
+            plant,
+            offset: arr(&sp.offset),
+            a_v_chain: VelocityChain::new(&a_v),
+            a_v,
+            rho: arr(&sp.rho),
+            masses: arr(&sp.masses),
+            #[cfg(target_arch = "x86_64")]
+            avx: avx_token::<W>(p.isa()),
+        }
+    }
+
     /// Reference, u_e and O at t.
     #[inline(always)]
     pub(in crate::runner) fn at(&self, t: f64) -> AtTime<N, W> {

@@ -23,10 +23,10 @@ mod avx;
 mod kernel;
 
 use crate::kernel::{
-    COLUMNS_MIN_N, VelocityChain, lanes_of, law, modelled_input, mul_columns, mul_rows, one_lane,
-    rows, transpose,
+    COLUMNS_MIN_N, VelocityChain, arr, lanes_of, law, modelled_input, mul_columns, mul_rows,
+    one_lane, rows, transpose,
 };
-use kernel::{AtTime, Kernel, Signals, arr};
+use kernel::{AtTime, Kernel, Signals};
 
 impl<'l, 'a, const N: usize, const NX: usize, const AVX: bool> Kernel<'l, 'a, N, NX, AVX> {
     /// dy/dt; `TRUTH` (samples): also the signals of the sample, into `sig` (left as it is

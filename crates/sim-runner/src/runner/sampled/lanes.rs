@@ -20,13 +20,11 @@
 //! the padding lanes of a partial batch from the start, a lane is idle: its state is held at
 //! X = 0 under zero force, and its controller and drive are no longer stepped.
 
-use super::{Controller, Setup, arr, outcome};
+use super::{Controller, Setup, outcome};
 use crate::blocks::actuators::lanes::DriveLanes;
 use crate::blocks::actuators::{ActuatorsParams, Drive};
 use crate::blocks::disturbance::Disturbance;
-use crate::blocks::disturbance::lanes::DisturbanceLanes;
 use crate::kernel::dim::Fixed;
-use crate::kernel::{VelocityChain, rows};
 use crate::metrics::MetricsAccumulator;
 use crate::metrics::deployment::DeploymentAccumulator;
 use crate::metrics::deployment::lanes::DeploymentLanes;
@@ -121,20 +119,7 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
         .model
         .fixed::<N>()
         .expect("N is the run's unit count");
-    let a_v = rows(&setup.plant.a_v_dense);
-    let plant = PlantLanes::<N, NX, W> {
-        profile: &p.profile,
-        accel: s.sim.feedforward_accel,
-        dist: DisturbanceLanes::new(std::array::from_fn(|l| &dists[l])),
-        plant: fixed,
-        offset: arr(&setup.plant.offset),
-        a_v_chain: VelocityChain::new(&a_v),
-        a_v,
-        rho: arr(&setup.plant.rho),
-        masses: arr(&setup.plant.masses),
-        #[cfg(target_arch = "x86_64")]
-        avx: crate::runner::batch::avx_token::<W>(p.isa()),
-    };
+    let plant = PlantLanes::<N, NX, W>::new(p, &setup.plant, fixed, dists);
     let default_actuators = ActuatorsParams::default();
     let act = s.actuators.as_ref().unwrap_or(&default_actuators);
     let mut lanes: Vec<Lane<'_, N, NX>> = specs

@@ -58,12 +58,6 @@ pub(super) struct Kernel<'l, 'a, const N: usize, const NX: usize, const AVX: boo
     pub(super) offset: [f64; N],
 }
 
-pub(super) fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
-    let mut a = [0.0; N];
-    a.copy_from_slice(&v[..N]);
-    a
-}
-
 impl<'l, 'a, const N: usize, const NX: usize, const AVX: bool> Kernel<'l, 'a, N, NX, AVX> {
     #[inline(always)]
     pub(super) fn at(&self, t: f64) -> AtTime<N> {
