@@ -394,9 +394,14 @@ fn status_messages_and_the_last_error_buffer() {
 fn every_supported_size_builds_and_steps_on_a_chain_plant() {
     // The m = 48 creation needs 3 MiB unoptimized (the_largest_size_is_created_on_a_small_stack),
     // more than a test thread's 2 MiB.
+    on_stack(8 << 20, every_supported_size);
+}
+
+/// Runs `f` on a thread with `bytes` of stack; a panic in `f` fails the caller.
+fn on_stack(bytes: usize, f: impl FnOnce() + Send + 'static) {
     std::thread::Builder::new()
-        .stack_size(8 << 20)
-        .spawn(every_supported_size)
+        .stack_size(bytes)
+        .spawn(f)
         .expect("a test thread")
         .join()
         .expect("the checks");
@@ -455,23 +460,18 @@ fn the_largest_size_is_created_on_a_small_stack() {
     } else {
         1 << 20
     };
-    std::thread::Builder::new()
-        .stack_size(stack)
-        .spawn(|| {
-            let (m, nx) = (48, 96);
-            let mut l = vec![0.0; m * nx];
-            let mut b = vec![0.0; nx * m];
-            for i in 0..m {
-                l[i * nx + m + i] = 10.0;
-                b[(m + i) * m + i] = 1.0;
-            }
-            let a = vec![0.0; nx * nx];
-            let bplus = l.iter().map(|v| v / 10.0).collect::<Vec<_>>();
-            let (st, h) = from_plant(m, nx, &causal(), &a, &b, &l, &bplus, &vec![0.0; nx]);
-            assert_eq!(st, DobcStatus::Ok);
-            unsafe { dobc_observer_free(h) };
-        })
-        .unwrap()
-        .join()
-        .unwrap();
+    on_stack(stack, || {
+        let (m, nx) = (48, 96);
+        let mut l = vec![0.0; m * nx];
+        let mut b = vec![0.0; nx * m];
+        for i in 0..m {
+            l[i * nx + m + i] = 10.0;
+            b[(m + i) * m + i] = 1.0;
+        }
+        let a = vec![0.0; nx * nx];
+        let bplus = l.iter().map(|v| v / 10.0).collect::<Vec<_>>();
+        let (st, h) = from_plant(m, nx, &causal(), &a, &b, &l, &bplus, &vec![0.0; nx]);
+        assert_eq!(st, DobcStatus::Ok);
+        unsafe { dobc_observer_free(h) };
+    });
 }
