@@ -40,35 +40,33 @@ impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
         y: &[[f64; W]; D],
         dy: &mut [[f64; W]; D],
     ) -> Signals<N, W> {
-        let mut X = [[0.0; W]; NX];
-        X.copy_from_slice(&y[..NX]);
-        let mut P = [[0.0; W]; N];
-        P.copy_from_slice(&y[NX..NX + N]);
-        let d_hat = self.obs.d_hat(&P, &X);
-        let u = law(&at.u_e, &d_hat, &self.inv_rho_hat, &mul_rows(&self.K, &X));
-        let ev = self.plant.eval(at, &X, &u);
+        // Read from y and written into dy in place, as the scalar fixed-size loop does (the
+        // copies cost 1.5 % of a batched paper run's instructions).
+        let X: &[[f64; W]; NX] = y[..NX].try_into().unwrap();
+        let P: &[[f64; W]; N] = y[NX..NX + N].try_into().unwrap();
+        let d_hat = self.obs.d_hat(P, X);
+        let u = law(&at.u_e, &d_hat, &self.inv_rho_hat, &mul_rows(&self.K, X));
+        let ev = self.plant.eval(at, X, &u);
         let w_m = modelled_input(&self.rho_hat, &u, &at.u_e);
         let (e, power) = if TRUTH || S == ORACLE {
-            let (_, e, power) = self.plant.truth(&X, &ev, &u, &w_m, &d_hat);
+            let (_, e, power) = self.plant.truth(X, &ev, &u, &w_m, &d_hat);
             (e, power)
         } else {
             ([[0.0; W]; N], [0.0; W])
         };
-        dy[..NX].copy_from_slice(&ev.dX);
-        let mut dP = [[0.0; W]; N];
+        let (dX, dz) = dy.split_at_mut(NX);
+        dX.copy_from_slice(&ev.dX);
+        let (dP, dzeta) = dz.split_at_mut(N);
+        let dP: &mut [[f64; W]; N] = dP.try_into().unwrap();
         match S {
-            TDOBC => self.obs.derivative_tdobc(&P, &X, &w_m, &mut dP),
-            ORACLE => self.obs.derivative_oracle(&P, &X, &w_m, &e, &mut dP),
+            TDOBC => self.obs.derivative_tdobc(P, X, &w_m, dP),
+            ORACLE => self.obs.derivative_oracle(P, X, &w_m, &e, dP),
             _ => {
-                let mut zeta = [[0.0; W]; N];
-                zeta.copy_from_slice(&y[NX + N..NX + 2 * N]);
-                let mut dzeta = [[0.0; W]; N];
-                self.obs
-                    .derivative_causal(&P, &zeta, &X, &w_m, &mut dP, &mut dzeta);
-                dy[NX + N..NX + 2 * N].copy_from_slice(&dzeta);
+                let zeta: &[[f64; W]; N] = y[NX + N..NX + 2 * N].try_into().unwrap();
+                let dzeta: &mut [[f64; W]; N] = (&mut dzeta[..N]).try_into().unwrap();
+                self.obs.derivative_causal(P, zeta, X, &w_m, dP, dzeta);
             }
         }
-        dy[NX..NX + N].copy_from_slice(&dP);
         Signals { e, power }
     }
 }
