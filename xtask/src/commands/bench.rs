@@ -342,10 +342,11 @@ pub fn main(args: BenchArgs) -> Result<(), CliError> {
             let handles: Vec<_> = isas
                 .iter()
                 .map(|(isa, value)| {
+                    let home = target.join("gungraun").join(isa);
                     s.spawn(move || {
                         eprintln!("== instruction counts, ISA {isa}: started");
                         let t0 = std::time::Instant::now();
-                        let counts = instructions::run_suite(value.as_deref())?;
+                        let counts = instructions::run_suite(value.as_deref(), &home)?;
                         eprintln!(
                             "== ISA {isa}: {} benches in {:.1} s",
                             counts.len(),

@@ -130,11 +130,15 @@ pub fn build_suite() -> Result<(), CliError> {
 }
 
 /// Runs the suite with `URT_ISA` set to `isa` (or left alone for None) and returns its counts.
-pub fn run_suite(isa: Option<&str>) -> Result<Counts, CliError> {
+/// Its output files go under `home` (`GUNGRAUN_HOME`): runs that go at the same time need one
+/// each, since gungraun renames and removes a bench's previous files by its name alone, and two
+/// instruction sets writing into one tree at once failed on each other's files now and then.
+pub fn run_suite(isa: Option<&str>, home: &Path) -> Result<Counts, CliError> {
     let mut cmd = cargo_bench(&["--"]);
     cmd
         // Counts do not depend on the load, so the benches may share the cores.
         .args(["--output-format=json", "--parallel=auto"])
+        .env("GUNGRAUN_HOME", home)
         .stderr(std::process::Stdio::inherit());
     match isa {
         Some(v) => cmd.env("URT_ISA", v),
