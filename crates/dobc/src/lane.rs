@@ -141,6 +141,13 @@ mod avx {
             // SAFETY: the token proves AVX; `x` has 4 elements.
             F64x4(unsafe { _mm256_loadu_pd(x.as_ptr()) })
         }
+
+        /// A register as four runs' values, for code that computes some steps with the
+        /// intrinsics themselves (a shuffle) and the rest through [`Lane`].
+        #[inline(always)]
+        pub fn wrap(self, x: __m256d) -> F64x4 {
+            F64x4(x)
+        }
     }
 
     /// Four runs in one AVX register (lane l = run l). Made only through an [`Avx`] token, or
@@ -149,6 +156,12 @@ mod avx {
     pub struct F64x4(__m256d);
 
     impl F64x4 {
+        /// The register, for the intrinsics.
+        #[inline(always)]
+        pub fn raw(self) -> __m256d {
+            self.0
+        }
+
         /// The four runs' values.
         #[inline(always)]
         pub fn store(self) -> [f64; 4] {

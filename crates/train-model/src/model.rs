@@ -212,7 +212,7 @@ impl TrainModel {
             } else {
                 0.0
             };
-            let mut force = rho[i] * u[i] - f_i + f_prev - c0[i] - m_b[i] * v[i] - o[i] - drag;
+            let mut force = unit_force(rho[i], u[i], f_i, f_prev, c0[i], m_b[i], v[i], o[i]) - drag;
             if varying {
                 force -= self.masses[i] * self.track.per_kg(x[i]);
             }
@@ -308,6 +308,30 @@ pub struct FixedPlant<'a, const N: usize> {
     spacing: f64,
     /// Some when the additional resistance depends on position.
     track: Option<&'a TrackResistance>,
+}
+
+/// Unit i's force before the drag and the position-dependent track term
+/// (docs/model.md#plant, paper eq. 6): `ρ_i u_i − F_i + F_{i−1} − c0_i − m_i b_i v_i − O_i`,
+/// with c0_i the unit's constant resistance, in this order. The one formula of every form of
+/// the plant (the slice [`TrainModel::derivative`], [`FixedPlant::acceleration`] on any
+/// [`Lane`](dobc::Lane), and its AVX form): a new force term is written here once.
+#[inline(always)]
+pub(crate) fn unit_force<V: dobc::Lane<Scalar = f64>>(
+    rho: V,
+    u: V,
+    f_behind: V,
+    f_front: V,
+    c0: V,
+    m_b: V,
+    v: V,
+    o: V,
+) -> V {
+    rho.mul(u)
+        .sub(f_behind)
+        .add(f_front)
+        .sub(c0)
+        .sub(m_b.mul(v))
+        .sub(o)
 }
 
 impl<const N: usize> FixedPlant<'_, N> {

@@ -21,7 +21,9 @@
 
 use core::arch::x86_64::*;
 
-use super::FixedPlant;
+use dobc::Avx;
+
+use super::{FixedPlant, unit_force};
 
 /// Units up to 4 × this.
 const MAX_REGS: usize = 12;
@@ -65,6 +67,8 @@ impl<const N: usize> FixedPlant<'_, N> {
         if N % 4 != 0 || regs > MAX_REGS {
             return self.acceleration(x, v, u, o);
         }
+        // SAFETY: this function's contract, the CPU runs AVX.
+        let avx = Avx::new_unchecked();
         let zero = _mm256_setzero_pd();
         let (kappa, spacing) = (_mm256_set1_pd(self.kappa), _mm256_set1_pd(self.spacing));
         // f: the coupler force behind each unit, 0.0 behind the last (acceleration computes
@@ -81,12 +85,17 @@ impl<const N: usize> FixedPlant<'_, N> {
         let mut force = [zero; MAX_REGS];
         for r in 0..regs {
             let f_front = predecessor(if r > 0 { f[r - 1] } else { zero }, f[r]);
-            let ru = _mm256_mul_pd(load(&self.rho, r), load(u, r));
-            let mbv = _mm256_mul_pd(load(&self.m_b, r), load(v, r));
-            let mut fr = _mm256_add_pd(_mm256_sub_pd(ru, f[r]), f_front);
-            fr = _mm256_sub_pd(fr, load(&self.const_force, r));
-            fr = _mm256_sub_pd(fr, mbv);
-            fr = _mm256_sub_pd(fr, load(o, r));
+            let mut fr = unit_force(
+                avx.wrap(load(&self.rho, r)),
+                avx.wrap(load(u, r)),
+                avx.wrap(f[r]),
+                avx.wrap(f_front),
+                avx.wrap(load(&self.const_force, r)),
+                avx.wrap(load(&self.m_b, r)),
+                avx.wrap(load(v, r)),
+                avx.wrap(load(o, r)),
+            )
+            .raw();
             // − drag: drag₀ on the first unit, 0.0 on the others, and x − 0.0 is x for every
             // x (−0.0, ±∞ and NaN included), so only the first unit's lane subtracts. (A
             // [drag₀, 0, 0, 0] register would compile to a register vmovq, which valgrind

@@ -7,7 +7,7 @@
 //! method bit for bit, whatever W. A position-dependent track is looked up per lane through
 //! the same scalar function.
 
-use super::FixedPlant;
+use super::{FixedPlant, unit_force};
 use dobc::Lane;
 
 impl<const N: usize> FixedPlant<'_, N> {
@@ -48,14 +48,17 @@ impl<const N: usize> FixedPlant<'_, N> {
         drag[0] = c(self.drag).mul(v[0]).mul(v[0]);
         let mut force = [zero; N];
         for i in 0..N {
-            force[i] = c(self.rho[i])
-                .mul(u[i])
-                .sub(f[i])
-                .add(f_front[i])
-                .sub(c(self.const_force[i]))
-                .sub(c(self.m_b[i]).mul(v[i]))
-                .sub(o[i])
-                .sub(drag[i]);
+            force[i] = unit_force(
+                c(self.rho[i]),
+                u[i],
+                f[i],
+                f_front[i],
+                c(self.const_force[i]),
+                c(self.m_b[i]),
+                v[i],
+                o[i],
+            )
+            .sub(drag[i]);
         }
         if let Some(track) = self.track {
             for i in 0..N {
