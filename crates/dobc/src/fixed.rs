@@ -295,7 +295,10 @@ impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
     #[inline(always)]
     fn off_diagonal<V: Lane<Scalar = T>>(&self, P: &[V; M], w_m: &[V; M], dP: &mut [V; M]) {
         if let Some(off) = &self.neg_LB_off {
-            let pw: [V; M] = core::array::from_fn(|i| P[i].add(w_m[i]));
+            let mut pw = *P;
+            for i in 0..M {
+                pw[i] = P[i].add(w_m[i]);
+            }
             add_rows(dP, off, &pw);
         }
     }
@@ -372,13 +375,19 @@ impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
         // r = B⁺X − ζ (ê = −ℓr). Ṗ and ζ̇ are formed in local arrays and stored once.
         let r = self.residual(zeta, X);
         let (c, ell) = (self.g.c, self.g.ell);
-        let pw: [V; M] = core::array::from_fn(|i| P[i].add(w_m[i]));
-        let mut p: [V; M] = core::array::from_fn(|i| {
+        // Loops rather than `core::array::from_fn`: its closures are not always inlined, and
+        // out of line they lose a caller's target features (AVX intrinsics become calls).
+        let mut pw = *P;
+        for i in 0..M {
+            pw[i] = P[i].add(w_m[i]);
+        }
+        let (mut p, mut z) = (pw, pw);
+        for i in 0..M {
             let nr = r[i].neg();
             let switching = nr.mul(nr.splat(ell_inv_delta[i])).map(sat).scaled(c);
-            pw[i].scaled(self.neg_LB_diag[i]).sub(switching)
-        });
-        let mut z: [V; M] = core::array::from_fn(|i| r[i].scaled(ell).add(pw[i]));
+            p[i] = pw[i].scaled(self.neg_LB_diag[i]).sub(switching);
+            z[i] = r[i].scaled(ell).add(pw[i]);
+        }
         // linear_tail, with the product H X (into ζ̇, which linear_tail does not touch) taken
         // together with −G X: both read the same X.
         self.off_diagonal(P, w_m, &mut p);

@@ -1,7 +1,7 @@
 //! The sampled form of the fixed-size observer (available without `std`).
 
 use crate::strategy::measure_noise;
-use crate::{FixedObserver, Real, Strategy};
+use crate::{FixedObserver, Lane, Real, Strategy};
 
 /// Sampled [`FixedObserver`]: one classical RK4 step of the observer ODE per sample with the
 /// measurement `X`, the modeled input `w_m` and (oracle only) `e_true` held over the step, as
@@ -88,17 +88,17 @@ fn derivative<const M: usize, const NX: usize, T: Real>(
 /// same calls, chosen by `kind` rather than by the observer's strategy, so that a constant
 /// `kind` leaves one of them.
 #[inline(always)]
-fn derivative_of<const M: usize, const NX: usize, T: Real>(
+fn derivative_of<const M: usize, const NX: usize, T: Real, V: Lane<Scalar = T>>(
     kind: StepKind,
     obs: &FixedObserver<M, NX, T>,
-    P: &[T; M],
-    zeta: &[T; M],
-    X: &[T; NX],
-    w_m: &[T; M],
-    e_true: Option<&[T; M]>,
+    P: &[V; M],
+    zeta: &[V; M],
+    X: &[V; NX],
+    w_m: &[V; M],
+    e_true: Option<&[V; M]>,
     ell_inv_delta: &[T; M],
-    dP: &mut [T; M],
-    dzeta: &mut [T; M],
+    dP: &mut [V; M],
+    dzeta: &mut [V; M],
 ) {
     match (kind, e_true) {
         (StepKind::Oracle, Some(e)) => obs.derivative_oracle(P, X, w_m, e, dP),
@@ -261,6 +261,16 @@ impl<const M: usize, const NX: usize, T: Real> FixedDiscreteObserver<M, NX, T> {
         Some(self.d_hat)
     }
 
+    /// Sets the state `(P, ζ)` (`ζ` is read by the causal strategy only) and refreshes
+    /// `d̂ = P + L X`, as after a [`step`](Self::step) at the measurement `X`: for a caller
+    /// that steps several observers of one design side by side with
+    /// [`FixedObserver::step_lanes`] and hands each its run's lane back. The robust
+    /// strategy's noise measurement is left as it is.
+    pub fn set_state(&mut self, P: &[T; M], zeta: &[T; M], X: &[T; NX]) {
+        (self.P, self.zeta) = (*P, *zeta);
+        self.d_hat = self.observer.d_hat(P, X);
+    }
+
     /// Refreshes `d̂ = P + L X` with a new measurement `X` without advancing time.
     pub fn estimate(&mut self, X: &[T; NX]) -> [T; M] {
         self.d_hat = self.observer.d_hat(&self.P, X);
@@ -306,4 +316,104 @@ fn axpy<T: Real, const M: usize>(out: &mut [T; M], z: &[T; M], h: T, k: &[T; M])
     for i in 0..M {
         out[i] = z[i] + h * k[i];
     }
+}
+
+impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
+    /// [`FixedDiscreteObserver::step_only`] for W runs of this observer side by side: the
+    /// state `(P, ζ)`, `X`, `w_m` and `e_true` of each run in one [`Lane`] per component
+    /// (`P[i]` = `P_i` of every run), each run getting the bits of its own `step_only` (the
+    /// same operations in the same order, one IEEE operation per lane). The caller holds the
+    /// state, from [`FixedDiscreteObserver::p`] and [`FixedDiscreteObserver::zeta`], and
+    /// gives it back with [`FixedDiscreteObserver::set_state`]. Returns false, and changes
+    /// nothing, for [`StepKind::Robust`] (its noise measurement is each run's own: use
+    /// [`FixedDiscreteObserver::step`]) and when `kind` is not this observer's.
+    ///
+    /// Its body repeats `step_only`'s, whose code (the firmware's, `docs/embedding.md`) and
+    /// `step`'s (the host's hot path) are kept as they are measured.
+    ///
+    /// ```
+    /// use dobc::{FixedDiscreteObserver, FixedMatrices, FixedObserver, StepKind, Strategy};
+    /// let mats = FixedMatrices::from_plant(
+    ///     &[[0.0, 1.0], [-2.0, -0.5]],
+    ///     &[[0.0], [1.0]],
+    ///     &[[0.0, 30.0]],
+    ///     &[[0.0, 1.0]],
+    /// );
+    /// let s = Strategy::IdobcCausal { c: 0.2, delta: 0.05, ell: 20.0 };
+    /// let obs = FixedObserver::<1, 2>::new(s, &mats).unwrap();
+    /// let mut one = FixedDiscreteObserver::new(obs.clone(), &[0.0, 0.0]);
+    /// // Two runs side by side, the second as the first.
+    /// let (mut P, mut zeta) = ([[one.p()[0]; 2]], [[one.zeta()[0]; 2]]);
+    /// let (X, w) = ([[0.0; 2], [0.01; 2]], [[0.0; 2]]);
+    /// assert!(obs.step_lanes(StepKind::Causal, 1e-3, &mut P, &mut zeta, &X, &w, None));
+    /// let d_hat = one.step(1e-3, &[0.0, 0.01], &[0.0], None);
+    /// assert_eq!(P[0][1].to_bits(), one.p()[0].to_bits());
+    /// assert!(d_hat[0] > 0.0);
+    /// ```
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_lanes<V: Lane<Scalar = T>>(
+        &self,
+        kind: StepKind,
+        dt: T,
+        P: &mut [V; M],
+        zeta: &mut [V; M],
+        X: &[V; NX],
+        w_m: &[V; M],
+        e_true: Option<&[V; M]>,
+    ) -> bool {
+        if kind == StepKind::Robust || StepKind::of(&self.strategy()) != kind {
+            return false;
+        }
+        let causal = kind == StepKind::Causal;
+        // The causal strategy's ℓ/δ, as `FixedDiscreteObserver::reset` sets it.
+        let k = &[self.g.ell_inv_delta; M];
+        let h2 = T::from_f64(0.5) * dt;
+        let zero = P[0].splat(T::ZERO);
+        let (mut k1p, mut k1z) = ([zero; M], [zero; M]);
+        let (mut k2p, mut k2z) = ([zero; M], [zero; M]);
+        let (mut k3p, mut k3z) = ([zero; M], [zero; M]);
+        let (mut k4p, mut k4z) = ([zero; M], [zero; M]);
+        let (mut tp, mut tz) = ([zero; M], [zero; M]);
+        derivative_of(kind, self, P, zeta, X, w_m, e_true, k, &mut k1p, &mut k1z);
+        axpy_lanes(&mut tp, P, h2, &k1p);
+        axpy_lanes(&mut tz, zeta, h2, &k1z);
+        derivative_of(kind, self, &tp, &tz, X, w_m, e_true, k, &mut k2p, &mut k2z);
+        axpy_lanes(&mut tp, P, h2, &k2p);
+        axpy_lanes(&mut tz, zeta, h2, &k2z);
+        derivative_of(kind, self, &tp, &tz, X, w_m, e_true, k, &mut k3p, &mut k3z);
+        axpy_lanes(&mut tp, P, dt, &k3p);
+        axpy_lanes(&mut tz, zeta, dt, &k3z);
+        derivative_of(kind, self, &tp, &tz, X, w_m, e_true, k, &mut k4p, &mut k4z);
+        let h6 = dt / T::from_f64(6.0);
+        let two = T::from_f64(2.0);
+        for i in 0..M {
+            P[i] = rk4_lanes(P[i], h6, two, [k1p[i], k2p[i], k3p[i], k4p[i]]);
+        }
+        if causal {
+            for i in 0..M {
+                zeta[i] = rk4_lanes(zeta[i], h6, two, [k1z[i], k2z[i], k3z[i], k4z[i]]);
+            }
+        }
+        true
+    }
+}
+
+/// [`axpy`] on lanes: `z + h·k` (h the left operand, as in `axpy`).
+#[inline(always)]
+fn axpy_lanes<T: Real, V: Lane<Scalar = T>, const M: usize>(
+    out: &mut [V; M],
+    z: &[V; M],
+    h: T,
+    k: &[V; M],
+) {
+    for i in 0..M {
+        out[i] = z[i].add(k[i].scaled(h));
+    }
+}
+
+/// `z + h6·(k1 + 2·(k2 + k3) + k4)`, as `step`'s last update.
+#[inline(always)]
+fn rk4_lanes<T: Real, V: Lane<Scalar = T>>(z: V, h6: T, two: T, [k1, k2, k3, k4]: [V; 4]) -> V {
+    z.add(k1.add(k2.add(k3).scaled(two)).add(k4).scaled(h6))
 }

@@ -141,3 +141,141 @@ fn registers<const W: usize>(
     }
     assert_eq!(bits(dP4), first4(&dP));
 }
+
+/// `FixedObserver::step_lanes` over many samples: four runs side by side (on `[f64; 4]` and,
+/// with AVX, on `F64x4` registers) keep each run's `FixedDiscreteObserver::step` state bit for
+/// bit, and `set_state` gives that run's d̂; the robust strategy and a kind that is not the
+/// observer's are refused with nothing changed.
+#[test]
+fn discrete_step_lanes_equal_step_bits() {
+    use dobc::{FixedDiscreteObserver, StepKind};
+    let A = Mat::from_fn(6, 6, |i, j| match (i, j) {
+        (0, 3) | (1, 4) | (2, 5) => 1.0,
+        (3, 0) => -0.8,
+        (3, 1) | (4, 0) => 0.8,
+        (4, 1) => -1.6,
+        (4, 2) | (5, 1) => 0.8,
+        (5, 2) => -0.8,
+        (i, j) if i >= 3 && i == j => -0.06,
+        _ => 0.0,
+    });
+    let B = Mat::from_fn(6, 3, |i, j| if i == j + 3 { 1.0e-5 } else { 0.0 });
+    let chain = Mat::from_fn(3, 6, |i, j| if j == i + 3 { 3.0e4 } else { 0.0 });
+    let dense = Mat::from_fn(3, 6, |i, j| {
+        if j == i + 3 {
+            3.0e4
+        } else {
+            ((i * 7 + j) as f64).sin()
+        }
+    });
+    let (c, delta, ell) = (2.0e4, 50.0, 20.0);
+    let cases = [
+        (Strategy::Tdobc, StepKind::Tdobc),
+        (Strategy::IdobcOracle { c, delta }, StepKind::Oracle),
+        (Strategy::IdobcCausal { c, delta, ell }, StepKind::Causal),
+    ];
+    const W: usize = 4;
+    let dt = 0.02;
+    for L in [&chain, &dense] {
+        for (s, kind) in cases {
+            let obs = Observer::new(A.as_ref(), B.as_ref(), L.as_ref(), s).unwrap();
+            let f = obs.fixed::<3, 6>().unwrap();
+            let sig =
+                |k: usize, i: usize, l: usize| ((k * 13 + i * 5 + l * 17) as f64 * 0.37).sin();
+            let X_at = |k: usize, l: usize| -> [f64; 6] {
+                core::array::from_fn(|i| 0.05 * sig(k, i + 6, l))
+            };
+            let mut one: Vec<FixedDiscreteObserver<3, 6>> = (0..W)
+                .map(|l| FixedDiscreteObserver::new(f.clone(), &X_at(0, l)))
+                .collect();
+            let lanes = |a: &dyn Fn(usize) -> [f64; 3]| -> [[f64; W]; 3] {
+                core::array::from_fn(|i| core::array::from_fn(|l| a(l)[i]))
+            };
+            let mut P = lanes(&|l| *one[l].p());
+            let mut zeta = lanes(&|l| *one[l].zeta());
+            #[cfg(target_arch = "x86_64")]
+            let avx = dobc::Avx::detect();
+            #[cfg(target_arch = "x86_64")]
+            let (mut P4, mut zeta4) = (P, zeta);
+            for k in 0..300 {
+                let X: [[f64; W]; 6] =
+                    core::array::from_fn(|i| core::array::from_fn(|l| X_at(k, l)[i]));
+                let w: [[f64; W]; 3] =
+                    core::array::from_fn(|i| core::array::from_fn(|l| 1e4 * sig(k, i + 12, l)));
+                let e: [[f64; W]; 3] =
+                    core::array::from_fn(|i| core::array::from_fn(|l| 80.0 * sig(k, i + 15, l)));
+                let e_lanes = (kind == StepKind::Oracle).then_some(&e);
+                assert!(f.step_lanes(kind, dt, &mut P, &mut zeta, &X, &w, e_lanes));
+                #[cfg(target_arch = "x86_64")]
+                if let Some(avx) = avx {
+                    let reg = |a: &[[f64; W]; 3]| -> [dobc::F64x4; 3] {
+                        core::array::from_fn(|i| avx.load(&a[i]))
+                    };
+                    let (mut p4, mut z4) = (reg(&P4), reg(&zeta4));
+                    let x4: [dobc::F64x4; 6] = core::array::from_fn(|i| avx.load(&X[i]));
+                    let e4 = reg(&e);
+                    let e4 = (kind == StepKind::Oracle).then_some(&e4);
+                    assert!(f.step_lanes(kind, dt, &mut p4, &mut z4, &x4, &reg(&w), e4));
+                    (P4, zeta4) = (p4.map(dobc::F64x4::store), z4.map(dobc::F64x4::store));
+                    assert_eq!(
+                        P4.map(|r| r.map(f64::to_bits)),
+                        P.map(|r| r.map(f64::to_bits))
+                    );
+                    assert_eq!(
+                        zeta4.map(|r| r.map(f64::to_bits)),
+                        zeta.map(|r| r.map(f64::to_bits))
+                    );
+                }
+                for (l, ob) in one.iter_mut().enumerate() {
+                    let x: [f64; 6] = core::array::from_fn(|i| X[i][l]);
+                    let wl: [f64; 3] = core::array::from_fn(|i| w[i][l]);
+                    let el: [f64; 3] = core::array::from_fn(|i| e[i][l]);
+                    let d_hat = ob.step(dt, &x, &wl, Some(&el));
+                    let bits = |a: [f64; 3]| a.map(f64::to_bits);
+                    let (p, z): ([f64; 3], [f64; 3]) = (
+                        core::array::from_fn(|i| P[i][l]),
+                        core::array::from_fn(|i| zeta[i][l]),
+                    );
+                    assert_eq!(bits(p), bits(*ob.p()), "{s:?} sample {k} lane {l}");
+                    assert_eq!(bits(z), bits(*ob.zeta()), "{s:?} sample {k} lane {l}");
+                    let mut back = ob.clone();
+                    back.set_state(&p, &z, &x);
+                    assert_eq!(bits(back.d_hat()), bits(d_hat));
+                }
+            }
+            // A kind that is not the observer's, and the robust strategy: refused, untouched.
+            let other = if kind == StepKind::Tdobc {
+                StepKind::Causal
+            } else {
+                StepKind::Tdobc
+            };
+            let (P0, z0) = (P, zeta);
+            let X = [[0.01; W]; 6];
+            assert!(!f.step_lanes(other, dt, &mut P, &mut zeta, &X, &[[1.0; W]; 3], None));
+            assert_eq!((P, zeta), (P0, z0));
+        }
+    }
+    let robust = Strategy::IdobcRobust {
+        c,
+        delta,
+        ell,
+        noise_gain: 1.0,
+        noise_tau_s: 1.0,
+    };
+    {
+        let obs = Observer::new(A.as_ref(), B.as_ref(), chain.as_ref(), robust).unwrap();
+        let f = obs.fixed::<3, 6>().unwrap();
+        let (mut P, mut zeta) = ([[1.0; W]; 3], [[2.0; W]; 3]);
+        let X = [[0.01; W]; 6];
+        assert!(!f.step_lanes(
+            StepKind::Robust,
+            dt,
+            &mut P,
+            &mut zeta,
+            &X,
+            &[[1.0; W]; 3],
+            None
+        ));
+        assert_eq!((P, zeta), ([[1.0; W]; 3], [[2.0; W]; 3]));
+    }
+}

@@ -7,10 +7,13 @@
 //! truth d and e, the metrics), runs on component-major lanes (`X[c][l]` = state `c` of lane
 //! `l`) in fixed-size arrays passed by value: the reference and the feed-forward once per time
 //! for every lane, each matrix entry applied to all lanes, the disturbance per lane through the
-//! scalar code (the batched continuous loop's [`PlantLanes`]). Everything that happens at a
-//! controller sample stays per lane and scalar: each lane has its own [`Controller`] (sensors
-//! with their own noise streams, observer, law, limiter, delay line), the very code of the
-//! slice loop. The drives and the deployment metrics, which work at every grid step, run on
+//! scalar code (the batched continuous loop's [`PlantLanes`]). What happens at a controller
+//! sample stays per lane and scalar: each lane has its own [`Controller`] (sensors with their
+//! own noise streams, observer, law, limiter, delay line), the very code of the slice loop;
+//! only the observers' RK4 step over the period runs on the lanes, for W = 4 on AVX2
+//! ([`step_observers_avx`]: every lane's state in one register per component, each lane the
+//! bits of its own step; not for the robust strategy, whose noise measurement is each
+//! run's). The drives and the deployment metrics, which work at every grid step, run on
 //! lanes too ([`DriveLanes`], [`DeploymentLanes`]). Each lane performs the operations of
 //! [`super::run_slice`] in the same order (no fused multiply-add, no reassociation), which
 //! makes it bit-identical to the slice run (`tests/fixed_instances.rs`, `tests/batch.rs`).
@@ -20,7 +23,7 @@
 //! the padding lanes of a partial batch from the start, a lane is idle: its state is held at
 //! X = 0 under zero force, and its controller and drive are no longer stepped.
 
-use super::{Controller, Setup, outcome};
+use super::{Controller, Obs, Setup, outcome};
 use crate::blocks::actuators::lanes::DriveLanes;
 use crate::blocks::actuators::{ActuatorsParams, Drive};
 use crate::blocks::disturbance::Disturbance;
@@ -31,7 +34,10 @@ use crate::metrics::deployment::lanes::DeploymentLanes;
 use crate::metrics::lanes::MetricsLanes;
 use crate::metrics::trace::{TraceRecorder, TraceSample};
 use crate::runner::batch::{PlantLanes, bad_sample};
-use crate::runner::{Prepared, RunOutcome, RunSpec};
+use crate::runner::{Prepared, RunOutcome, RunSpec, StrategyKind};
+#[cfg(target_arch = "x86_64")]
+use dobc::F64x4;
+use dobc::StepKind;
 
 /// One run's controller, and what it leaves when it stops.
 struct Lane<'a, const N: usize, const NX: usize> {
@@ -67,6 +73,77 @@ fn axpy<const NX: usize, const W: usize>(
         }
     }
     out
+}
+
+/// Steps the observers of every live lane at a sample on four-run AVX registers
+/// ([`dobc::FixedObserver::step_lanes`]: each lane the bits of its own `step`), when the plant
+/// runs on them (W = 4, AVX2) and every live lane has the fixed observer of one design; false,
+/// with nothing stepped, otherwise (and for the robust strategy, whose noise measurement is
+/// each run's own), for the caller to step each lane itself. A lane that no longer runs, or a
+/// padding lane, computes on zeros, and its observer is left alone.
+#[inline(always)]
+fn step_observers_avx<const N: usize, const NX: usize, const W: usize>(
+    plant: &PlantLanes<'_, N, NX, W>,
+    lanes: &mut [Lane<'_, N, NX>],
+    live: &[bool; W],
+    kind: StepKind,
+    e: &[[f64; W]; N],
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(avx) = plant.avx {
+        let Some(first) = (0..lanes.len()).find(|&l| live[l]) else {
+            return false;
+        };
+        let Obs::Fixed(o) = &lanes[first].ctl.obs else {
+            return false;
+        };
+        let (obs, dt) = (o.observer(), lanes[first].ctl.period);
+        if kind == StepKind::Robust || StepKind::of(&obs.strategy()) != kind {
+            return false;
+        }
+        let (mut P, mut zeta) = ([[0.0; 4]; N], [[0.0; 4]; N]);
+        let (mut X, mut w_m, mut e4) = ([[0.0; 4]; NX], [[0.0; 4]; N], [[0.0; 4]; N]);
+        for (l, lane) in lanes.iter().enumerate() {
+            if !live[l] {
+                continue;
+            }
+            let Obs::Fixed(o) = &lane.ctl.obs else {
+                return false;
+            };
+            for i in 0..N {
+                (P[i][l], zeta[i][l]) = (o.p()[i], o.zeta()[i]);
+                (w_m[i][l], e4[i][l]) = (lane.ctl.w_m[i], e[i][l]);
+            }
+            for c in 0..NX {
+                X[c][l] = lane.ctl.X_m[c];
+            }
+        }
+        let four = |a: &[[f64; 4]; N]| -> [F64x4; N] { std::array::from_fn(|i| avx.load(&a[i])) };
+        let (mut P4, mut zeta4) = (four(&P), four(&zeta));
+        let X4: [F64x4; NX] = std::array::from_fn(|c| avx.load(&X[c]));
+        let e4 = four(&e4);
+        let e4 = (kind == StepKind::Oracle).then_some(&e4);
+        let stepped = obs.step_lanes(kind, dt, &mut P4, &mut zeta4, &X4, &four(&w_m), e4);
+        debug_assert!(stepped);
+        let (P, zeta) = (P4.map(F64x4::store), zeta4.map(F64x4::store));
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if !live[l] {
+                continue;
+            }
+            let ctl = &mut lane.ctl;
+            let Obs::Fixed(o) = &mut ctl.obs else {
+                unreachable!("every live lane was checked above");
+            };
+            let (p, z): ([f64; N], [f64; N]) = (
+                std::array::from_fn(|i| P[i][l]),
+                std::array::from_fn(|i| zeta[i][l]),
+            );
+            o.set_state(&p, &z, &super::arr(&ctl.X_m));
+        }
+        return true;
+    }
+    let _ = (plant, lanes, live, kind, e);
+    false
 }
 
 /// Runs one strategy with the sampled controller, `N` units, `NX = 2N`: the instance W = 1.
@@ -138,6 +215,14 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
     let mut live: [bool; W] = std::array::from_fn(|l| l < specs.len());
     let mut live_count = specs.len();
 
+    // The observers' kind (every spec of a batch has the same strategy; the oracle is given
+    // the truth e).
+    let kind = match specs[0].strategy {
+        StrategyKind::Tdobc => StepKind::Tdobc,
+        StrategyKind::IdobcOracle => StepKind::Oracle,
+        StrategyKind::IdobcCausal => StepKind::Causal,
+        StrategyKind::IdobcRobust => StepKind::Robust,
+    };
     let mut acc = MetricsLanes::<Fixed<N>, W>::new(Fixed, p.recovery);
     if let Some(r) = rec.as_deref_mut() {
         r.start(specs[0].strategy.as_str(), N, steps as usize + 1);
@@ -191,7 +276,7 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
         }
         let k1 = plant.eval(&at0, &X, &f0);
         let (d, e, power) = plant.truth(&X, &k1, &f0, &w_m, &d_hat);
-        if sample {
+        if sample && !step_observers_avx(&plant, &mut lanes, &live, kind, &e) {
             for (l, lane) in lanes.iter_mut().enumerate() {
                 if !live[l] {
                     continue;
