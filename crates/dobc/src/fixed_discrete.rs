@@ -222,7 +222,6 @@ impl<const M: usize, const NX: usize, T: Real> FixedDiscreteObserver<M, NX, T> {
             return None;
         }
         let obs = &self.observer;
-        let causal = matches!(kind, StepKind::Causal | StepKind::Robust);
         if kind == StepKind::Robust {
             let r = obs.residual(&self.zeta, X);
             let (count, mad, r_prev) = (self.count, &mut self.mad, &mut self.r_prev);
@@ -230,34 +229,18 @@ impl<const M: usize, const NX: usize, T: Real> FixedDiscreteObserver<M, NX, T> {
             self.count += 1;
         }
         let k = &self.ell_inv_delta;
-        let (P, zeta) = (&mut self.P, &mut self.zeta);
-        let h2 = T::from_f64(0.5) * dt;
-        let (mut k1p, mut k1z) = ([T::ZERO; M], [T::ZERO; M]);
-        let (mut k2p, mut k2z) = ([T::ZERO; M], [T::ZERO; M]);
-        let (mut k3p, mut k3z) = ([T::ZERO; M], [T::ZERO; M]);
-        let (mut k4p, mut k4z) = ([T::ZERO; M], [T::ZERO; M]);
-        let (mut tp, mut tz) = ([T::ZERO; M], [T::ZERO; M]);
-        derivative_of(kind, obs, P, zeta, X, w_m, e_true, k, &mut k1p, &mut k1z);
-        axpy(&mut tp, P, h2, &k1p);
-        axpy(&mut tz, zeta, h2, &k1z);
-        derivative_of(kind, obs, &tp, &tz, X, w_m, e_true, k, &mut k2p, &mut k2z);
-        axpy(&mut tp, P, h2, &k2p);
-        axpy(&mut tz, zeta, h2, &k2z);
-        derivative_of(kind, obs, &tp, &tz, X, w_m, e_true, k, &mut k3p, &mut k3z);
-        axpy(&mut tp, P, dt, &k3p);
-        axpy(&mut tz, zeta, dt, &k3z);
-        derivative_of(kind, obs, &tp, &tz, X, w_m, e_true, k, &mut k4p, &mut k4z);
-        let h6 = dt / T::from_f64(6.0);
-        let two = T::from_f64(2.0);
-        for i in 0..M {
-            P[i] += h6 * (k1p[i] + two * (k2p[i] + k3p[i]) + k4p[i]);
-        }
-        if causal {
-            for i in 0..M {
-                zeta[i] += h6 * (k1z[i] + two * (k2z[i] + k3z[i]) + k4z[i]);
-            }
-        }
-        self.d_hat = obs.d_hat(P, X);
+        rk4_of(
+            kind,
+            obs,
+            dt,
+            &mut self.P,
+            &mut self.zeta,
+            X,
+            w_m,
+            e_true,
+            k,
+        );
+        self.d_hat = obs.d_hat(&self.P, X);
         Some(self.d_hat)
     }
 
@@ -328,8 +311,7 @@ impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
     /// nothing, for [`StepKind::Robust`] (its noise measurement is each run's own: use
     /// [`FixedDiscreteObserver::step`]) and when `kind` is not this observer's.
     ///
-    /// Its body repeats `step_only`'s, whose code (the firmware's, `docs/embedding.md`) and
-    /// `step`'s (the host's hot path) are kept as they are measured.
+    /// It runs `step_only`'s RK4 ([`rk4_of`]), on lanes.
     ///
     /// ```
     /// use dobc::{FixedDiscreteObserver, FixedMatrices, FixedObserver, StepKind, Strategy};
@@ -365,37 +347,58 @@ impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
         if kind == StepKind::Robust || StepKind::of(&self.strategy()) != kind {
             return false;
         }
-        let causal = kind == StepKind::Causal;
         // The causal strategy's ℓ/δ, as `FixedDiscreteObserver::reset` sets it.
         let k = &[self.g.ell_inv_delta; M];
-        let h2 = T::from_f64(0.5) * dt;
-        let zero = P[0].splat(T::ZERO);
-        let (mut k1p, mut k1z) = ([zero; M], [zero; M]);
-        let (mut k2p, mut k2z) = ([zero; M], [zero; M]);
-        let (mut k3p, mut k3z) = ([zero; M], [zero; M]);
-        let (mut k4p, mut k4z) = ([zero; M], [zero; M]);
-        let (mut tp, mut tz) = ([zero; M], [zero; M]);
-        derivative_of(kind, self, P, zeta, X, w_m, e_true, k, &mut k1p, &mut k1z);
-        axpy_lanes(&mut tp, P, h2, &k1p);
-        axpy_lanes(&mut tz, zeta, h2, &k1z);
-        derivative_of(kind, self, &tp, &tz, X, w_m, e_true, k, &mut k2p, &mut k2z);
-        axpy_lanes(&mut tp, P, h2, &k2p);
-        axpy_lanes(&mut tz, zeta, h2, &k2z);
-        derivative_of(kind, self, &tp, &tz, X, w_m, e_true, k, &mut k3p, &mut k3z);
-        axpy_lanes(&mut tp, P, dt, &k3p);
-        axpy_lanes(&mut tz, zeta, dt, &k3z);
-        derivative_of(kind, self, &tp, &tz, X, w_m, e_true, k, &mut k4p, &mut k4z);
-        let h6 = dt / T::from_f64(6.0);
-        let two = T::from_f64(2.0);
-        for i in 0..M {
-            P[i] = rk4_lanes(P[i], h6, two, [k1p[i], k2p[i], k3p[i], k4p[i]]);
-        }
-        if causal {
-            for i in 0..M {
-                zeta[i] = rk4_lanes(zeta[i], h6, two, [k1z[i], k2z[i], k3z[i], k4z[i]]);
-            }
-        }
+        rk4_of(kind, self, dt, P, zeta, X, w_m, e_true, k);
         true
+    }
+}
+
+/// One classical RK4 step of `(P, ζ)` over `dt` for the strategy of kind `kind`, with `X`,
+/// `w_m` and `e_true` held and `ℓ/δ_i = ell_inv_delta[i]` (`ζ` advanced by the causal and
+/// robust kinds only): the body of [`FixedDiscreteObserver::step_only`] (`V = T`) and of
+/// [`FixedObserver::step_lanes`] (W runs side by side). `step` keeps its own copy: folded into
+/// a body of this kind, the host's code for it moved by −10 … +13 % (instructions per step).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rk4_of<const M: usize, const NX: usize, T: Real, V: Lane<Scalar = T>>(
+    kind: StepKind,
+    obs: &FixedObserver<M, NX, T>,
+    dt: T,
+    P: &mut [V; M],
+    zeta: &mut [V; M],
+    X: &[V; NX],
+    w_m: &[V; M],
+    e_true: Option<&[V; M]>,
+    k: &[T; M],
+) {
+    let causal = matches!(kind, StepKind::Causal | StepKind::Robust);
+    let h2 = T::from_f64(0.5) * dt;
+    let zero = P[0].splat(T::ZERO);
+    let (mut k1p, mut k1z) = ([zero; M], [zero; M]);
+    let (mut k2p, mut k2z) = ([zero; M], [zero; M]);
+    let (mut k3p, mut k3z) = ([zero; M], [zero; M]);
+    let (mut k4p, mut k4z) = ([zero; M], [zero; M]);
+    let (mut tp, mut tz) = ([zero; M], [zero; M]);
+    derivative_of(kind, obs, P, zeta, X, w_m, e_true, k, &mut k1p, &mut k1z);
+    axpy_lanes(&mut tp, P, h2, &k1p);
+    axpy_lanes(&mut tz, zeta, h2, &k1z);
+    derivative_of(kind, obs, &tp, &tz, X, w_m, e_true, k, &mut k2p, &mut k2z);
+    axpy_lanes(&mut tp, P, h2, &k2p);
+    axpy_lanes(&mut tz, zeta, h2, &k2z);
+    derivative_of(kind, obs, &tp, &tz, X, w_m, e_true, k, &mut k3p, &mut k3z);
+    axpy_lanes(&mut tp, P, dt, &k3p);
+    axpy_lanes(&mut tz, zeta, dt, &k3z);
+    derivative_of(kind, obs, &tp, &tz, X, w_m, e_true, k, &mut k4p, &mut k4z);
+    let h6 = dt / T::from_f64(6.0);
+    let two = T::from_f64(2.0);
+    for i in 0..M {
+        P[i] = rk4_lanes(P[i], h6, two, [k1p[i], k2p[i], k3p[i], k4p[i]]);
+    }
+    if causal {
+        for i in 0..M {
+            zeta[i] = rk4_lanes(zeta[i], h6, two, [k1z[i], k2z[i], k3z[i], k4z[i]]);
+        }
     }
 }
 

@@ -5,10 +5,8 @@
 use dobc::{Observer, Strategy};
 use faer::Mat;
 
-/// Each lane of every lane method equals the scalar method on that lane, bit for bit, for
-/// every strategy, with the chain L of the train and with a dense L.
-#[test]
-fn lanes_equal_scalar_bits() {
+/// A three-unit train's A and B, with the chain L of the train and a dense L.
+fn plant() -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>) {
     let A = Mat::from_fn(6, 6, |i, j| match (i, j) {
         (0, 3) | (1, 4) | (2, 5) => 1.0,
         (3, 0) => -0.8,
@@ -28,6 +26,14 @@ fn lanes_equal_scalar_bits() {
             ((i * 7 + j) as f64).sin()
         }
     });
+    (A, B, chain, dense)
+}
+
+/// Each lane of every lane method equals the scalar method on that lane, bit for bit, for
+/// every strategy, with the chain L of the train and with a dense L.
+#[test]
+fn lanes_equal_scalar_bits() {
+    let (A, B, chain, dense) = plant();
     let strategies = [
         Strategy::Tdobc,
         Strategy::IdobcOracle {
@@ -149,25 +155,7 @@ fn registers<const W: usize>(
 #[test]
 fn discrete_step_lanes_equal_step_bits() {
     use dobc::{FixedDiscreteObserver, StepKind};
-    let A = Mat::from_fn(6, 6, |i, j| match (i, j) {
-        (0, 3) | (1, 4) | (2, 5) => 1.0,
-        (3, 0) => -0.8,
-        (3, 1) | (4, 0) => 0.8,
-        (4, 1) => -1.6,
-        (4, 2) | (5, 1) => 0.8,
-        (5, 2) => -0.8,
-        (i, j) if i >= 3 && i == j => -0.06,
-        _ => 0.0,
-    });
-    let B = Mat::from_fn(6, 3, |i, j| if i == j + 3 { 1.0e-5 } else { 0.0 });
-    let chain = Mat::from_fn(3, 6, |i, j| if j == i + 3 { 3.0e4 } else { 0.0 });
-    let dense = Mat::from_fn(3, 6, |i, j| {
-        if j == i + 3 {
-            3.0e4
-        } else {
-            ((i * 7 + j) as f64).sin()
-        }
-    });
+    let (A, B, chain, dense) = plant();
     let (c, delta, ell) = (2.0e4, 50.0, 20.0);
     let cases = [
         (Strategy::Tdobc, StepKind::Tdobc),

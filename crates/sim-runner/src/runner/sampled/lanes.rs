@@ -34,10 +34,9 @@ use crate::metrics::deployment::lanes::DeploymentLanes;
 use crate::metrics::lanes::MetricsLanes;
 use crate::metrics::trace::{TraceRecorder, TraceSample};
 use crate::runner::batch::{PlantLanes, bad_sample};
-use crate::runner::{Prepared, RunOutcome, RunSpec, StrategyKind};
+use crate::runner::{Prepared, RunOutcome, RunSpec};
 #[cfg(target_arch = "x86_64")]
-use dobc::F64x4;
-use dobc::StepKind;
+use dobc::{F64x4, StepKind};
 
 /// One run's controller, and what it leaves when it stops.
 struct Lane<'a, const N: usize, const NX: usize> {
@@ -77,16 +76,16 @@ fn axpy<const NX: usize, const W: usize>(
 
 /// Steps the observers of every live lane at a sample on four-run AVX registers
 /// ([`dobc::FixedObserver::step_lanes`]: each lane the bits of its own `step`), when the plant
-/// runs on them (W = 4, AVX2) and every live lane has the fixed observer of one design; false,
-/// with nothing stepped, otherwise (and for the robust strategy, whose noise measurement is
-/// each run's own), for the caller to step each lane itself. A lane that no longer runs, or a
+/// runs on them (W = 4, AVX2) and every live lane has the fixed observer of one design (every
+/// spec of a batch has the same strategy); false, with nothing stepped, otherwise (and for the
+/// robust strategy, whose noise measurement is each run's own), for the caller to step each
+/// lane itself. The oracle is given the truth `e`. A lane that no longer runs, or a
 /// padding lane, computes on zeros, and its observer is left alone.
 #[inline(always)]
 fn step_observers_avx<const N: usize, const NX: usize, const W: usize>(
     plant: &PlantLanes<'_, N, NX, W>,
     lanes: &mut [Lane<'_, N, NX>],
     live: &[bool; W],
-    kind: StepKind,
     e: &[[f64; W]; N],
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
@@ -98,7 +97,8 @@ fn step_observers_avx<const N: usize, const NX: usize, const W: usize>(
             return false;
         };
         let (obs, dt) = (o.observer(), lanes[first].ctl.period);
-        if kind == StepKind::Robust || StepKind::of(&obs.strategy()) != kind {
+        let kind = StepKind::of(&obs.strategy());
+        if kind == StepKind::Robust {
             return false;
         }
         let (mut P, mut zeta) = ([[0.0; 4]; N], [[0.0; 4]; N]);
@@ -142,7 +142,7 @@ fn step_observers_avx<const N: usize, const NX: usize, const W: usize>(
         }
         return true;
     }
-    let _ = (plant, lanes, live, kind, e);
+    let _ = (plant, lanes, live, e);
     false
 }
 
@@ -215,14 +215,6 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
     let mut live: [bool; W] = std::array::from_fn(|l| l < specs.len());
     let mut live_count = specs.len();
 
-    // The observers' kind (every spec of a batch has the same strategy; the oracle is given
-    // the truth e).
-    let kind = match specs[0].strategy {
-        StrategyKind::Tdobc => StepKind::Tdobc,
-        StrategyKind::IdobcOracle => StepKind::Oracle,
-        StrategyKind::IdobcCausal => StepKind::Causal,
-        StrategyKind::IdobcRobust => StepKind::Robust,
-    };
     let mut acc = MetricsLanes::<Fixed<N>, W>::new(Fixed, p.recovery);
     if let Some(r) = rec.as_deref_mut() {
         r.start(specs[0].strategy.as_str(), N, steps as usize + 1);
@@ -276,7 +268,7 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
         }
         let k1 = plant.eval(&at0, &X, &f0);
         let (d, e, power) = plant.truth(&X, &k1, &f0, &w_m, &d_hat);
-        if sample && !step_observers_avx(&plant, &mut lanes, &live, kind, &e) {
+        if sample && !step_observers_avx(&plant, &mut lanes, &live, &e) {
             for (l, lane) in lanes.iter_mut().enumerate() {
                 if !live[l] {
                     continue;
