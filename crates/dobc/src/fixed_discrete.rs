@@ -311,7 +311,7 @@ impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
     /// nothing, for [`StepKind::Robust`] (its noise measurement is each run's own: use
     /// [`FixedDiscreteObserver::step`]) and when `kind` is not this observer's.
     ///
-    /// It runs `step_only`'s RK4 ([`rk4_of`]), on lanes.
+    /// It runs `step_only`'s RK4 (one body, `rk4_of`), on lanes.
     ///
     /// ```
     /// use dobc::{FixedDiscreteObserver, FixedMatrices, FixedObserver, StepKind, Strategy};
