@@ -37,13 +37,21 @@ impl<'a, const W: usize> DisturbanceLanes<'a, W> {
     }
 
     /// O(t) of every lane ([`Disturbance::eval`] lane by lane).
-    #[inline]
+    ///
+    /// Inlined for the test of the window: most grid times lie outside it, and a call there
+    /// cost more than the test (saving and restoring the registers the terms' loop needs).
+    #[inline(always)]
     pub(crate) fn eval<const N: usize>(&self, t: f64, out: &mut [[f64; W]; N]) {
         *out = [[0.0; W]; N];
         // Each term's own test (t ≥ on, t ≤ off or t < off) fails outside [from, to].
-        if !(t >= self.from && t <= self.to) {
-            return;
+        if t >= self.from && t <= self.to {
+            self.add_terms(t, out);
         }
+    }
+
+    /// Adds every term's value at t (inside the window) to `out`.
+    #[inline(never)]
+    fn add_terms<const N: usize>(&self, t: f64, out: &mut [[f64; W]; N]) {
         let Some(first) = self.lanes.first() else {
             return;
         };
