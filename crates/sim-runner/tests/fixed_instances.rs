@@ -169,6 +169,52 @@ fn sampled_instances_are_the_reference_loop_bit_for_bit() {
     run_is_the_reference(&deployed(5, 1.0), false);
 }
 
+/// [`deployed`] with no command delay and with two samples of it, and with a controller that
+/// does not know its limits (w_m from the command before the limiter): the command's delay
+/// line and both of its rings give the reference loop's bits, batched as single.
+#[test]
+fn sampled_instances_are_the_reference_loop_for_every_delay_line() {
+    for (delay, knows) in [(0, true), (2, true), (0, false), (2, false)] {
+        let p = scaled(
+            3,
+            1.0,
+            75.0,
+            600.0,
+            serde_json::json!({
+                "controller": {"period_s": 0.01, "delay_samples": delay},
+                "sensors": {
+                    "speed": {"kind": "noisy", "noise_std_mps": 0.01, "quantum_mps": 0.0005},
+                    "position": {"kind": "tachometer", "wheel_diameter_m": 0.84,
+                                 "pulses_per_rev": 200}
+                },
+                "actuators": {"max_traction_n": 400000, "max_brake_n": 400000,
+                              "rate_n_per_s": 3000000, "time_constant_s": 0.1,
+                              "delay_s": 0.01, "controller_knows_limits": knows}
+            }),
+        );
+        let outs = run_is_the_reference(&p, true);
+        let what = format!("delay {delay}, knows its limits: {knows}");
+        assert!(outs.iter().all(|o| o.diverged_at_s.is_none()), "{what}");
+        assert!(
+            outs.iter().any(|o| {
+                let dep = o.metrics.deployment.as_ref().expect("deployment metrics");
+                dep.saturated_s > 0.0
+            }),
+            "{what}: the limiter acts"
+        );
+        let specs: Vec<RunSpec> = (0..5)
+            .map(|k| RunSpec {
+                strategy: StrategyKind::IdobcCausal,
+                seed: Some(11 + k),
+                rho: None,
+            })
+            .collect();
+        for (b, spec) in p.run_batch(&specs).iter().zip(&specs) {
+            assert_same_bits(b, &p.run_reference(spec, None), &format!("{what}, batched"));
+        }
+    }
+}
+
 /// The deployed loop of [`deployed`] whose controller models its drive (`use` as given;
 /// with `"gain"`, K is synthesized on the augmented model instead of the given PD gain).
 fn drive_aware(n: usize, uses: serde_json::Value) -> Prepared {

@@ -154,20 +154,44 @@ impl Limiter {
             return;
         }
         for i in 0..n {
-            let raw = u[i];
-            let mut y = raw;
-            if self.started {
-                let step = self.rate[i] * period_s;
-                y = y.clamp(self.prev[i] - step, self.prev[i] + step);
-            }
-            let top = self.traction[i].min(self.power[i] / v_m[i].max(self.v_min));
-            y = y.min(top).max(-self.brake[i]);
-            saturated[i] = y != raw;
+            let step = self.started.then(|| self.rate[i] * period_s);
+            let envelope = (self.traction[i], self.power[i], self.brake[i], self.v_min);
+            let y = limit(u[i], self.prev[i], step, envelope, v_m[i]);
+            saturated[i] = y != u[i];
             u[i] = y;
             self.prev[i] = y;
         }
         self.started = true;
     }
+}
+
+/// One unit's limited command: the command `raw` moved at most `step` from the previous one
+/// `prev` (no rate limit with None), then clipped to −brake ≤ u ≤ min(traction, power /
+/// max(v_m, v_min)) for `envelope` = (traction, power, brake, v_min). The one formula of
+/// [`Limiter::apply`] and of its lanes form. The rate limit is [`f64::clamp`]'s two
+/// comparisons without its check that the bounds are ordered, which only a non-finite
+/// previous command can fail (a run whose command is not finite has diverged).
+#[inline(always)]
+pub(crate) fn limit(
+    raw: f64,
+    prev: f64,
+    step: Option<f64>,
+    envelope: (f64, f64, f64, f64),
+    v_m: f64,
+) -> f64 {
+    let (traction, power, brake, v_min) = envelope;
+    let mut y = raw;
+    if let Some(step) = step {
+        let (lo, hi) = (prev - step, prev + step);
+        if y < lo {
+            y = lo;
+        }
+        if y > hi {
+            y = hi;
+        }
+    }
+    let top = traction.min(power / v_m.max(v_min));
+    y.min(top).max(-brake)
 }
 
 /// The plant's drive: dead time on the `dt` grid, then the first-order lag, solved exactly

@@ -271,6 +271,13 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
     /// caller starts the drive (`Drive::start`), None afterwards.
     #[inline(always)]
     fn sample(&mut self, X: &[f64], r: Reference, u_e: &[f64], offset: &[f64]) -> Option<&[f64]> {
+        self.measure(X, r, offset);
+        self.control(r, u_e, offset)
+    }
+
+    /// The sensors' reading of the true error state `X` into `x_m`, `v_m`.
+    #[inline(always)]
+    fn measure(&mut self, X: &[f64], r: Reference, offset: &[f64]) {
         let n = self.n;
         for i in 0..n {
             self.x_true[i] = X[i] + r.x - offset[i];
@@ -283,17 +290,31 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
             &mut self.x_m,
             &mut self.v_m,
         );
-        self.control(r, u_e, offset)
     }
 
-    /// The sample from the measured positions and speeds already in `x_m`, `v_m`: estimate,
-    /// control, limit, delay (the part of [`Self::sample`] after the sensors, which
-    /// [`standalone`] runs on measurements given from outside).
+    /// Whether the command after the estimate is the plain one, u = (u_e − d̂)/ρ̂ + K X_m,
+    /// limited and delayed, with w_m from the command sent: no drive model of any use (no
+    /// feed-forward, drive observer or predictive law). [`lanes::CommandLanes`] runs that part
+    /// for W controllers at once.
+    fn plain(&self) -> bool {
+        self.ff.is_none() && self.drive.is_none() && self.law.is_none()
+    }
+
+    /// The positions and speeds the controller uses: as measured, or the encoder model's
+    /// estimate.
     #[inline(always)]
-    fn control(&mut self, r: Reference, u_e: &[f64], offset: &[f64]) -> Option<&[f64]> {
+    fn used(&self) -> (&[f64], &[f64]) {
+        match &self.enc {
+            Some(enc) => (enc.x(), enc.v()),
+            None => (&self.x_m[..], &self.v_m[..]),
+        }
+    }
+
+    /// The part of [`Self::control`] before the law: the encoder model's estimate, X_m and
+    /// d̂_k.
+    #[inline(always)]
+    fn estimate(&mut self, r: Reference, offset: &[f64]) {
         let n = self.n;
-        let nx = 2 * n;
-        let (delay, k) = (self.delay, self.k);
         // What the controller uses of its measurements: as measured, or its estimate from the
         // count (x_m and v_m stay the measurements, which traces and the FMU's inputs are).
         if let Some(enc) = &mut self.enc {
@@ -308,6 +329,21 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
             self.X_m[n + i] = v_m[i] - r.v;
         }
         self.obs.estimate(&self.X_m, &mut self.d_hat);
+    }
+
+    /// The sample from the measured positions and speeds already in `x_m`, `v_m`: estimate,
+    /// control, limit, delay (the part of [`Self::sample`] after the sensors, which
+    /// [`standalone`] runs on measurements given from outside).
+    #[inline(always)]
+    fn control(&mut self, r: Reference, u_e: &[f64], offset: &[f64]) -> Option<&[f64]> {
+        let n = self.n;
+        let nx = 2 * n;
+        let (delay, k) = (self.delay, self.k);
+        self.estimate(r, offset);
+        let v_m = match &self.enc {
+            Some(enc) => enc.v(),
+            None => &self.v_m[..],
+        };
         let u_law: &[f64] = match &mut self.ff {
             Some(ff) => {
                 ff.eval((k as u64 * self.m) as f64 * self.dt, &mut self.u_ff);

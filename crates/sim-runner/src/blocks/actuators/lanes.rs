@@ -1,11 +1,11 @@
-//! [`Drive`] for W runs at once, one per SIMD lane (component-major commands and forces,
-//! `u[i][l]` = unit `i` of lane `l`), all lanes sharing the drive's parameters.
+//! [`Drive`] and [`Limiter`] for W runs at once, one per SIMD lane (component-major commands
+//! and forces, `u[i][l]` = unit `i` of lane `l`), all lanes sharing the parameters.
 //!
-//! [`DriveLanes::step`] performs, lane by lane, the operations of [`Drive::step`] in the same
-//! order, so lane `l`'s forces equal those of a scalar drive fed lane `l`'s commands, bit for
-//! bit.
+//! [`DriveLanes::step`] and [`LimiterLanes::apply`] perform, lane by lane, the operations of
+//! [`Drive::step`] and [`Limiter::apply`] in the same order, so lane `l`'s forces and commands
+//! equal those of a scalar drive or limiter fed lane `l`'s inputs, bit for bit.
 
-use super::Drive;
+use super::{Drive, Limiter, limit};
 
 /// One signal of N units in W lanes, component-major.
 type Rows<const N: usize, const W: usize> = [[f64; W]; N];
@@ -87,10 +87,117 @@ impl<const N: usize, const W: usize> DriveLanes<N, W> {
     }
 }
 
+/// W limiters of `N` units with the same limits.
+#[derive(Clone, Debug)]
+pub(crate) struct LimiterLanes<const N: usize, const W: usize> {
+    traction: [f64; N],
+    power: [f64; N],
+    brake: [f64; N],
+    rate: [f64; N],
+    v_min: f64,
+    prev: Rows<N, W>,
+    started: bool,
+    open: bool,
+}
+
+impl<const N: usize, const W: usize> LimiterLanes<N, W> {
+    /// W copies of `limiter` (as built by [`Limiter::new`], before its first command); None
+    /// when it does not have N units.
+    pub(crate) fn new(limiter: &Limiter) -> Option<Self> {
+        if limiter.prev.len() != N {
+            return None;
+        }
+        let arr = |v: &[f64]| -> [f64; N] { std::array::from_fn(|i| v[i]) };
+        Some(Self {
+            traction: arr(&limiter.traction),
+            power: arr(&limiter.power),
+            brake: arr(&limiter.brake),
+            rate: arr(&limiter.rate),
+            v_min: limiter.v_min,
+            prev: [[0.0; W]; N],
+            started: limiter.started,
+            open: limiter.open,
+        })
+    }
+
+    /// [`Limiter::apply`] of every lane (each unit through [`limit`]).
+    #[inline(always)]
+    pub(crate) fn apply(
+        &mut self,
+        u: &mut Rows<N, W>,
+        v_m: &Rows<N, W>,
+        period_s: f64,
+        saturated: &mut [[bool; W]; N],
+    ) {
+        if self.open {
+            *saturated = [[false; W]; N];
+            return;
+        }
+        for i in 0..N {
+            let step = self.started.then(|| self.rate[i] * period_s);
+            let envelope = (self.traction[i], self.power[i], self.brake[i], self.v_min);
+            for l in 0..W {
+                let y = limit(u[i][l], self.prev[i][l], step, envelope, v_m[i][l]);
+                saturated[i][l] = y != u[i][l];
+                u[i][l] = y;
+                self.prev[i][l] = y;
+            }
+        }
+        self.started = true;
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::super::{ActuatorsParams, Drive};
-    use super::DriveLanes;
+    use super::super::{ActuatorsParams, Drive, Limiter};
+    use super::{DriveLanes, LimiterLanes};
+
+    /// Lanes with different commands and speeds give the scalar limiters' commands and flags
+    /// bit for bit, with every limit binding at some point (rate, traction, power, brake).
+    #[test]
+    fn limiter_lanes_equal_scalar_bits() {
+        const W: usize = 3;
+        let p: ActuatorsParams = serde_json::from_str(
+            r#"{"max_traction_n": [3e4, 2e4], "max_power_w": 2e5, "max_brake_n": 2.5e4,
+                "rate_n_per_s": 2e5}"#,
+        )
+        .unwrap();
+        let mut scalar: Vec<Limiter> = (0..W).map(|_| Limiter::new(&p, 2)).collect();
+        let mut lanes = LimiterLanes::<2, W>::new(&scalar[0]).unwrap();
+        assert!(LimiterLanes::<3, W>::new(&scalar[0]).is_none());
+        let traction: [f64; 2] = [3e4, 2e4];
+        let mut bound = [false; 4];
+        for k in 0..300 {
+            let g = |i: usize, l: usize| ((k * 3 + i * 5 + l * 7) as f64 * 0.37).sin();
+            let mut u: [[f64; W]; 2] = std::array::from_fn(|i| {
+                std::array::from_fn(|l| g(i, l) * 4e4 * (1.0 + (k % 7) as f64))
+            });
+            let v: [[f64; W]; 2] =
+                std::array::from_fn(|i| std::array::from_fn(|l| (g(i + 2, l) + 1.0) * 12.0));
+            let mut sat = [[false; W]; 2];
+            let before = u;
+            lanes.apply(&mut u, &v, 0.02, &mut sat);
+            for (l, s) in scalar.iter_mut().enumerate() {
+                let mut us = [before[0][l], before[1][l]];
+                let mut ss = [false; 2];
+                s.apply(&mut us, &[v[0][l], v[1][l]], 0.02, &mut ss);
+                for i in 0..2 {
+                    assert_eq!(u[i][l].to_bits(), us[i].to_bits(), "sample {k}, lane {l}");
+                    assert_eq!(sat[i][l], ss[i], "sample {k}, lane {l}");
+                    let y = us[i];
+                    let power = 2e5 / v[i][l].max(1.0);
+                    bound[0] |= ss[i] && y > -2.5e4 && y < traction[i].min(power);
+                    bound[1] |= y == traction[i];
+                    bound[2] |= y == power && y < traction[i];
+                    bound[3] |= y == -2.5e4;
+                }
+            }
+        }
+        assert_eq!(
+            bound, [true; 4],
+            "rate, traction, power and brake limits each bound"
+        );
+    }
 
     /// Lanes with different commands and start values give the scalar drives' forces bit for
     /// bit (lag and per-unit dead times, so the ring wraps).

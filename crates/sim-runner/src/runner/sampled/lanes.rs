@@ -7,10 +7,11 @@
 //! truth d and e, the metrics), runs on component-major lanes (`X[c][l]` = state `c` of lane
 //! `l`) in fixed-size arrays passed by value: the reference and the feed-forward once per time
 //! for every lane, each matrix entry applied to all lanes, the disturbance per lane through the
-//! scalar code (the batched continuous loop's [`PlantLanes`]). What happens at a controller
-//! sample stays per lane and scalar: each lane has its own [`Controller`] (sensors with their
-//! own noise streams, observer, law, limiter, delay line), the very code of the slice loop;
-//! only the observers' RK4 step over the period runs on the lanes, for W = 4 on AVX2
+//! scalar code (the batched continuous loop's [`PlantLanes`]). At a controller sample each lane
+//! has its own [`Controller`] (sensors with their own noise streams, encoder model, observer),
+//! the very code of the slice loop, which measures and estimates; a plain controller's command
+//! (law, limiter, delay line, w_m) is then computed for every lane at once ([`CommandLanes`]),
+//! and the observers' RK4 step over the period runs on the lanes for W = 4 on AVX2
 //! ([`step_observers_avx`]: every lane's state in one register per component, each lane the
 //! bits of its own step; not for the robust strategy, whose noise measurement is each
 //! run's). The drives and the deployment metrics, which work at every grid step, run on
@@ -22,6 +23,8 @@
 //! metrics, deployment metrics and saturation flags are taken then. From that step on, and for
 //! the padding lanes of a partial batch from the start, a lane is idle: its state is held at
 //! X = 0 under zero force, and its controller and drive are no longer stepped.
+
+mod command;
 
 use super::{Controller, Obs, Setup, outcome};
 use crate::blocks::actuators::lanes::DriveLanes;
@@ -35,6 +38,7 @@ use crate::metrics::lanes::MetricsLanes;
 use crate::metrics::trace::{TraceRecorder, TraceSample};
 use crate::runner::batch::{PlantLanes, bad_sample};
 use crate::runner::{Prepared, RunOutcome, RunSpec};
+use command::CommandLanes;
 #[cfg(target_arch = "x86_64")]
 use dobc::{F64x4, StepKind};
 
@@ -207,6 +211,9 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
             x_last: [0.0; N],
         })
         .collect();
+    // Every lane's controller has the design of the first.
+    let mut command = CommandLanes::<N, NX, W>::new(&lanes[0].ctl);
+    let period = lanes[0].ctl.period;
     let drive = Drive::new(act, N, dt);
     let direct = drive.is_direct();
     let mut drives = DriveLanes::<N, W>::new(&drive).expect("N is the run's unit count");
@@ -231,24 +238,60 @@ pub(in crate::runner) fn run<const N: usize, const NX: usize, const W: usize>(
         let sample = to_sample == 0;
         if sample {
             to_sample = setup.m;
+            // Each lane measures and estimates with its own controller, which also computes
+            // its command when it models its drive; a plain controller's command is then one
+            // computation for every lane.
+            let (mut X_m, mut v_m) = ([[0.0; W]; NX], [[0.0; W]; N]);
             for (l, lane) in lanes.iter_mut().enumerate() {
                 if !live[l] {
                     continue;
                 }
                 let ctl = &mut lane.ctl;
                 let X_l: [f64; NX] = column(&X, l);
-                if let Some(u0) = ctl.sample(&X_l, at0.r, &at0.u_e, &setup.plant.offset) {
+                if command.is_some() {
+                    ctl.measure(&X_l, at0.r, &setup.plant.offset);
+                    ctl.estimate(at0.r, &setup.plant.offset);
+                    set_column(&mut X_m, l, &ctl.X_m);
+                    set_column(&mut v_m, l, ctl.used().1);
+                } else if let Some(u0) = ctl.sample(&X_l, at0.r, &at0.u_e, &setup.plant.offset) {
                     drives.start(l, u0);
                 }
                 set_column(&mut d_hat, l, &ctl.d_hat);
-                set_column(&mut u_sent, l, &ctl.u_sent);
-                set_column(&mut w_m, l, &ctl.w_m);
-                for i in 0..N {
-                    sat[i][l] = ctl.sat[i];
+            }
+            if let Some(cmd) = &mut command {
+                let first = cmd.first();
+                let out = cmd.command(&X_m, &d_hat, &v_m, &at0.u_e, period);
+                (u_sent, w_m, sat) = (out.u_sent, out.w_m, out.sat);
+                for (l, lane) in lanes.iter_mut().enumerate() {
+                    if !live[l] {
+                        for rows in [&mut u_sent, &mut w_m] {
+                            set_column(rows, l, &[0.0; N]);
+                        }
+                        continue;
+                    }
+                    if first {
+                        drives.start(l, &column::<N, W>(&out.u, l));
+                    }
+                    let ctl = &mut lane.ctl;
+                    ctl.u_sent.copy_from_slice(&column::<N, W>(&u_sent, l));
+                    ctl.w_m.copy_from_slice(&column::<N, W>(&w_m, l));
+                    for i in 0..N {
+                        ctl.sat[i] = sat[i][l];
+                    }
+                    ctl.k += 1;
                 }
-                if let Some(r) = rec.as_deref_mut() {
-                    r.offer_controller(t, &ctl.x_m, &ctl.v_m, &ctl.u_sent, &ctl.d_hat);
+            } else {
+                for (l, lane) in lanes.iter().enumerate().filter(|&(l, _)| live[l]) {
+                    set_column(&mut u_sent, l, &lane.ctl.u_sent);
+                    set_column(&mut w_m, l, &lane.ctl.w_m);
+                    for i in 0..N {
+                        sat[i][l] = lane.ctl.sat[i];
+                    }
                 }
+            }
+            if let Some(r) = rec.as_deref_mut().filter(|_| live[0]) {
+                let ctl = &lanes[0].ctl;
+                r.offer_controller(t, &ctl.x_m, &ctl.v_m, &ctl.u_sent, &ctl.d_hat);
             }
         }
         to_sample -= 1;
