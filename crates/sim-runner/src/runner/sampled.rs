@@ -300,14 +300,10 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
         self.ff.is_none() && self.drive.is_none() && self.law.is_none()
     }
 
-    /// The positions and speeds the controller uses: as measured, or the encoder model's
-    /// estimate.
+    /// The positions and speeds the controller uses ([`used`]).
     #[inline(always)]
     fn used(&self) -> (&[f64], &[f64]) {
-        match &self.enc {
-            Some(enc) => (enc.x(), enc.v()),
-            None => (&self.x_m[..], &self.v_m[..]),
-        }
+        used(&self.enc, &self.x_m, &self.v_m)
     }
 
     /// The part of [`Self::control`] before the law: the encoder model's estimate, X_m and
@@ -320,10 +316,7 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
         if let Some(enc) = &mut self.enc {
             enc.apply(&self.x_m, &self.v_m, offset, r.a);
         }
-        let (x_m, v_m) = match &self.enc {
-            Some(enc) => (enc.x(), enc.v()),
-            None => (&self.x_m[..], &self.v_m[..]),
-        };
+        let (x_m, v_m) = used(&self.enc, &self.x_m, &self.v_m);
         for i in 0..n {
             self.X_m[i] = x_m[i] - r.x + offset[i];
             self.X_m[n + i] = v_m[i] - r.v;
@@ -340,10 +333,7 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
         let nx = 2 * n;
         let (delay, k) = (self.delay, self.k);
         self.estimate(r, offset);
-        let v_m = match &self.enc {
-            Some(enc) => enc.v(),
-            None => &self.v_m[..],
-        };
+        let v_m = used(&self.enc, &self.x_m, &self.v_m).1;
         let u_law: &[f64] = match &mut self.ff {
             Some(ff) => {
                 ff.eval((k as u64 * self.m) as f64 * self.dt, &mut self.u_ff);
@@ -456,6 +446,21 @@ impl<'a, const N: usize, const NX: usize> Controller<'a, N, NX> {
         }
         self.k += 1;
         (k == 0).then_some(&self.u[..])
+    }
+}
+
+/// The positions and speeds a controller uses: its encoder model's estimate `enc` when it has
+/// one, else the measurements `x_m`, `v_m`. A function of the fields, not of the controller,
+/// so that the controller's other fields stay free to be written beside its result.
+#[inline(always)]
+fn used<'s>(
+    enc: &'s Option<EncoderEstimate>,
+    x_m: &'s [f64],
+    v_m: &'s [f64],
+) -> (&'s [f64], &'s [f64]) {
+    match enc {
+        Some(enc) => (enc.x(), enc.v()),
+        None => (x_m, v_m),
     }
 }
 
