@@ -42,6 +42,8 @@ paths=(
     crates/dobc/src/fixed_discrete.rs
     # dobc: the lane type of the observer and the plant (arrays, AVX registers)
     crates/dobc/src/lane.rs
+    # dobc: each strategy's per-channel terms, for every form of the observer
+    crates/dobc/src/terms.rs
 )
 
 verbose=0

@@ -12,12 +12,8 @@
 mod avx;
 
 use crate::strategy::Gains;
+use crate::terms;
 use crate::{Lane, ObserverError, Real, Strategy};
-
-#[inline(always)]
-pub(crate) fn sat<T: Real>(x: T) -> T {
-    x.clamp(-T::ONE, T::ONE)
-}
 
 /// The matrices a [`FixedObserver`] is made of, for a plant `Ẋ = A X + B w + B d` with `M`
 /// channels and `NX` states (paper eq. 13, `docs/observer.md`).
@@ -313,7 +309,7 @@ impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
         dP: &mut [V; M],
     ) {
         for i in 0..M {
-            dP[i] = P[i].add(w_m[i]).scaled(self.neg_LB_diag[i]);
+            dP[i] = terms::tdobc(P[i].splat(self.neg_LB_diag[i]), P[i].add(w_m[i]));
         }
         self.linear_tail(P, X, w_m, dP);
     }
@@ -334,9 +330,8 @@ impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
         }
         let (c, k) = (self.g.c, self.g.inv_delta);
         for i in 0..M {
-            let e = e_true[i];
-            let switching = e.mul(e.splat(k)).map(sat).scaled(c);
-            dP[i] = P[i].add(w_m[i]).scaled(self.neg_LB_diag[i]).sub(switching);
+            let s = |k| P[i].splat(k);
+            dP[i] = terms::oracle(s(self.neg_LB_diag[i]), P[i], w_m[i], e_true[i], s(c), s(k));
         }
         self.linear_tail(P, X, w_m, dP);
     }
@@ -383,10 +378,9 @@ impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
         }
         let (mut p, mut z) = (pw, pw);
         for i in 0..M {
-            let nr = r[i].neg();
-            let switching = nr.mul(nr.splat(ell_inv_delta[i])).map(sat).scaled(c);
-            p[i] = pw[i].scaled(self.neg_LB_diag[i]).sub(switching);
-            z[i] = r[i].scaled(ell).add(pw[i]);
+            let s = |k| r[i].splat(k);
+            let (g, k) = (s(self.neg_LB_diag[i]), s(ell_inv_delta[i]));
+            (p[i], z[i]) = terms::causal(g, pw[i], r[i], s(c), s(ell), k);
         }
         // linear_tail, with the product H X (into ζ̇, which linear_tail does not touch) taken
         // together with −G X: both read the same X.

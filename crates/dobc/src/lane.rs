@@ -40,6 +40,12 @@ pub trait Lane: Copy {
     fn scaled(self, k: Self::Scalar) -> Self {
         self.splat(k).mul(self)
     }
+    /// The switching terms' saturation `sat(x) = clamp(x, −1, 1)`, run by run (NaN stays NaN,
+    /// `−0.0` stays `−0.0`).
+    #[inline(always)]
+    fn sat(self) -> Self {
+        self.map(|x| x.clamp(-Self::Scalar::ONE, Self::Scalar::ONE))
+    }
 }
 
 macro_rules! scalar_lane {
@@ -201,6 +207,18 @@ mod avx {
             let a = self.store();
             let b = [f(a[0]), f(a[1]), f(a[2]), f(a[3])];
             Self(unsafe { _mm256_loadu_pd(b.as_ptr()) })
+        }
+        /// `x.clamp(−1, 1)` in two instructions: `max(−1, x)` is `−1 > x ? −1 : x` (so NaN
+        /// stays NaN and ±0 stay as they are, as in clamp's `if x < −1`), then `min(1, ·)`
+        /// likewise.
+        #[inline(always)]
+        fn sat(self) -> Self {
+            Self(unsafe {
+                _mm256_min_pd(
+                    _mm256_set1_pd(1.0),
+                    _mm256_max_pd(_mm256_set1_pd(-1.0), self.0),
+                )
+            })
         }
     }
 }

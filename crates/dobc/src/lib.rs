@@ -33,6 +33,7 @@ mod real;
 #[cfg(feature = "std")]
 mod sparse;
 mod strategy;
+mod terms;
 mod validate;
 
 #[cfg(feature = "std")]

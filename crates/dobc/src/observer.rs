@@ -1,8 +1,8 @@
 //! The continuous-time observer of the paper's eq. 13 (see `docs/observer.md`).
 
-use crate::fixed::sat;
 use crate::sparse::Structured;
 use crate::strategy::Gains;
+use crate::terms;
 use crate::{FixedMatrices, FixedObserver, ObserverError, Strategy, validate};
 use faer::{Mat, MatRef};
 
@@ -277,7 +277,7 @@ impl Observer {
             (Strategy::IdobcOracle { .. }, Some(e)) if c != 0.0 => {
                 let k = self.inv_delta;
                 for ((((d, &e), &g), &p), &w) in dP.iter_mut().zip(e).zip(diag).zip(P).zip(w_m) {
-                    *d = g * (p + w) - c * sat(e * k);
+                    *d = terms::oracle(g, p, w, e, c, k);
                 }
             }
             (Strategy::IdobcCausal { .. } | Strategy::IdobcRobust { .. }, _) => {
@@ -286,25 +286,22 @@ impl Observer {
                     *d = -q;
                 }
                 self.Bplus.add_mul(dzeta, X);
-                for (i, ((((d, &r), &g), &p), &w)) in dP
+                let ell = self.ell;
+                for (i, ((((d, r), &g), &p), &w)) in dP
                     .iter_mut()
-                    .zip(&*dzeta)
+                    .zip(dzeta.iter_mut())
                     .zip(diag)
                     .zip(P)
                     .zip(w_m)
                     .enumerate()
                 {
-                    *d = g * (p + w) - c * sat(-r * ell_inv_delta(i));
-                }
-                let ell = self.ell;
-                for ((d, &p), &w) in dzeta.iter_mut().zip(P).zip(w_m) {
-                    *d = ell * *d + (p + w);
+                    (*d, *r) = terms::causal(g, p + w, *r, c, ell, ell_inv_delta(i));
                 }
                 self.H.add_mul(dzeta, X);
             }
             _ => {
                 for (((d, &g), &p), &w) in dP.iter_mut().zip(diag).zip(P).zip(w_m) {
-                    *d = g * (p + w);
+                    *d = terms::tdobc(g, p + w);
                 }
             }
         }

@@ -267,3 +267,51 @@ fn discrete_step_lanes_equal_step_bits() {
         assert_eq!((P, zeta), ([[1.0; W]; 3], [[2.0; W]; 3]));
     }
 }
+
+/// `Lane::sat` is `clamp(x, −1, 1)` for every lane type, bit for bit: on the kinks, just past
+/// them, at ±0, ±∞ and NaN (compared as NaN: Rust leaves a NaN's payload open).
+#[test]
+fn sat_is_clamp_on_every_lane_type() {
+    use dobc::Lane;
+    let next =
+        |x: f64, up: bool| f64::from_bits(if up { x.to_bits() + 1 } else { x.to_bits() - 1 });
+    let specials = [
+        f64::NAN,
+        0.0,
+        -0.0,
+        1.0,
+        -1.0,
+        next(1.0, true),
+        next(1.0, false),
+        next(-1.0, true),
+        next(-1.0, false),
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        0.5,
+        -3.0,
+        f64::MIN_POSITIVE,
+        -f64::MIN_POSITIVE,
+        1e300,
+    ];
+    let same = |a: f64, b: f64| (a.is_nan() && b.is_nan()) || a.to_bits() == b.to_bits();
+    for chunk in specials.chunks(4) {
+        let x: [f64; 4] = core::array::from_fn(|l| chunk[l]);
+        let want = x.map(|v| v.clamp(-1.0, 1.0));
+        let arrays = x.sat();
+        #[cfg(target_arch = "x86_64")]
+        let registers = dobc::Avx::detect().map(|avx| avx.load(&x).sat().store());
+        #[cfg(not(target_arch = "x86_64"))]
+        let registers: Option<[f64; 4]> = None;
+        for l in 0..4 {
+            assert!(same(x[l].sat(), want[l]), "f64 sat({:e})", x[l]);
+            assert!(same(arrays[l], want[l]), "[f64; 4] sat({:e})", x[l]);
+            if let Some(r) = registers {
+                assert!(same(r[l], want[l]), "F64x4 sat({:e}) = {:e}", x[l], r[l]);
+            }
+            let x32 = x[l] as f32;
+            let s32 = x32.sat();
+            let w32 = x32.clamp(-1.0, 1.0);
+            assert!((s32.is_nan() && w32.is_nan()) || s32.to_bits() == w32.to_bits());
+        }
+    }
+}

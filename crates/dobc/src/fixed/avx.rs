@@ -22,7 +22,7 @@
 use core::arch::x86_64::*;
 
 use super::{FixedObserver, FixedRows};
-use crate::Real;
+use crate::{Avx, Real, terms};
 
 /// Channels up to 4 × this.
 pub(super) const MAX_REGS: usize = 12;
@@ -119,13 +119,6 @@ fn cold<T>(f: impl FnOnce() -> T) -> T {
     f()
 }
 
-/// `x.clamp(−1, 1)`: `max(−1, x)` is `−1 > x ? −1 : x` (so NaN stays NaN and ±0 stay as
-/// they are, as in clamp's `if x < −1`), then `min(1, ·)` likewise.
-#[inline(always)]
-unsafe fn sat(x: __m256d) -> __m256d {
-    _mm256_min_pd(_mm256_set1_pd(1.0), _mm256_max_pd(_mm256_set1_pd(-1.0), x))
-}
-
 impl<const M: usize, const NX: usize, T: Real> FixedObserver<M, NX, T> {
     /// Whether the AVX forms apply to this structure: `NX = 2M`, `M` a multiple of 4 up to
     /// 48, `L·B` diagonal and every matrix a chain or a speed diagonal (the forms exist for
@@ -183,9 +176,10 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX, f64> {
         let regs = M / 4;
         let x = split::<M, NX>(X, regs);
         let mut p = [_mm256_setzero_pd(); MAX_REGS];
+        let v = |x| Avx::new_unchecked().wrap(x);
         for (r, p) in p.iter_mut().enumerate().take(regs) {
             let pw = _mm256_add_pd(load(P, 4 * r), load(w_m, 4 * r));
-            *p = _mm256_mul_pd(load(&self.neg_LB_diag, 4 * r), pw);
+            *p = terms::tdobc(v(load(&self.neg_LB_diag, 4 * r)), v(pw)).raw();
         }
         add_mul(&self.neg_G, &mut p, &x, regs);
         *dP = store_all(&p, regs);
@@ -212,14 +206,17 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX, f64> {
             return self.derivative_tdobc_avx(P, X, w_m, dP);
         }
         let regs = M / 4;
-        let (c, k) = (_mm256_set1_pd(self.g.c), _mm256_set1_pd(self.g.inv_delta));
+        let v = |x| Avx::new_unchecked().wrap(x);
+        let (c, k) = (
+            v(_mm256_set1_pd(self.g.c)),
+            v(_mm256_set1_pd(self.g.inv_delta)),
+        );
         let x = split::<M, NX>(X, regs);
         let mut p = [_mm256_setzero_pd(); MAX_REGS];
         for (r, p) in p.iter_mut().enumerate().take(regs) {
             let at = 4 * r;
-            let pw = _mm256_add_pd(load(P, at), load(w_m, at));
-            let s = _mm256_mul_pd(c, sat(_mm256_mul_pd(load(e_true, at), k)));
-            *p = _mm256_sub_pd(_mm256_mul_pd(load(&self.neg_LB_diag, at), pw), s);
+            let (g, e) = (v(load(&self.neg_LB_diag, at)), v(load(e_true, at)));
+            *p = terms::oracle(g, v(load(P, at)), v(load(w_m, at)), e, c, k).raw();
         }
         add_mul(&self.neg_G, &mut p, &x, regs);
         *dP = store_all(&p, regs);
@@ -272,18 +269,18 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX, f64> {
             *r = _mm256_xor_pd(*r, sign);
         }
         add_mul(&self.Bplus, &mut res, &x, regs);
-        let (c, ell) = (_mm256_set1_pd(self.g.c), _mm256_set1_pd(self.g.ell));
+        let v = |x| Avx::new_unchecked().wrap(x);
+        let (c, ell) = (v(_mm256_set1_pd(self.g.c)), v(_mm256_set1_pd(self.g.ell)));
         let (mut p, mut z) = (
             [_mm256_setzero_pd(); MAX_REGS],
             [_mm256_setzero_pd(); MAX_REGS],
         );
         for r in 0..regs {
             let at = 4 * r;
-            let pw = _mm256_add_pd(load(P, at), load(w_m, at));
-            let e = _mm256_mul_pd(_mm256_xor_pd(res[r], sign), load(ell_inv_delta, at));
-            let s = _mm256_mul_pd(c, sat(e));
-            p[r] = _mm256_sub_pd(_mm256_mul_pd(load(&self.neg_LB_diag, at), pw), s);
-            z[r] = _mm256_add_pd(_mm256_mul_pd(ell, res[r]), pw);
+            let (g, k) = (v(load(&self.neg_LB_diag, at)), v(load(ell_inv_delta, at)));
+            let pw = v(_mm256_add_pd(load(P, at), load(w_m, at)));
+            let (dp, dz) = terms::causal(g, pw, v(res[r]), c, ell, k);
+            (p[r], z[r]) = (dp.raw(), dz.raw());
         }
         add_mul(&self.H, &mut z, &x, regs);
         add_mul(&self.neg_G, &mut p, &x, regs);
