@@ -11,8 +11,8 @@
 //!
 //! The coefficients are lanes like the values: the fixed-size forms splat a scalar
 //! (`Lane::splat`), the blocked form loads four channels' coefficients. Every product has the
-//! coefficient on the left and every form performs the same operations in the same order, so
-//! the forms agree bit for bit.
+//! coefficient on the left and every form performs the same operations on the same operands,
+//! so the forms agree bit for bit.
 
 use crate::Lane;
 

@@ -22,7 +22,7 @@
 use core::arch::x86_64::*;
 
 use super::{FixedObserver, FixedRows};
-use crate::{Avx, Real, terms};
+use crate::{Avx, F64x4, Real, terms};
 
 /// Channels up to 4 × this.
 pub(super) const MAX_REGS: usize = 12;
@@ -33,6 +33,13 @@ type Regs = [__m256d; MAX_REGS];
 #[inline(always)]
 unsafe fn load<const L: usize>(a: &[f64; L], at: usize) -> __m256d {
     _mm256_loadu_pd(a[at..at + 4].as_ptr())
+}
+
+/// `x` as a lane value, for the strategies' terms (`crate::terms`). Safety: as every function
+/// here, the CPU runs AVX.
+#[inline(always)]
+unsafe fn reg(x: __m256d) -> F64x4 {
+    Avx::new_unchecked().wrap(x)
 }
 
 #[inline(always)]
@@ -176,10 +183,9 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX, f64> {
         let regs = M / 4;
         let x = split::<M, NX>(X, regs);
         let mut p = [_mm256_setzero_pd(); MAX_REGS];
-        let v = |x| Avx::new_unchecked().wrap(x);
         for (r, p) in p.iter_mut().enumerate().take(regs) {
             let pw = _mm256_add_pd(load(P, 4 * r), load(w_m, 4 * r));
-            *p = terms::tdobc(v(load(&self.neg_LB_diag, 4 * r)), v(pw)).raw();
+            *p = terms::tdobc(reg(load(&self.neg_LB_diag, 4 * r)), reg(pw)).raw();
         }
         add_mul(&self.neg_G, &mut p, &x, regs);
         *dP = store_all(&p, regs);
@@ -206,17 +212,16 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX, f64> {
             return self.derivative_tdobc_avx(P, X, w_m, dP);
         }
         let regs = M / 4;
-        let v = |x| Avx::new_unchecked().wrap(x);
         let (c, k) = (
-            v(_mm256_set1_pd(self.g.c)),
-            v(_mm256_set1_pd(self.g.inv_delta)),
+            reg(_mm256_set1_pd(self.g.c)),
+            reg(_mm256_set1_pd(self.g.inv_delta)),
         );
         let x = split::<M, NX>(X, regs);
         let mut p = [_mm256_setzero_pd(); MAX_REGS];
         for (r, p) in p.iter_mut().enumerate().take(regs) {
             let at = 4 * r;
-            let (g, e) = (v(load(&self.neg_LB_diag, at)), v(load(e_true, at)));
-            *p = terms::oracle(g, v(load(P, at)), v(load(w_m, at)), e, c, k).raw();
+            let (g, e) = (reg(load(&self.neg_LB_diag, at)), reg(load(e_true, at)));
+            *p = terms::oracle(g, reg(load(P, at)), reg(load(w_m, at)), e, c, k).raw();
         }
         add_mul(&self.neg_G, &mut p, &x, regs);
         *dP = store_all(&p, regs);
@@ -269,17 +274,22 @@ impl<const M: usize, const NX: usize> FixedObserver<M, NX, f64> {
             *r = _mm256_xor_pd(*r, sign);
         }
         add_mul(&self.Bplus, &mut res, &x, regs);
-        let v = |x| Avx::new_unchecked().wrap(x);
-        let (c, ell) = (v(_mm256_set1_pd(self.g.c)), v(_mm256_set1_pd(self.g.ell)));
+        let (c, ell) = (
+            reg(_mm256_set1_pd(self.g.c)),
+            reg(_mm256_set1_pd(self.g.ell)),
+        );
         let (mut p, mut z) = (
             [_mm256_setzero_pd(); MAX_REGS],
             [_mm256_setzero_pd(); MAX_REGS],
         );
         for r in 0..regs {
             let at = 4 * r;
-            let (g, k) = (v(load(&self.neg_LB_diag, at)), v(load(ell_inv_delta, at)));
-            let pw = v(_mm256_add_pd(load(P, at), load(w_m, at)));
-            let (dp, dz) = terms::causal(g, pw, v(res[r]), c, ell, k);
+            let (g, k) = (
+                reg(load(&self.neg_LB_diag, at)),
+                reg(load(ell_inv_delta, at)),
+            );
+            let pw = reg(_mm256_add_pd(load(P, at), load(w_m, at)));
+            let (dp, dz) = terms::causal(g, pw, reg(res[r]), c, ell, k);
             (p[r], z[r]) = (dp.raw(), dz.raw());
         }
         add_mul(&self.H, &mut z, &x, regs);
