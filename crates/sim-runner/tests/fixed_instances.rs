@@ -8,7 +8,7 @@
 //!
 //! Short runs through the disturbance onset; release profile.
 
-use sim_runner::{Prepared, RunOutcome, RunSpec, Scenario, StrategyKind, prepare};
+use sim_runner::{Prepared, RunOutcome, RunSpec, Scenario, StrategyKind, TraceRecorder, prepare};
 
 /// The paper case with its masses and ρ = (1, 0.8, 0.6) repeated to `n` units, a given
 /// decentralized PD gain u_i = −m_i·(x̃_i + 2ṽ_i) times `gain_scale` (so that no LMI is solved;
@@ -315,4 +315,31 @@ fn a_drive_model_nobody_uses_changes_nothing() {
 fn sampled_instances_diverge_where_the_reference_loop_does() {
     let outs = run_is_the_reference(&deployed(3, -5.0), true);
     assert!(outs.iter().all(|o| o.diverged_at_s.is_some()));
+}
+
+/// Traces: a single run's compiled instance records what the reference loop records, bit for
+/// bit (every kept sample, with a stride, and the last one), at n = 3 (the portable right-hand
+/// side) and n = 12 (the blocked AVX one on the AVX2 path); and a diverging run (a negative
+/// gain) ends its trace, its metrics and its divergence time where the reference loop does.
+#[test]
+fn instance_traces_are_the_reference_loop_bit_for_bit() {
+    for (n, gain_scale) in [(3, 1.0), (12, 1.0), (3, -40.0), (12, -40.0)] {
+        let p = scaled(n, gain_scale, 65.0, 500.0, serde_json::json!({}));
+        for k in StrategyKind::ALL {
+            assert!(p.fixed_instance(k), "n = {n}, {k}: fixed-size instance");
+            let spec = RunSpec::new(k);
+            let (mut a, mut b) = (TraceRecorder::new(7), TraceRecorder::new(7));
+            let out = p.run(&spec, Some(&mut a));
+            let what = format!("n = {n}, gain × {gain_scale}, {k}");
+            assert_same_bits(&out, &p.run_reference(&spec, Some(&mut b)), &what);
+            assert_eq!(out.diverged_at_s.is_some(), gain_scale < 0.0, "{what}");
+            let (ta, tb) = (a.take(), b.take());
+            assert!(ta.t.len() > 2, "{what}: {} samples kept", ta.t.len());
+            // Debug prints every f64 in its shortest round-trip form: equal texts, equal bits.
+            assert!(
+                format!("{ta:?}") == format!("{tb:?}"),
+                "{what}: the traces differ"
+            );
+        }
+    }
 }

@@ -1,11 +1,11 @@
 //! The closed loop's building blocks written once for a compile-time unit count `N` and `W`
 //! runs side by side (one per SIMD lane; W = 1 for a single run): the products K X and
 //! [A X]_v, the control law (paper eq. 20), the observer's input w_m and the truth d, e.
-//! The scalar fixed-size loop (`runner/closed_loop/fixed.rs`, W = 1) and the batched one
-//! (`runner/batch/`, W = 4) are both instances.
+//! The single run (W = 1) and the batched runs (W = 4) of `runner/batch/` are both instances,
+//! and so are the sampled lanes loop's.
 //!
-//! Signals are component-major, `x[i][l]` = component `i` of lane `l`; [`lanes_of`] views one
-//! run's `[f64; N]` as one lane and [`one_lane`] gives it back. Every lane performs the
+//! Signals are component-major, `x[i][l]` = component `i` of lane `l`; [`as_lanes`] views one
+//! run's `[f64; N]` as one lane and [`flat`] gives it back. Every lane performs the
 //! operations of the scalar loops in their order: no fused multiply-add, no reassociation,
 //! every sum from 0.0 over increasing index, within one lane (so the bits do not depend on W).
 
@@ -13,19 +13,60 @@ pub(crate) mod dim;
 pub(crate) mod kx;
 pub(crate) mod slice;
 
-/// A run's `N` values as `N` rows of one lane (the same memory: `[[f64; 1]; N]` and
-/// `[f64; N]` have one layout).
+/// The single lane of `x` as a run's `N` values (the inverse of [`as_lanes`]).
+///
+/// # Panics
+/// If `W != 1` (a constant check).
 #[inline(always)]
-pub(crate) fn lanes_of<const N: usize>(x: &[f64; N]) -> &[[f64; 1]; N] {
-    // SAFETY: [f64; 1] has the size and alignment of f64, so [[f64; 1]; N] is laid out as
-    // [f64; N]; the lifetime and mutability are those of `x`.
-    unsafe { &*(x as *const [f64; N]).cast::<[[f64; 1]; N]>() }
+pub(crate) fn flat<const N: usize, const W: usize>(x: &[[f64; W]; N]) -> &[f64; N] {
+    assert!(W == 1);
+    // SAFETY: [f64; 1] has the size and alignment of f64, so with W = 1, [[f64; W]; N] is
+    // laid out as [f64; N]; the lifetime and mutability are those of `x`.
+    unsafe { &*(x as *const [[f64; W]; N]).cast::<[f64; N]>() }
 }
 
-/// The values of a single lane.
+/// A run's `N` values as the single lane of `[[f64; W]; N]` (for code generic over W).
+///
+/// # Panics
+/// If `W != 1`.
 #[inline(always)]
-pub(crate) fn one_lane<const N: usize>(x: [[f64; 1]; N]) -> [f64; N] {
-    std::array::from_fn(|i| x[i][0])
+pub(crate) fn as_lanes<const N: usize, const W: usize>(x: &[f64; N]) -> &[[f64; W]; N] {
+    assert!(W == 1);
+    // SAFETY: as in flat.
+    unsafe { &*(x as *const [f64; N]).cast::<[[f64; W]; N]>() }
+}
+
+/// [`flat`] for a mutable array.
+///
+/// # Panics
+/// If `W != 1`.
+#[inline(always)]
+pub(crate) fn flat_mut<const N: usize, const W: usize>(x: &mut [[f64; W]; N]) -> &mut [f64; N] {
+    assert!(W == 1);
+    // SAFETY: as in flat; the borrow is x's.
+    unsafe { &mut *(x as *mut [[f64; W]; N]).cast::<[f64; N]>() }
+}
+
+/// [`flat`] for a slice of rows.
+///
+/// # Panics
+/// If `W != 1`.
+#[inline(always)]
+pub(crate) fn flat_rows<const W: usize>(x: &[[f64; W]]) -> &[f64] {
+    assert!(W == 1);
+    // SAFETY: as in flat, for x.len() elements.
+    unsafe { std::slice::from_raw_parts(x.as_ptr().cast::<f64>(), x.len()) }
+}
+
+/// [`flat_rows`] for a mutable slice.
+///
+/// # Panics
+/// If `W != 1`.
+#[inline(always)]
+pub(crate) fn flat_rows_mut<const W: usize>(x: &mut [[f64; W]]) -> &mut [f64] {
+    assert!(W == 1);
+    // SAFETY: as in flat_rows; the borrow is x's.
+    unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast::<f64>(), x.len()) }
 }
 
 /// From this many units on, the scalar loop's dense products K X and [A X]_v go column by

@@ -5,7 +5,7 @@
 //!
 //! Laid out unit-major: every running sum or extremum is a column over the units of lane
 //! arrays (`x_sum[i][l]`, unit `i` of lane `l`), so that one update runs across units and lanes
-//! in vector registers. Inputs are component-major (`x[i][l]`); [`lanes_of`] views a single
+//! in vector registers. Inputs are component-major (`x[i][l]`); [`as_lanes`] views a single
 //! run's `[f64; N]` as one lane.
 //!
 //! Lane by lane and unit by unit, [`MetricsLanes::push`] performs the same operations on every
@@ -17,7 +17,7 @@
 
 use crate::kernel::dim::Dim;
 #[cfg(doc)]
-use crate::kernel::{dim::Dyn, dim::Fixed, lanes_of};
+use crate::kernel::{as_lanes, dim::Dyn, dim::Fixed};
 
 /// Where and how the recovery time is measured.
 ///
@@ -239,8 +239,8 @@ impl<D: Dim, const W: usize> MetricsLanes<D, W> {
 mod tests {
     use super::super::{MetricsAccumulator, RecoveryWindow};
     use super::MetricsLanes;
+    use crate::kernel::as_lanes;
     use crate::kernel::dim::{Dyn, Fixed};
-    use crate::kernel::lanes_of;
 
     const WINDOW: Option<RecoveryWindow> = Some(RecoveryWindow {
         t_on: 0.5,
@@ -276,7 +276,7 @@ mod tests {
                     units = Some(fixed.0.to(0, Fixed::<5>));
                 }
                 match units.as_mut() {
-                    Some(u) => u.push(t, lanes_of(&x), lanes_of(&v), lanes_of(&e), &[p]),
+                    Some(u) => u.push(t, as_lanes(&x), as_lanes(&v), as_lanes(&e), &[p]),
                     None => fixed.push(t, &x, &v, &e, p),
                 }
                 scalar.push(t, &x, &v, &e, p);

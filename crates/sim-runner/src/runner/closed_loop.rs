@@ -14,13 +14,10 @@
 //! The grid sample at t_k is the first RK4 stage of step k, so sampling costs nothing extra.
 //! Work buffers are allocated once per run; the step loop allocates nothing.
 
-pub(super) mod fixed;
-
 use dobc::Observer;
 use train_model::{Profile, Reference};
 
 use super::{Prepared, RunSpec, StrategyKind};
-use crate::base::isa::Isa;
 use crate::blocks::disturbance::Disturbance;
 use crate::kernel::kx;
 use crate::kernel::slice::SlicePlant;
@@ -46,8 +43,6 @@ pub(super) struct Loop<'a> {
     KT: Vec<f64>,
     kx: Vec<f64>,
     kx_fn: kx::KxFn,
-    /// The instruction set of the run's dispatch ([`Prepared::isa`]).
-    pub(super) isa: Isa,
     rho_hat: Vec<f64>,
     inv_rho_hat: Vec<f64>,
     accel: bool,
@@ -93,7 +88,6 @@ impl<'a> Loop<'a> {
             },
             kx: vec![0.0; n],
             kx_fn: kx::select(p.isa),
-            isa: p.isa,
             inv_rho_hat: rho_hat.iter().map(|r| 1.0 / r).collect(),
             rho_hat,
             accel: s.sim.feedforward_accel,
@@ -285,7 +279,7 @@ pub(super) fn rk4(
 }
 
 /// The last sample, at t_n = steps·dt.
-pub(super) fn finish(
+fn finish(
     lp: &mut Loop<'_>,
     steps: u64,
     dt: f64,

@@ -8,7 +8,7 @@
 use std::fmt;
 
 use super::batch::{self, Batch};
-use super::closed_loop::{Loop, finish, fixed, rk4};
+use super::closed_loop::{Loop, rk4};
 use super::code::{self, CAUSAL, ORACLE, TDOBC};
 use super::sampled::{self, lanes as sampled_lanes};
 use super::{Prepared, RunOutcome, RunSpec, StrategyKind, dopri5};
@@ -47,19 +47,25 @@ fn continuous(
     mut rec: Option<&mut TraceRecorder>,
     reference: bool,
 ) -> RunOutcome {
+    let n = p.scenario.n();
+    if let Some(r) = rec.as_deref_mut() {
+        r.start(spec.strategy.as_str(), n, p.steps as usize + 1);
+    }
+    if !reference
+        && p.scenario.sim.integrator == Integrator::Rk4
+        && let Some(out) = single(p, spec, rec.as_deref_mut())
+    {
+        return out;
+    }
     let mut lp = Loop::new(p, spec);
     if reference {
         lp.plain_kx();
     }
     let mut acc = MetricsAccumulator::new(lp.n, p.recovery);
-    if let Some(r) = rec.as_deref_mut() {
-        r.start(spec.strategy.as_str(), lp.n, p.steps as usize + 1);
-    }
     let mut y = lp.initial();
     let dt = p.scenario.sim.dt_s;
     let diverged_at_s = match p.scenario.sim.integrator {
-        Integrator::Rk4 if reference => rk4(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec),
-        Integrator::Rk4 => rk4_any(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec),
+        Integrator::Rk4 => rk4(&mut lp, p.steps, dt, &mut y, &mut acc, &mut rec),
         Integrator::Dopri5 => dopri5::run(&mut lp, p, &mut y, &mut acc, &mut rec),
     };
     RunOutcome {
@@ -69,9 +75,9 @@ fn continuous(
 }
 
 /// The one list of unit counts with compiled instances, handed to a table macro after its
-/// own arguments: first the counts with every instance (the continuous and the sampled
-/// fixed-size loops, the batched loops, continuous and sampled), then those with the
-/// continuous fixed-size loop only.
+/// own arguments: first the counts with every instance (the single continuous and sampled
+/// runs, the batched loops, continuous and sampled), then those with the single continuous
+/// run only.
 macro_rules! unit_counts {
     ($table:ident!($($arg:tt)*)) => {
         $table!($($arg)*; 2, 3, 4, 6, 8, 12; 24, 48)
@@ -98,29 +104,65 @@ macro_rules! continuous_table {
     };
 }
 
-/// Fixed-step RK4: the fixed-size loop for small trains (unit count and strategy known at
-/// compile time), the slice loop otherwise.
-fn rk4_any(
-    lp: &mut Loop<'_>,
-    steps: u64,
-    dt: f64,
-    y: &mut [f64],
-    acc: &mut MetricsAccumulator,
-    rec: &mut Option<&mut TraceRecorder>,
-) -> Option<f64> {
+/// Fixed-step RK4 of a single run on its compiled instance (the batched kernel with one lane,
+/// the unit count and the strategy known at compile time); None when there is none (the unit
+/// count has no instance, or the observer or the plant no fixed form), and the caller then
+/// takes the slice loop.
+fn single(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> Option<RunOutcome> {
+    let b = Batch::new(p, std::slice::from_ref(spec), 1);
     macro_rules! call {
         ($n:literal, $s:ident) => {
-            fixed::rk4::<$n, { 2 * $n }, { code::state_len($n, $s) }, $s>(
-                lp, steps, dt, y, acc, rec,
-            )
+            single_go::<$n, { 2 * $n }, { code::state_len($n, $s) }, $s>(&b, rec)
         };
     }
-    let fast = unit_counts!(continuous_table!(call, lp.n, code::of(&lp.obs.strategy())));
-    match fast.flatten() {
-        Some(Some(t)) => Some(t),
-        Some(None) => finish(lp, steps, dt, y, acc, rec),
-        None => rk4(lp, steps, dt, y, acc, rec),
+    unit_counts!(continuous_table!(call, b.n(), code::of(&b.strategy()))).flatten()
+}
+
+/// One compiled single-run instance: with AVX2 when the run's instruction set has it (its
+/// three-operand forms save the register copies that SSE2 needs, and the long trains take the
+/// blocked right-hand side; as no FMA is enabled, every operation rounds as in the SSE2 build).
+/// AVX2 rather than AVX alone: built for AVX, LLVM chose a register form of `vmovq` for the
+/// n = 12 instance that valgrind 3.19, and so the instruction-count gate, cannot decode.
+#[inline(never)]
+fn single_go<const N: usize, const NX: usize, const D: usize, const S: u8>(
+    b: &Batch<'_>,
+    rec: Option<&mut TraceRecorder>,
+) -> Option<RunOutcome> {
+    let k = b.kernel::<N, NX, 1>()?;
+    let y0: [f64; D] = b.initial().try_into().ok()?;
+    #[cfg(target_arch = "x86_64")]
+    if b.p.isa() >= Isa::Avx2 {
+        // SAFETY: a Prepared's instruction set is one the CPU runs.
+        return unsafe { single_avx::<N, NX, D, S>(b, &k, &y0, rec) };
     }
+    single_plain::<N, NX, D, S>(b, &k, &y0, rec)
+}
+
+/// The kernel is a parameter, a shared reference, so that LLVM knows it unchanged over the
+/// loop (built in the loop's function, behind its Box, its matrix kinds were reloaded at
+/// every stage: +4 % instructions on the paper case).
+#[inline(never)]
+fn single_plain<const N: usize, const NX: usize, const D: usize, const S: u8>(
+    b: &Batch<'_>,
+    k: &batch::Kernel<'_, N, NX, 1>,
+    y0: &[f64; D],
+    rec: Option<&mut TraceRecorder>,
+) -> Option<RunOutcome> {
+    let mut out = batch::rk4::<N, NX, D, S, 1>(k, y0, b.steps(), b.dt(), b.recovery(), 1, rec);
+    out.pop()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+fn single_avx<const N: usize, const NX: usize, const D: usize, const S: u8>(
+    b: &Batch<'_>,
+    k: &batch::Kernel<'_, N, NX, 1>,
+    y0: &[f64; D],
+    rec: Option<&mut TraceRecorder>,
+) -> Option<RunOutcome> {
+    let mut out = batch::rk4::<N, NX, D, S, 1>(k, y0, b.steps(), b.dt(), b.recovery(), 1, rec);
+    out.pop()
 }
 
 impl Prepared {
@@ -453,14 +495,22 @@ unsafe fn sampled_go<const N: usize, const NX: usize, const W: usize>(
 unsafe fn go<const N: usize, const NX: usize, const D: usize, const S: u8, const W: usize>(
     b: &Batch<'_>,
 ) -> Result<Vec<RunOutcome>, Unbatched> {
-    let k: batch::Kernel<'_, N, NX, W> = b.kernel().ok_or(Unbatched::Observer)?;
+    let k = b.kernel::<N, NX, W>().ok_or(Unbatched::Observer)?;
     let y0: [f64; D] = b.initial().try_into().map_err(|_| Unbatched::Observer)?;
-    Ok(batch::rk4::<N, NX, D, S, W>(
-        &k,
-        &y0,
-        b.steps(),
-        b.dt(),
-        b.recovery(),
-        b.used(),
-    ))
+    // SAFETY: as this function's.
+    Ok(unsafe { go_with::<N, NX, D, S, W>(b, &k, &y0) })
+}
+
+/// [`go`]'s loop, with the kernel a parameter (see [`single_plain`]).
+///
+/// # Safety
+/// As [`sampled_go`].
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
+#[inline(never)]
+unsafe fn go_with<const N: usize, const NX: usize, const D: usize, const S: u8, const W: usize>(
+    b: &Batch<'_>,
+    k: &batch::Kernel<'_, N, NX, W>,
+    y0: &[f64; D],
+) -> Vec<RunOutcome> {
+    batch::rk4::<N, NX, D, S, W>(k, y0, b.steps(), b.dt(), b.recovery(), b.used(), None)
 }

@@ -1,25 +1,44 @@
-//! The closed-loop right-hand side of W runs at once: the batched twin of the fixed-size
-//! kernel of `closed_loop/fixed.rs`, with every per-run `f64` of that kernel a lane array
-//! `[f64; W]` and every signal component-major (`X[j][l]` = state `j` of lane `l`).
+//! The closed-loop right-hand side of W runs at once (W = 1: a single run), with every per-run
+//! `f64` a lane array `[f64; W]` and every signal component-major (`X[j][l]` = state `j` of
+//! lane `l`).
 //!
 //! The lanes share the design (K, L, the plant, the observer's matrices) and the time grid, so
 //! the reference, the feed-forward u_e and every matrix entry are computed or loaded once and
 //! applied to all lanes; only the disturbance O(t) (each run's own draw) and the state differ.
 //! The plant side (Ẋ, the truth) is [`PlantLanes`], which the batched sampled loop shares.
-//! Each lane performs the scalar kernel's operations in the scalar kernel's order (no fused
-//! multiply-add, no reassociation), which makes every lane bit-identical to a scalar run.
+//! Each lane performs the slice loop's operations in its order (no fused multiply-add, no
+//! reassociation), which makes every lane bit-identical to the slice loop
+//! (`runner/closed_loop.rs`). A single run of a long train on an AVX CPU takes the blocked
+//! form of `avx.rs` instead, four units per register, with the same bits.
 
 use dobc::FixedObserver;
 
 use super::plant::{AtTime, PlantLanes};
-use crate::kernel::{law, modelled_input, mul_rows};
+use crate::kernel::{
+    COLUMNS_MIN_N, as_lanes, flat, flat_mut, flat_rows, flat_rows_mut, law, modelled_input,
+    mul_columns, mul_rows,
+};
 use crate::runner::code::{ORACLE, TDOBC};
 
-/// Outputs of one evaluation that the sample needs.
+/// Outputs of one evaluation that the sample needs: e and the power for the metrics, d̂, u and
+/// d for a single run's traces.
 #[derive(Clone, Copy)]
-pub(super) struct Signals<const N: usize, const W: usize> {
-    pub(super) e: [[f64; W]; N],
-    pub(super) power: [f64; W],
+pub(in crate::runner) struct Signals<const N: usize, const W: usize> {
+    pub(in crate::runner) d_hat: [[f64; W]; N],
+    pub(in crate::runner) u: [[f64; W]; N],
+    pub(in crate::runner) d: [[f64; W]; N],
+    pub(in crate::runner) e: [[f64; W]; N],
+    pub(in crate::runner) power: [f64; W],
+}
+
+impl<const N: usize, const W: usize> Signals<N, W> {
+    pub(super) const ZERO: Self = Self {
+        d_hat: [[0.0; W]; N],
+        u: [[0.0; W]; N],
+        d: [[0.0; W]; N],
+        e: [[0.0; W]; N],
+        power: [0.0; W],
+    };
 }
 
 /// The batch's constants as arrays.
@@ -27,46 +46,106 @@ pub(in crate::runner) struct Kernel<'a, const N: usize, const NX: usize, const W
     pub(super) plant: PlantLanes<'a, N, NX, W>,
     pub(super) obs: FixedObserver<N, NX>,
     pub(super) K: [[f64; NX]; N],
+    /// K column-major, for long trains (N >= [`COLUMNS_MIN_N`]: the inner loop then runs over
+    /// rows and vectorises; by rows, n = 48 took 80 % more instructions).
+    pub(super) KT: [[f64; N]; NX],
     pub(super) inv_rho_hat: [f64; N],
     pub(super) rho_hat: [f64; N],
+    /// A single run of a long train on a CPU with AVX: the blocked right-hand side of `avx.rs`.
+    #[cfg(target_arch = "x86_64")]
+    pub(super) blocked: bool,
 }
 
 impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
-    /// dy/dt of every lane; `TRUTH`: also e and power (samples, and every stage for the oracle).
+    /// dy/dt of every lane; `TRUTH` (samples): also the signals of the sample, into `sig` (left
+    /// as they are otherwise). d and e are formed at every stage for the oracle, which needs e.
     #[inline(always)]
     pub(super) fn rhs<const D: usize, const S: u8, const TRUTH: bool>(
         &self,
         at: &AtTime<N, W>,
         y: &[[f64; W]; D],
         dy: &mut [[f64; W]; D],
-    ) -> Signals<N, W> {
-        // Read from y and written into dy in place, as the scalar fixed-size loop does (the
-        // copies cost 1.5 % of a batched paper run's instructions).
+        sig: &mut Signals<N, W>,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if W == 1 && self.blocked {
+            // SAFETY: `blocked` is only set on CPUs with AVX (Batch::kernel).
+            return unsafe { self.rhs_blocked::<D, S, TRUTH>(at, y, dy, sig) };
+        }
+        // Read from y and written into dy in place (copies of the arrays cost as much as a
+        // unit's arithmetic).
         let X: &[[f64; W]; NX] = y[..NX].try_into().unwrap();
         let P: &[[f64; W]; N] = y[NX..NX + N].try_into().unwrap();
-        let d_hat = self.obs.d_hat(P, X);
-        let u = law(&at.u_e, &d_hat, &self.inv_rho_hat, &mul_rows(&self.K, X));
-        let ev = self.plant.eval(at, X, &u);
-        let w_m = modelled_input(&self.rho_hat, &u, &at.u_e);
-        let (e, power) = if TRUTH || S == ORACLE {
-            let (_, e, power) = self.plant.truth(X, &ev, &u, &w_m, &d_hat);
-            (e, power)
+        let d_hat = if W == 1 {
+            // A single run's observer on f64 lanes rather than [f64; 1] ones: LLVM's code for
+            // the one-element arrays took 7 % more instructions on the paper case.
+            *as_lanes(&self.obs.d_hat(flat(P), flat(X)))
         } else {
-            ([[0.0; W]; N], [0.0; W])
+            self.obs.d_hat(P, X)
         };
+        let kx = if N >= COLUMNS_MIN_N {
+            mul_columns(&self.KT, X)
+        } else {
+            mul_rows(&self.K, X)
+        };
+        let u = law(&at.u_e, &d_hat, &self.inv_rho_hat, &kx);
         let (dX, dz) = dy.split_at_mut(NX);
-        dX.copy_from_slice(&ev.dX);
-        let (dP, dzeta) = dz.split_at_mut(N);
-        let dP: &mut [[f64; W]; N] = dP.try_into().unwrap();
-        match S {
-            TDOBC => self.obs.derivative_tdobc(P, X, &w_m, dP),
-            ORACLE => self.obs.derivative_oracle(P, X, &w_m, &e, dP),
-            _ => {
-                let zeta: &[[f64; W]; N] = y[NX + N..NX + 2 * N].try_into().unwrap();
-                let dzeta: &mut [[f64; W]; N] = (&mut dzeta[..N]).try_into().unwrap();
-                self.obs.derivative_causal(P, zeta, X, &w_m, dP, dzeta);
+        let dX: &mut [[f64; W]; NX] = dX.try_into().unwrap();
+        let (v, _) = self.plant.eval_into(at, X, &u, dX);
+        let w_m = modelled_input(&self.rho_hat, &u, &at.u_e);
+        let mut e = [[0.0; W]; N];
+        if TRUTH || S == ORACLE {
+            let (d, e_, power) = self.plant.truth_of(X, dX, &v, &u, &w_m, &d_hat);
+            e = e_;
+            if TRUTH {
+                *sig = Signals {
+                    d_hat,
+                    u,
+                    d,
+                    e,
+                    power,
+                };
             }
         }
-        Signals { e, power }
+        let (dP, dzeta) = dz.split_at_mut(N);
+        let dP: &mut [[f64; W]; N] = dP.try_into().unwrap();
+        let zeta = &y[NX + N..];
+        if W == 1 {
+            let (zeta, dzeta) = (flat_rows(zeta), flat_rows_mut(dzeta));
+            self.observer::<S, f64>(
+                flat(P),
+                zeta,
+                flat(X),
+                flat(&w_m),
+                flat(&e),
+                flat_mut(dP),
+                dzeta,
+            );
+        } else {
+            self.observer::<S, [f64; W]>(P, zeta, X, &w_m, &e, dP, dzeta);
+        }
+    }
+
+    /// Ṗ (and ζ̇ for the causal observer, from ζ) of strategy `S`.
+    #[inline(always)]
+    fn observer<const S: u8, V: dobc::Lane<Scalar = f64>>(
+        &self,
+        P: &[V; N],
+        zeta: &[V],
+        X: &[V; NX],
+        w_m: &[V; N],
+        e: &[V; N],
+        dP: &mut [V; N],
+        dzeta: &mut [V],
+    ) {
+        match S {
+            TDOBC => self.obs.derivative_tdobc(P, X, w_m, dP),
+            ORACLE => self.obs.derivative_oracle(P, X, w_m, e, dP),
+            _ => {
+                let zeta: &[V; N] = zeta[..N].try_into().unwrap();
+                let dzeta: &mut [V; N] = (&mut dzeta[..N]).try_into().unwrap();
+                self.obs.derivative_causal(P, zeta, X, w_m, dP, dzeta);
+            }
+        }
     }
 }

@@ -1,5 +1,6 @@
-//! Batched runs: W runs of one [`Prepared`] design integrated together, one per SIMD lane
-//! (`docs/performance.md#batched-runs`).
+//! The continuous fixed-size loop: W runs of one [`Prepared`] design integrated together, one
+//! per SIMD lane (`docs/performance.md#batched-runs`), and with W = 1 every single run whose
+//! unit count has a compiled instance (`Prepared::run`, which may record traces).
 //!
 //! The runs of a sweep share every matrix (A, B, K, L), the plant and the time grid, and differ
 //! only in their seed's draws (the disturbance's r, noise knots). A batch holds the state
@@ -7,24 +8,29 @@
 //! shared matrix entry to all lanes at once, computes the reference and the feed-forward once
 //! per time for all lanes, and evaluates each lane's own disturbance with the scalar code.
 //!
-//! Bit-identical to the scalar path: every lane performs the operations of the scalar
-//! fixed-size loop in the same order (no fused multiply-add, no reassociation, no vector
-//! min/max or transcendental functions; `sin` is called per lane through the same function),
-//! feeds its own metrics, and stops at the exact step where the scalar run stops if it
-//! diverges. The property tests in `tests/batch.rs` compare every metric's bits.
+//! Bit-identical to the slice loop (`runner/closed_loop.rs`): every lane performs its
+//! operations in its order (no fused multiply-add, no reassociation, no vector min/max or
+//! transcendental functions; `sin` is called per lane through the same function), feeds its
+//! own metrics, and stops at the exact step where the slice loop stops if it diverges. The
+//! property tests in `tests/batch.rs` compare every metric's bits, and
+//! `tests/fixed_instances.rs` every single-run instance against the slice loop.
 //!
-//! What is batched: the continuous loop with RK4 ([`Integrator::Rk4`]) and the sampled
+//! What is batched (W = 4): the continuous loop with RK4 ([`Integrator::Rk4`]) and the sampled
 //! controller with its sensors and actuators (`runner/sampled/lanes.rs`: the plant's grid on
 //! lanes, each lane's controller, drive and deployment metrics scalar), n ∈ {2, 3, 4, 6, 8,
 //! 12}, every strategy, every disturbance kind, fault vectors (one ρ per batch), runs without
 //! traces. What is not ([`Unbatched`]): the dopri5 integrator, other n, CPUs without AVX2;
-//! such runs take the scalar path.
+//! such runs take the single-run path. A single run (W = 1) has instances for n ∈ {2, 3, 4, 6,
+//! 8, 12, 24, 48}, with the blocked AVX right-hand side of `avx` for n = 8, 12, 24, 48.
 //!
 //! Module layout: `plant` (the plant side of W lanes, shared with the sampled loop), `kernel`
-//! (the continuous right-hand side of W lanes), `rk4` (its integrator with the divergence
-//! mask); the dispatch (CPU features, n and strategy) and the grouping of runs into batches are
+//! (the continuous right-hand side of W lanes), `avx` (a single run's blocked right-hand side),
+//! `rk4` (the integrator with the divergence mask and the single run's traces); the dispatch
+//! (CPU features, n and strategy) and the grouping of runs into batches are
 //! `runner/dispatch.rs`.
 
+#[cfg(target_arch = "x86_64")]
+mod avx;
 mod kernel;
 mod plant;
 mod rk4;
@@ -38,7 +44,7 @@ pub(in crate::runner) use rk4::{bad_sample, rk4};
 use super::{Prepared, RunSpec};
 use crate::blocks::disturbance::Disturbance;
 use crate::kernel::slice::SlicePlant;
-use crate::kernel::{arr, rows};
+use crate::kernel::{arr, rows, transpose};
 use crate::metrics::RecoveryWindow;
 
 /// One batch: the shared design and each lane's own disturbance.
@@ -111,20 +117,28 @@ impl<'a> Batch<'a> {
     }
 
     /// The kernel's arrays; None when the observer or the plant has no fixed form of size N.
+    /// On the heap, built in a frame of its own: at n = 48 the kernel is about 260 kB, and the
+    /// frame that builds it holds several temporaries of that size, which a caller holding
+    /// them beside its loop made more than a sweep thread's 2 MiB of stack.
+    #[inline(never)]
     pub(in crate::runner) fn kernel<const N: usize, const NX: usize, const W: usize>(
         &self,
-    ) -> Option<Kernel<'_, N, NX, W>> {
+    ) -> Option<Box<Kernel<'_, N, NX, W>>> {
         if self.dists.len() != W {
             return None;
         }
         let (obs, plant) = super::fixed_forms::<N, NX>(self.obs, &self.plant.model)?;
         let inv_rho_hat: Vec<f64> = self.rho_hat.iter().map(|r| 1.0 / r).collect();
-        Some(Kernel {
+        let K = rows(&self.p.K);
+        Some(Box::new(Kernel {
             plant: PlantLanes::new(self.p, &self.plant, plant, &self.dists),
             obs,
-            K: rows(&self.p.K),
+            KT: transpose(&K),
+            K,
             inv_rho_hat: arr(&inv_rho_hat),
             rho_hat: arr(&self.rho_hat),
-        })
+            #[cfg(target_arch = "x86_64")]
+            blocked: W == 1 && self.p.isa() >= crate::base::isa::Isa::Avx2 && avx::blocked(N),
+        }))
     }
 }

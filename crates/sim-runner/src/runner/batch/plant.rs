@@ -14,7 +14,7 @@ use train_model::{Profile, Reference};
 use crate::blocks::disturbance::Disturbance;
 use crate::blocks::disturbance::lanes::DisturbanceLanes;
 use crate::kernel::slice::SlicePlant;
-use crate::kernel::{self, VelocityChain, arr, mul_rows, rows};
+use crate::kernel::{self, VelocityChain, arr, as_lanes, flat, mul_rows, rows};
 use crate::runner::Prepared;
 
 /// Per-time inputs: the reference and u_e (shared by the lanes) and O (per lane).
@@ -109,6 +109,22 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
         X: &[[f64; W]; NX],
         f: &[[f64; W]; N],
     ) -> PlantEval<N, NX, W> {
+        let mut dX = [[0.0; W]; NX];
+        let (v, dv) = self.eval_into(at, X, f, &mut dX);
+        PlantEval { dX, v, dv }
+    }
+
+    /// [`Self::eval`] with Ẋ written into `dX` (the continuous loop's stage derivative: a
+    /// `PlantEval` returned by value and copied into it costs a `memcpy` per stage at n = 48);
+    /// the absolute speeds and accelerations returned.
+    #[inline(always)]
+    pub(in crate::runner) fn eval_into(
+        &self,
+        at: &AtTime<N, W>,
+        X: &[[f64; W]; NX],
+        f: &[[f64; W]; N],
+        dX: &mut [[f64; W]; NX],
+    ) -> ([[f64; W]; N], [[f64; W]; N]) {
         let r = at.r;
         let (mut x, mut v) = ([[0.0; W]; N], [[0.0; W]; N]);
         for i in 0..N {
@@ -118,14 +134,13 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
             }
         }
         let dv = self.acceleration(&x, &v, f, &at.o);
-        let mut dX = [[0.0; W]; NX];
         for i in 0..N {
             for l in 0..W {
                 dX[i][l] = v[i][l] - r.v;
                 dX[N + i][l] = dv[i][l] - r.a;
             }
         }
-        PlantEval { dX, v, dv }
+        (v, dv)
     }
 
     /// v̇ of every lane ([`FixedPlant::acceleration`]; on [`F64x4`] registers for W = 4).
@@ -150,6 +165,10 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
                 std::array::from_fn(|l| d[l])
             });
         }
+        if W == 1 {
+            // On f64 lanes rather than [f64; 1] ones, as the observer of a single run.
+            return *as_lanes(&self.plant.acceleration(flat(x), flat(v), flat(f), flat(o)));
+        }
         self.plant.acceleration(x, v, f, o)
     }
 
@@ -164,19 +183,24 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
         w_m: &[[f64; W]; N],
         d_hat: &[[f64; W]; N],
     ) -> ([[f64; W]; N], [[f64; W]; N], [f64; W]) {
+        self.truth_of(X, &ev.dX, &ev.v, f, w_m, d_hat)
+    }
+
+    /// [`Self::truth`] from Ẋ and the absolute speeds v.
+    #[inline(always)]
+    pub(in crate::runner) fn truth_of(
+        &self,
+        X: &[[f64; W]; NX],
+        dX: &[[f64; W]; NX],
+        v: &[[f64; W]; N],
+        f: &[[f64; W]; N],
+        w_m: &[[f64; W]; N],
+        d_hat: &[[f64; W]; N],
+    ) -> ([[f64; W]; N], [[f64; W]; N], [f64; W]) {
         let ax = match &self.a_v_chain {
             Some(c) => c.mul(X),
             None => mul_rows(&self.a_v, X),
         };
-        kernel::truth(
-            &ax,
-            &ev.dX[N..],
-            &self.masses,
-            w_m,
-            d_hat,
-            &self.rho,
-            f,
-            &ev.v,
-        )
+        kernel::truth(&ax, &dX[N..], &self.masses, w_m, d_hat, &self.rho, f, v)
     }
 }

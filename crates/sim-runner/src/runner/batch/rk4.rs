@@ -1,16 +1,37 @@
-//! Classical RK4 over W lanes: the batched twin of the scalar fixed-size loop
-//! (`closed_loop/fixed.rs`, then its last sample), with a lane mask for divergence.
+//! Classical RK4 over W lanes (W = 1: a single run, which may record traces): the loop of
+//! the slice loop (`closed_loop.rs`, then its last sample), with a lane mask for divergence.
 //!
 //! A lane whose sample or state turns non-finite stops at the exact step where the scalar run
 //! stops: its metrics are taken out of the batch's accumulator then ([`MetricsLanes::lane`])
 //! with the divergence time, and its state is reset to y(0) so that it keeps computing
 //! harmless numbers until the batch ends. The other lanes go on unaffected (lanes never mix).
 
-use super::kernel::Kernel;
+use super::kernel::{Kernel, Signals};
+use super::plant::AtTime;
 use crate::kernel::dim::Fixed;
+use crate::kernel::flat;
 use crate::metrics::lanes::MetricsLanes;
+use crate::metrics::trace::{TraceRecorder, TraceSample};
 use crate::metrics::{MetricsAccumulator, RecoveryWindow};
 use crate::runner::RunOutcome;
+
+/// Below this magnitude, a sum of fewer than 10⁸ values cannot overflow, in any order.
+const SMALL: f64 = 1e300;
+
+/// Every |v_j| < [`SMALL`] (so finite, and so is any sum of them). A reduction of
+/// comparisons, which LLVM may reorder. The single run's fast path: the sums of the checks
+/// below are D dependent additions; with four lanes a row's sum is one vector addition, and
+/// the comparisons cost more than that (+6.5 % instructions on a batched paper run).
+#[inline(always)]
+fn all_below<const W: usize>(v: &[[f64; W]]) -> bool {
+    let mut small = true;
+    for row in v {
+        for x in row {
+            small &= x.abs() < SMALL;
+        }
+    }
+    small
+}
 
 /// Per lane: is the sample check of the scalar loops (`power + Σe + ΣX` finite) failed?
 /// `x` is the error state X (its 2N rows).
@@ -36,9 +57,25 @@ pub(in crate::runner) fn bad_sample<const N: usize, const W: usize>(
     std::array::from_fn(|l| !(power[l] + es[l] + xs[l]).is_finite())
 }
 
+/// [`bad_sample`], for a single run first through [`all_below`].
+#[inline(always)]
+fn bad_sample_of<const N: usize, const W: usize>(
+    e: &[[f64; W]; N],
+    power: &[f64; W],
+    x: &[[f64; W]],
+) -> [bool; W] {
+    if W == 1 && all_below(&[*power]) & all_below(e) & all_below(x) {
+        return [false; W];
+    }
+    bad_sample(e, power, x)
+}
+
 /// Per lane: is the state not finite (the scalar `all_finite`: Σy finite)?
 #[inline(always)]
 fn bad_state<const W: usize, const D: usize>(y: &[[f64; W]; D]) -> [bool; W] {
+    if W == 1 && all_below(y) {
+        return [false; W];
+    }
     let mut sum = [0.0; W];
     for row in y {
         for l in 0..W {
@@ -110,7 +147,8 @@ fn reset<const W: usize, const D: usize>(
 }
 
 /// RK4 of `used` ≤ W lanes from y(0) = `y0` (every lane), `steps` steps of `dt`, then the last
-/// sample at t_N = steps·dt; one outcome per used lane.
+/// sample at t_N = steps·dt; one outcome per used lane. `rec` (W = 1 only) records the
+/// traces; it has been started.
 #[inline(always)]
 pub(in crate::runner) fn rk4<
     const N: usize,
@@ -125,7 +163,9 @@ pub(in crate::runner) fn rk4<
     dt: f64,
     recovery: Option<RecoveryWindow>,
     used: usize,
+    mut rec: Option<&mut TraceRecorder>,
 ) -> Vec<RunOutcome> {
+    debug_assert!(rec.is_none() || W == 1);
     let mut y = [[0.0; W]; D];
     for j in 0..D {
         y[j] = [y0[j]; W];
@@ -140,27 +180,31 @@ pub(in crate::runner) fn rk4<
         live: used,
         used,
     };
+    let mut s = Signals::ZERO;
     let mut at0 = k.plant.at(0.0);
     for step in 0..steps {
         let t = step as f64 * dt;
-        let s = k.rhs::<D, S, true>(&at0, &y, &mut k1);
-        if lanes.retire(bad_sample(&s.e, &s.power, &y[..NX]), t, &acc) && lanes.live == 0 {
+        k.rhs::<D, S, true>(&at0, &y, &mut k1, &mut s);
+        if lanes.retire(bad_sample_of(&s.e, &s.power, &y[..NX]), t, &acc) && lanes.live == 0 {
             break;
         }
         acc.push(t, &y[..N], &y[N..NX], &s.e, &s.power);
+        if let Some(r) = rec.as_deref_mut() {
+            offer(r, t, &at0, &y, &s, false);
+        }
         let at_half = k.plant.at(t + h2);
         for j in 0..D {
             for l in 0..W {
                 tmp[j][l] = y[j][l] + h2 * k1[j][l];
             }
         }
-        k.rhs::<D, S, false>(&at_half, &tmp, &mut k2);
+        k.rhs::<D, S, false>(&at_half, &tmp, &mut k2, &mut s);
         for j in 0..D {
             for l in 0..W {
                 tmp[j][l] = y[j][l] + h2 * k2[j][l];
             }
         }
-        k.rhs::<D, S, false>(&at_half, &tmp, &mut k3);
+        k.rhs::<D, S, false>(&at_half, &tmp, &mut k3, &mut s);
         for j in 0..D {
             for l in 0..W {
                 tmp[j][l] = y[j][l] + dt * k3[j][l];
@@ -168,7 +212,7 @@ pub(in crate::runner) fn rk4<
         }
         let t1 = (step + 1) as f64 * dt;
         let at1 = k.plant.at(t1);
-        k.rhs::<D, S, false>(&at1, &tmp, &mut k4);
+        k.rhs::<D, S, false>(&at1, &tmp, &mut k4, &mut s);
         for j in 0..D {
             for l in 0..W {
                 y[j][l] += h6 * (k1[j][l] + 2.0 * (k2[j][l] + k3[j][l]) + k4[j][l]);
@@ -183,12 +227,15 @@ pub(in crate::runner) fn rk4<
         at0 = at1;
     }
     if lanes.live > 0 {
-        // The last sample, at t_N (the scalar loop's `finish`).
+        // The last sample, at t_N (the slice loop's `finish`).
         let t_n = steps as f64 * dt;
         let at = k.plant.at(t_n);
-        let s = k.rhs::<D, S, true>(&at, &y, &mut k1);
-        lanes.retire(bad_sample(&s.e, &s.power, &y[..NX]), t_n, &acc);
+        k.rhs::<D, S, true>(&at, &y, &mut k1, &mut s);
+        lanes.retire(bad_sample_of(&s.e, &s.power, &y[..NX]), t_n, &acc);
         acc.push(t_n, &y[..N], &y[N..NX], &s.e, &s.power);
+        if let Some(r) = rec.filter(|_| lanes.done[0].is_none()) {
+            offer(r, t_n, &at, &y, &s, true);
+        }
     }
     (0..used)
         .map(|l| {
@@ -202,4 +249,34 @@ pub(in crate::runner) fn rk4<
             }
         })
         .collect()
+}
+
+/// Offers a single run's sample at t to the trace recorder.
+#[cold]
+#[inline(never)]
+fn offer<const N: usize, const D: usize, const W: usize>(
+    rec: &mut TraceRecorder,
+    t: f64,
+    at: &AtTime<N, W>,
+    y: &[[f64; W]; D],
+    s: &Signals<N, W>,
+    last: bool,
+) {
+    let X = flat(y);
+    rec.offer(
+        &TraceSample {
+            t,
+            x_r: at.r.x,
+            v_r: at.r.v,
+            x_err: &X[..N],
+            v_err: &X[N..2 * N],
+            d: flat(&s.d),
+            d_hat: flat(&s.d_hat),
+            u: flat(&s.u),
+            o: flat(&at.o),
+            command: &[],
+            f_model: &[],
+        },
+        last,
+    );
 }

@@ -1,4 +1,4 @@
-//! The right-hand side of the fixed-size loop in explicit AVX registers, four units per
+//! The right-hand side of a single run (W = 1) in explicit AVX registers, four units per
 //! register, for the long trains whose unit count is a whole number of registers
 //! ([`blocked`]).
 //!
@@ -11,20 +11,21 @@
 //! [`mul_columns`], and the rest below. Each unit sees the operations of [`Kernel::rhs`] in
 //! its order (no fused multiply-add, no reassociation), so the bits are the same.
 //!
-//! [`Kernel::rhs_avx`] is a function of its own, not inlined into the RK4 loop: the loop
+//! [`Kernel::rhs_blocked`] is a function of its own, not inlined into the RK4 loop: the loop
 //! with four inlined evaluations needs more registers than there are and spills (measured at
 //! n = 12: 4 % more instructions than with calls).
 
 use std::arch::x86_64::*;
 
-use super::kernel::{AtTime, Kernel, Signals};
-use crate::kernel::COLUMNS_MIN_N;
+use super::kernel::{Kernel, Signals};
+use super::plant::AtTime;
+use crate::kernel::{COLUMNS_MIN_N, as_lanes, flat, flat_mut};
 use crate::runner::code::{ORACLE, TDOBC};
 
 /// Rows up to 4 × this.
 pub(super) const MAX_REGISTERS: usize = 12;
 
-/// Whether the fixed-size loop for `n` units takes [`Kernel::rhs_avx`]: a long train
+/// Whether a single run of `n` units takes [`Kernel::rhs_blocked`]: a long train
 /// (K X by columns) of whole registers (of the loop's sizes: 8, 12, 24, 48).
 pub(super) const fn blocked(n: usize) -> bool {
     n >= COLUMNS_MIN_N && n.is_multiple_of(4) && n / 4 <= MAX_REGISTERS
@@ -131,19 +132,23 @@ fn column<const N: usize, const B: usize>(
     }
 }
 
-impl<const N: usize, const NX: usize, const AVX: bool> Kernel<'_, '_, N, NX, AVX> {
-    /// [`Kernel::rhs`] for [`blocked`] N, bit for bit.
+impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
+    /// [`Kernel::rhs`] of a single run (W = 1) for [`blocked`] N, bit for bit.
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
     #[target_feature(enable = "avx")]
     #[inline(never)]
-    pub(super) fn rhs_avx<const D: usize, const S: u8, const TRUTH: bool>(
+    pub(super) unsafe fn rhs_blocked<const D: usize, const S: u8, const TRUTH: bool>(
         &self,
-        at: &AtTime<N>,
-        y: &[f64; D],
-        dy: &mut [f64; D],
-        sig: &mut Signals<N>,
+        at: &AtTime<N, W>,
+        y: &[[f64; W]; D],
+        dy: &mut [[f64; W]; D],
+        sig: &mut Signals<N, W>,
     ) {
         let regs = N / 4;
         assert!(4 * regs == N && regs <= MAX_REGISTERS && NX == 2 * N);
+        let (y, dy, o) = (flat(y), flat_mut(dy), flat(&at.o));
         let r = at.r;
         let X: &[f64; NX] = y[..NX].try_into().unwrap();
         let P: &[f64; N] = y[NX..NX + N].try_into().unwrap();
@@ -155,7 +160,7 @@ impl<const N: usize, const NX: usize, const AVX: bool> Kernel<'_, '_, N, NX, AVX
         let (mut sx, mut sv) = ([0.0; N], [0.0; N]);
         for q in (0..N).step_by(4) {
             let x = _mm256_add_pd(load(X, q), rx);
-            store(&mut sx, q, _mm256_sub_pd(x, load(&self.offset, q)));
+            store(&mut sx, q, _mm256_sub_pd(x, load(&self.plant.offset, q)));
             store(&mut sv, q, _mm256_add_pd(load(X, N + q), rv));
         }
         // SAFETY (the `_avx` calls): this function runs on AVX CPUs only.
@@ -167,7 +172,7 @@ impl<const N: usize, const NX: usize, const AVX: bool> Kernel<'_, '_, N, NX, AVX
             let v = _mm256_mul_pd(ue_dh, load(&self.inv_rho_hat, q));
             store(&mut u, q, _mm256_add_pd(v, load(&kx, q)));
         }
-        let dv = unsafe { self.plant.acceleration_avx(&sx, &sv, &u, &at.o) };
+        let dv = unsafe { self.plant.plant.acceleration_avx(&sx, &sv, &u, o) };
         let (dX, dz) = dy.split_at_mut(NX);
         let dX: &mut [f64; NX] = dX.try_into().unwrap();
         let (dP, dzeta) = dz.split_at_mut(N);
@@ -179,19 +184,28 @@ impl<const N: usize, const NX: usize, const AVX: bool> Kernel<'_, '_, N, NX, AVX
             let ru = _mm256_mul_pd(load(&self.rho_hat, q), load(&u, q));
             store(&mut w_m, q, _mm256_sub_pd(ru, load(&at.u_e, q)));
         }
-        // The sample's signals go straight into `sig` (a whole Signals is 392 bytes, which
-        // LLVM copies by a call to memcpy).
+        // The sample's signals go straight into `sig` (a whole Signals is 392 bytes at n = 12,
+        // which LLVM copies by a call to memcpy).
         let mut e = [0.0; N];
         if TRUTH {
-            sig.power = self.truth_avx(X, dX, &w_m, &d_hat, &u, &sv, &mut sig.d, &mut sig.e);
-            sig.d_hat = d_hat;
-            sig.u = u;
+            sig.power[0] = self.truth_blocked(
+                X,
+                dX,
+                &w_m,
+                &d_hat,
+                &u,
+                &sv,
+                flat_mut(&mut sig.d),
+                flat_mut(&mut sig.e),
+            );
+            *flat_mut(&mut sig.d_hat) = d_hat;
+            *flat_mut(&mut sig.u) = u;
             if S == ORACLE {
-                e = sig.e;
+                e = *flat(&sig.e);
             }
         } else if S == ORACLE {
             let mut d = [0.0; N];
-            self.truth_avx(X, dX, &w_m, &d_hat, &u, &sv, &mut d, &mut e);
+            self.truth_blocked(X, dX, &w_m, &d_hat, &u, &sv, &mut d, &mut e);
         }
         match S {
             TDOBC => unsafe { self.obs.derivative_tdobc_avx(P, X, &w_m, dP) },
@@ -204,12 +218,12 @@ impl<const N: usize, const NX: usize, const AVX: bool> Kernel<'_, '_, N, NX, AVX
         }
     }
 
-    /// [`Kernel::truth`] in registers when [A X]_v is a
+    /// The truth of [`PlantLanes::truth_of`](super::PlantLanes) in registers when [A X]_v is a
     /// [`VelocityChain`](crate::kernel::VelocityChain) (the power is still summed one unit after
     /// another, as there): d and e into `d` and `e`, the power returned.
     #[target_feature(enable = "avx")]
     #[inline]
-    fn truth_avx(
+    fn truth_blocked(
         &self,
         X: &[f64; NX],
         dX: &[f64; NX],
@@ -220,9 +234,20 @@ impl<const N: usize, const NX: usize, const AVX: bool> Kernel<'_, '_, N, NX, AVX
         d: &mut [f64; N],
         e: &mut [f64; N],
     ) -> f64 {
-        let Some(c) = &self.a_v_chain else {
+        let pl = &self.plant;
+        let Some(c) = &pl.a_v_chain else {
             let power;
-            (*d, *e, power) = cold(|| self.truth(X, dX, w_m, d_hat, u, sv));
+            (*d, *e, power) = cold(|| {
+                let (d, e, power) = pl.truth_of(
+                    as_lanes(X),
+                    as_lanes(dX),
+                    as_lanes(sv),
+                    as_lanes(u),
+                    as_lanes(w_m),
+                    as_lanes(d_hat),
+                );
+                (*flat(&d), *flat(&e), power[0])
+            });
             return power;
         };
         let regs = N / 4;
@@ -238,11 +263,11 @@ impl<const N: usize, const NX: usize, const AVX: bool> Kernel<'_, '_, N, NX, AVX
             ax = _mm256_add_pd(ax, _mm256_mul_pd(load(&c.diag, q), x));
             ax = _mm256_add_pd(ax, _mm256_mul_pd(load(&c.sup, q), successor(x, hi)));
             ax = _mm256_add_pd(ax, _mm256_mul_pd(load(&c.speed, q), load(X, N + q)));
-            let m = _mm256_mul_pd(load(&self.masses, q), _mm256_sub_pd(load(dX, N + q), ax));
+            let m = _mm256_mul_pd(load(&pl.masses, q), _mm256_sub_pd(load(dX, N + q), ax));
             let dr = _mm256_sub_pd(m, load(w_m, q));
             store(d, q, dr);
             store(e, q, _mm256_sub_pd(load(d_hat, q), dr));
-            let ru = _mm256_mul_pd(load(&self.rho, q), load(u, q));
+            let ru = _mm256_mul_pd(load(&pl.rho, q), load(u, q));
             store(&mut p, q, _mm256_mul_pd(ru, load(sv, q)));
         }
         let mut power = 0.0;
