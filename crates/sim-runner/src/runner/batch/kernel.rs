@@ -76,37 +76,40 @@ impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
         // unit's arithmetic).
         let X: &[[f64; W]; NX] = y[..NX].try_into().unwrap();
         let P: &[[f64; W]; N] = y[NX..NX + N].try_into().unwrap();
-        let d_hat = if W == 1 {
+        // The signals are kept where they are made, and read through references: a copy of an
+        // n = 48 array is a call to memcpy.
+        let (d_flat, d_lanes);
+        let d_hat: &[[f64; W]; N] = if W == 1 {
             // A single run's observer on f64 lanes rather than [f64; 1] ones: LLVM's code for
             // the one-element arrays took 7 % more instructions on the paper case.
-            *as_lanes(&self.obs.d_hat(flat(P), flat(X)))
+            d_flat = self.obs.d_hat(flat(P), flat(X));
+            as_lanes(&d_flat)
         } else {
-            self.obs.d_hat(P, X)
+            d_lanes = self.obs.d_hat(P, X);
+            &d_lanes
         };
         let kx = if N >= COLUMNS_MIN_N {
             mul_columns(&self.KT, X)
         } else {
             mul_rows(&self.K, X)
         };
-        let u = law(&at.u_e, &d_hat, &self.inv_rho_hat, &kx);
+        let u = law(&at.u_e, d_hat, &self.inv_rho_hat, &kx);
         let (dX, dz) = dy.split_at_mut(NX);
         let dX: &mut [[f64; W]; NX] = dX.try_into().unwrap();
         let (v, _) = self.plant.eval_into(at, X, &u, dX);
         let w_m = modelled_input(&self.rho_hat, &u, &at.u_e);
-        let mut e = [[0.0; W]; N];
-        if TRUTH || S == ORACLE {
-            let (d, e_, power) = self.plant.truth_of(X, dX, &v, &u, &w_m, &d_hat);
-            e = e_;
-            if TRUTH {
-                *sig = Signals {
-                    d_hat,
-                    u,
-                    d,
-                    e,
-                    power,
-                };
+        let mut e_own = [[0.0; W]; N];
+        let e: &[[f64; W]; N] = if TRUTH {
+            (sig.d, sig.e, sig.power) = self.plant.truth_of(X, dX, &v, &u, &w_m, d_hat);
+            sig.d_hat = *d_hat;
+            sig.u = u;
+            &sig.e
+        } else {
+            if S == ORACLE {
+                (_, e_own, _) = self.plant.truth_of(X, dX, &v, &u, &w_m, d_hat);
             }
-        }
+            &e_own
+        };
         let (dP, dzeta) = dz.split_at_mut(N);
         let dP: &mut [[f64; W]; N] = dP.try_into().unwrap();
         let zeta = &y[NX + N..];
@@ -117,12 +120,12 @@ impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
                 zeta,
                 flat(X),
                 flat(&w_m),
-                flat(&e),
+                flat(e),
                 flat_mut(dP),
                 dzeta,
             );
         } else {
-            self.observer::<S, [f64; W]>(P, zeta, X, &w_m, &e, dP, dzeta);
+            self.observer::<S, [f64; W]>(P, zeta, X, &w_m, e, dP, dzeta);
         }
     }
 

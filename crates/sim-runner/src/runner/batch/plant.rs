@@ -14,7 +14,7 @@ use train_model::{Profile, Reference};
 use crate::blocks::disturbance::Disturbance;
 use crate::blocks::disturbance::lanes::DisturbanceLanes;
 use crate::kernel::slice::SlicePlant;
-use crate::kernel::{self, VelocityChain, arr, as_lanes, flat, mul_rows, rows};
+use crate::kernel::{self, VelocityChain, arr, flat, flat_mut, mul_rows, rows};
 use crate::runner::Prepared;
 
 /// Per-time inputs: the reference and u_e (shared by the lanes) and O (per lane).
@@ -166,8 +166,11 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
             });
         }
         if W == 1 {
-            // On f64 lanes rather than [f64; 1] ones, as the observer of a single run.
-            return *as_lanes(&self.plant.acceleration(flat(x), flat(v), flat(f), flat(o)));
+            // On f64 lanes rather than [f64; 1] ones, as the observer of a single run; the
+            // result written in place (a copy at n = 48 is a call to memcpy).
+            let mut dv = [[0.0; W]; N];
+            *flat_mut(&mut dv) = self.plant.acceleration(flat(x), flat(v), flat(f), flat(o));
+            return dv;
         }
         self.plant.acceleration(x, v, f, o)
     }
