@@ -148,7 +148,8 @@ fn single_plain<const N: usize, const NX: usize, const D: usize, const S: u8>(
     y0: &[f64; D],
     rec: Option<&mut TraceRecorder>,
 ) -> Option<RunOutcome> {
-    let mut out = batch::rk4::<N, NX, D, S, 1>(k, y0, b.steps(), b.dt(), b.recovery(), 1, rec);
+    let mut out =
+        batch::rk4::<N, NX, D, S, 1, false>(k, y0, b.steps(), b.dt(), b.recovery(), 1, rec);
     out.pop()
 }
 
@@ -161,7 +162,8 @@ fn single_avx<const N: usize, const NX: usize, const D: usize, const S: u8>(
     y0: &[f64; D],
     rec: Option<&mut TraceRecorder>,
 ) -> Option<RunOutcome> {
-    let mut out = batch::rk4::<N, NX, D, S, 1>(k, y0, b.steps(), b.dt(), b.recovery(), 1, rec);
+    let mut out =
+        batch::rk4::<N, NX, D, S, 1, true>(k, y0, b.steps(), b.dt(), b.recovery(), 1, rec);
     out.pop()
 }
 
@@ -512,5 +514,5 @@ unsafe fn go_with<const N: usize, const NX: usize, const D: usize, const S: u8, 
     k: &batch::Kernel<'_, N, NX, W>,
     y0: &[f64; D],
 ) -> Vec<RunOutcome> {
-    batch::rk4::<N, NX, D, S, W>(k, y0, b.steps(), b.dt(), b.recovery(), b.used(), None)
+    batch::rk4::<N, NX, D, S, W, false>(k, y0, b.steps(), b.dt(), b.recovery(), b.used(), None)
 }

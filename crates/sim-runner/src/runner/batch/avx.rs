@@ -1,6 +1,6 @@
 //! The right-hand side of a single run (W = 1) in explicit AVX registers, four units per
 //! register, for the long trains whose unit count is a whole number of registers
-//! ([`blocked`]).
+//! ([`blocked`](super::kernel::blocked)).
 //!
 //! Left to the auto-vectoriser, the whole-array steps of [`Kernel::rhs`] come out as a mix of
 //! 4-, 2- and 1-wide operations with shuffles and stack copies between them, because the
@@ -17,19 +17,10 @@
 
 use std::arch::x86_64::*;
 
-use super::kernel::{Kernel, Signals};
+use super::kernel::{Kernel, MAX_REGISTERS, Signals};
 use super::plant::AtTime;
-use crate::kernel::{COLUMNS_MIN_N, as_lanes, flat, flat_mut};
+use crate::kernel::{as_lanes, flat, flat_mut};
 use crate::runner::code::{ORACLE, TDOBC};
-
-/// Rows up to 4 × this.
-pub(super) const MAX_REGISTERS: usize = 12;
-
-/// Whether a single run of `n` units takes [`Kernel::rhs_blocked`]: a long train
-/// (K X by columns) of whole registers (of the loop's sizes: 8, 12, 24, 48).
-pub(super) const fn blocked(n: usize) -> bool {
-    n >= COLUMNS_MIN_N && n.is_multiple_of(4) && n / 4 <= MAX_REGISTERS
-}
 
 /// Elements `at .. at + 4` of `a`.
 #[target_feature(enable = "avx")]
@@ -133,7 +124,8 @@ fn column<const N: usize, const B: usize>(
 }
 
 impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
-    /// [`Kernel::rhs`] of a single run (W = 1) for [`blocked`] N, bit for bit.
+    /// [`Kernel::rhs`] of a single run (W = 1) for [`blocked`](super::kernel::blocked) N, bit
+    /// for bit.
     ///
     /// # Safety
     /// The CPU must have AVX.

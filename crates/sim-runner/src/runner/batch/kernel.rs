@@ -41,6 +41,17 @@ impl<const N: usize, const W: usize> Signals<N, W> {
     };
 }
 
+/// Rows of the blocked AVX forms (`avx.rs`) up to 4 × this.
+#[cfg(target_arch = "x86_64")]
+pub(super) const MAX_REGISTERS: usize = 12;
+
+/// Whether a single run of `n` units takes the blocked right-hand side of `avx.rs` on an AVX2
+/// CPU: a long train (K X by columns) of whole registers (of the loop's sizes: 8, 12, 24, 48).
+#[cfg(target_arch = "x86_64")]
+pub(super) const fn blocked(n: usize) -> bool {
+    n >= COLUMNS_MIN_N && n.is_multiple_of(4) && n / 4 <= MAX_REGISTERS
+}
+
 /// The batch's constants as arrays.
 pub(in crate::runner) struct Kernel<'a, const N: usize, const NX: usize, const W: usize> {
     pub(super) plant: PlantLanes<'a, N, NX, W>,
@@ -51,16 +62,17 @@ pub(in crate::runner) struct Kernel<'a, const N: usize, const NX: usize, const W
     pub(super) KT: [[f64; N]; NX],
     pub(super) inv_rho_hat: [f64; N],
     pub(super) rho_hat: [f64; N],
-    /// A single run of a long train on a CPU with AVX: the blocked right-hand side of `avx.rs`.
-    #[cfg(target_arch = "x86_64")]
-    pub(super) blocked: bool,
 }
 
 impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
     /// dy/dt of every lane; `TRUTH` (samples): also the signals of the sample, into `sig` (left
     /// as they are otherwise). d and e are formed at every stage for the oracle, which needs e.
+    /// `AVX`: the caller is compiled for AVX2 and runs on a CPU with it, so that a single run of
+    /// a long train ([`blocked`]) takes the blocked form. A constant, so that each instance
+    /// compiles one of the two forms, not both (as a field of the kernel, both: 7 % of
+    /// sim-runner's build).
     #[inline(always)]
-    pub(super) fn rhs<const D: usize, const S: u8, const TRUTH: bool>(
+    pub(super) fn rhs<const D: usize, const S: u8, const TRUTH: bool, const AVX: bool>(
         &self,
         at: &AtTime<N, W>,
         y: &[[f64; W]; D],
@@ -68,8 +80,8 @@ impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
         sig: &mut Signals<N, W>,
     ) {
         #[cfg(target_arch = "x86_64")]
-        if W == 1 && self.blocked {
-            // SAFETY: `blocked` is only set on CPUs with AVX (Batch::kernel).
+        if W == 1 && AVX && blocked(N) {
+            // SAFETY: `AVX` is only set on CPUs with AVX2 (the caller's contract).
             return unsafe { self.rhs_blocked::<D, S, TRUTH>(at, y, dy, sig) };
         }
         // Read from y and written into dy in place (copies of the arrays cost as much as a

@@ -137,8 +137,6 @@ impl<'a> Batch<'a> {
             K,
             inv_rho_hat: arr(&inv_rho_hat),
             rho_hat: arr(&self.rho_hat),
-            #[cfg(target_arch = "x86_64")]
-            blocked: W == 1 && self.p.isa() >= crate::base::isa::Isa::Avx2 && avx::blocked(N),
         }))
     }
 }
