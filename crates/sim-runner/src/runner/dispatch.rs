@@ -148,8 +148,10 @@ fn single_plain<const N: usize, const NX: usize, const D: usize, const S: u8>(
     y0: &[f64; D],
     rec: Option<&mut TraceRecorder>,
 ) -> Option<RunOutcome> {
-    let mut out =
-        batch::rk4::<N, NX, D, S, 1, false>(k, y0, b.steps(), b.dt(), b.recovery(), 1, rec);
+    // SAFETY: AVX = false, the portable right-hand side.
+    let mut out = unsafe {
+        batch::rk4::<N, NX, D, S, 1, false>(k, y0, b.steps(), b.dt(), b.recovery(), 1, rec)
+    };
     out.pop()
 }
 
@@ -162,8 +164,10 @@ fn single_avx<const N: usize, const NX: usize, const D: usize, const S: u8>(
     y0: &[f64; D],
     rec: Option<&mut TraceRecorder>,
 ) -> Option<RunOutcome> {
-    let mut out =
-        batch::rk4::<N, NX, D, S, 1, true>(k, y0, b.steps(), b.dt(), b.recovery(), 1, rec);
+    // SAFETY: this function's contract is AVX2 on the CPU, as AVX = true requires.
+    let mut out = unsafe {
+        batch::rk4::<N, NX, D, S, 1, true>(k, y0, b.steps(), b.dt(), b.recovery(), 1, rec)
+    };
     out.pop()
 }
 
@@ -514,5 +518,8 @@ unsafe fn go_with<const N: usize, const NX: usize, const D: usize, const S: u8, 
     k: &batch::Kernel<'_, N, NX, W>,
     y0: &[f64; D],
 ) -> Vec<RunOutcome> {
-    batch::rk4::<N, NX, D, S, W, false>(k, y0, b.steps(), b.dt(), b.recovery(), b.used(), None)
+    // SAFETY: AVX = false (the batched lanes do not take the blocked form).
+    unsafe {
+        batch::rk4::<N, NX, D, S, W, false>(k, y0, b.steps(), b.dt(), b.recovery(), b.used(), None)
+    }
 }

@@ -71,8 +71,12 @@ impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
     /// a long train ([`blocked`]) takes the blocked form. A constant, so that each instance
     /// compiles one of the two forms, not both (as a field of the kernel, both: 7 % of
     /// sim-runner's build).
+    ///
+    /// # Safety
+    /// With `AVX = true`, the CPU must have AVX2 (the blocked form's instructions). `AVX =
+    /// false` is always safe.
     #[inline(always)]
-    pub(super) fn rhs<const D: usize, const S: u8, const TRUTH: bool, const AVX: bool>(
+    pub(super) unsafe fn rhs<const D: usize, const S: u8, const TRUTH: bool, const AVX: bool>(
         &self,
         at: &AtTime<N, W>,
         y: &[[f64; W]; D],
@@ -81,7 +85,7 @@ impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
     ) {
         #[cfg(target_arch = "x86_64")]
         if W == 1 && AVX && blocked(N) {
-            // SAFETY: `AVX` is only set on CPUs with AVX2 (the caller's contract).
+            // SAFETY: with AVX = true the CPU has AVX2 (this function's contract).
             return unsafe { self.rhs_blocked::<D, S, TRUTH>(at, y, dy, sig) };
         }
         // Read from y and written into dy in place (copies of the arrays cost as much as a

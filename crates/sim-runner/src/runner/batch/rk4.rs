@@ -149,8 +149,12 @@ fn reset<const W: usize, const D: usize>(
 /// RK4 of `used` ≤ W lanes from y(0) = `y0` (every lane), `steps` steps of `dt`, then the last
 /// sample at t_N = steps·dt; one outcome per used lane. `rec` (W = 1 only) records the
 /// traces; it has been started. `AVX`: as for [`Kernel::rhs`].
+///
+/// # Safety
+/// With `AVX = true`, the CPU must have AVX2 ([`Kernel::rhs`]'s contract). `AVX = false` is
+/// always safe.
 #[inline(always)]
-pub(in crate::runner) fn rk4<
+pub(in crate::runner) unsafe fn rk4<
     const N: usize,
     const NX: usize,
     const D: usize,
@@ -185,7 +189,8 @@ pub(in crate::runner) fn rk4<
     let mut at0 = k.plant.at(0.0);
     for step in 0..steps {
         let t = step as f64 * dt;
-        k.rhs::<D, S, true, AVX>(&at0, &y, &mut k1, &mut s);
+        // SAFETY (each `rhs` call below): as this function's.
+        unsafe { k.rhs::<D, S, true, AVX>(&at0, &y, &mut k1, &mut s) };
         if lanes.retire(bad_sample_of(&s.e, &s.power, &y[..NX]), t, &acc) && lanes.live == 0 {
             break;
         }
@@ -199,13 +204,13 @@ pub(in crate::runner) fn rk4<
                 tmp[j][l] = y[j][l] + h2 * k1[j][l];
             }
         }
-        k.rhs::<D, S, false, AVX>(&at_half, &tmp, &mut k2, &mut s);
+        unsafe { k.rhs::<D, S, false, AVX>(&at_half, &tmp, &mut k2, &mut s) };
         for j in 0..D {
             for l in 0..W {
                 tmp[j][l] = y[j][l] + h2 * k2[j][l];
             }
         }
-        k.rhs::<D, S, false, AVX>(&at_half, &tmp, &mut k3, &mut s);
+        unsafe { k.rhs::<D, S, false, AVX>(&at_half, &tmp, &mut k3, &mut s) };
         for j in 0..D {
             for l in 0..W {
                 tmp[j][l] = y[j][l] + dt * k3[j][l];
@@ -213,7 +218,7 @@ pub(in crate::runner) fn rk4<
         }
         let t1 = (step + 1) as f64 * dt;
         let at1 = k.plant.at(t1);
-        k.rhs::<D, S, false, AVX>(&at1, &tmp, &mut k4, &mut s);
+        unsafe { k.rhs::<D, S, false, AVX>(&at1, &tmp, &mut k4, &mut s) };
         for j in 0..D {
             for l in 0..W {
                 y[j][l] += h6 * (k1[j][l] + 2.0 * (k2[j][l] + k3[j][l]) + k4[j][l]);
@@ -231,7 +236,8 @@ pub(in crate::runner) fn rk4<
         // The last sample, at t_N (the slice loop's `finish`).
         let t_n = steps as f64 * dt;
         let at = k.plant.at(t_n);
-        k.rhs::<D, S, true, AVX>(&at, &y, &mut k1, &mut s);
+        // SAFETY: as this function's.
+        unsafe { k.rhs::<D, S, true, AVX>(&at, &y, &mut k1, &mut s) };
         lanes.retire(bad_sample_of(&s.e, &s.power, &y[..NX]), t_n, &acc);
         acc.push(t_n, &y[..N], &y[N..NX], &s.e, &s.power);
         if let Some(r) = rec.filter(|_| lanes.done[0].is_none()) {
