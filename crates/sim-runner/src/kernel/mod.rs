@@ -13,6 +13,21 @@ pub(crate) mod dim;
 pub(crate) mod kx;
 pub(crate) mod slice;
 
+/// `f(l)` for each lane l in 0..W, in order: `for l in 0..W`, without a loop when W = 1. A
+/// loop of one trip still went through LLVM's loop passes, in every single-run instance, before
+/// they removed it: LLVM spent 22.0 CPU-s on the 24 portable single-run instances with the
+/// loops, 19.8 s with this (`docs/performance.md#build-time-units`).
+#[inline(always)]
+pub(crate) fn each_lane<const W: usize>(mut f: impl FnMut(usize)) {
+    if W == 1 {
+        f(0);
+    } else {
+        for l in 0..W {
+            f(l);
+        }
+    }
+}
+
 /// The single lane of `x` as a run's `N` values (the inverse of [`as_lanes`]).
 ///
 /// # Panics
@@ -82,9 +97,9 @@ pub(crate) fn mul_rows<const N: usize, const NX: usize, const W: usize>(
     let mut out = [[0.0; W]; N];
     for i in 0..N {
         for j in 0..NX {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 out[i][l] += M[i][j] * x[j][l];
-            }
+            });
         }
     }
     out
@@ -105,18 +120,18 @@ pub(crate) fn mul_columns<const N: usize, const NX: usize, const W: usize>(
     while j + 4 <= NX {
         for c in j..j + 4 {
             for i in 0..N {
-                for l in 0..W {
+                each_lane::<W>(|l| {
                     out[i][l] += M[c][i] * x[c][l];
-                }
+                });
             }
         }
         j += 4;
     }
     for c in j..NX {
         for i in 0..N {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 out[i][l] += M[c][i] * x[c][l];
-            }
+            });
         }
     }
     out
@@ -177,13 +192,13 @@ impl<const N: usize> VelocityChain<N> {
         next[..N - 1].copy_from_slice(&X[1..N]);
         let mut out = [[0.0; W]; N];
         for i in 0..N {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 out[i][l] = 0.0
                     + self.sub[i] * prev[i][l]
                     + self.diag[i] * X[i][l]
                     + self.sup[i] * next[i][l]
                     + self.speed[i] * X[N + i][l];
-            }
+            });
         }
         out
     }
@@ -228,9 +243,9 @@ pub(crate) fn law<const N: usize, const W: usize>(
 ) -> [[f64; W]; N] {
     let mut u = [[0.0; W]; N];
     for i in 0..N {
-        for l in 0..W {
+        each_lane::<W>(|l| {
             u[i][l] = (u_e[i] - d_hat[i][l]) * inv_rho_hat[i] + kx[i][l];
-        }
+        });
     }
     u
 }
@@ -244,9 +259,9 @@ pub(crate) fn modelled_input<const N: usize, const W: usize>(
 ) -> [[f64; W]; N] {
     let mut w_m = [[0.0; W]; N];
     for i in 0..N {
-        for l in 0..W {
+        each_lane::<W>(|l| {
             w_m[i][l] = rho_hat[i] * u[i][l] - u_e[i];
-        }
+        });
     }
     w_m
 }
@@ -270,11 +285,11 @@ pub(crate) fn truth<const N: usize, const W: usize>(
     let dv_err = &dv_err[..N];
     let (mut d, mut e, mut power) = ([[0.0; W]; N], [[0.0; W]; N], [0.0; W]);
     for i in 0..N {
-        for l in 0..W {
+        each_lane::<W>(|l| {
             d[i][l] = masses[i] * (dv_err[i][l] - ax[i][l]) - w_m[i][l];
             e[i][l] = d_hat[i][l] - d[i][l];
             power[l] += rho[i] * f[i][l] * v[i][l];
-        }
+        });
     }
     (d, e, power)
 }

@@ -16,6 +16,7 @@
 //! never read.
 
 use crate::kernel::dim::Dim;
+use crate::kernel::each_lane;
 #[cfg(doc)]
 use crate::kernel::{as_lanes, dim::Dyn, dim::Fixed};
 
@@ -129,12 +130,12 @@ impl<D: Dim, const W: usize> MetricsLanes<D, W> {
             &mut self.x_min.as_mut()[..n],
         );
         for i in 0..n {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 let x = x_err[i][l];
                 x_sum[i][l] += x.abs();
                 x_max[i][l] = x_max[i][l].max(x);
                 x_min[i][l] = x_min[i][l].min(x);
-            }
+            });
         }
         let (v_sum, v_max, v_min) = (
             &mut self.v_sum.as_mut()[..n],
@@ -142,38 +143,38 @@ impl<D: Dim, const W: usize> MetricsLanes<D, W> {
             &mut self.v_min.as_mut()[..n],
         );
         for i in 0..n {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 let v = v_err[i][l];
                 v_sum[i][l] += v.abs();
                 v_max[i][l] = v_max[i][l].max(v);
                 v_min[i][l] = v_min[i][l].min(v);
-            }
+            });
         }
         let (e_sum, e_max) = (&mut self.e_sum.as_mut()[..n], &mut self.e_max.as_mut()[..n]);
         for i in 0..n {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 let a = e[i][l].abs();
                 e_sum[i][l] += a;
                 e_max[i][l] = e_max[i][l].max(a);
-            }
+            });
         }
         let (c_min, c_max) = (&mut self.c_min.as_mut()[..n], &mut self.c_max.as_mut()[..n]);
         for i in 0..n {
             let next = if i + 1 < n { x_err[i + 1] } else { x_err[i] };
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 let c = x_err[i][l] - next[l];
                 c_min[i][l] = c_min[i][l].min(c);
                 c_max[i][l] = c_max[i][l].max(c);
-            }
+            });
         }
         let mut p = [0.0; W];
-        for l in 0..W {
+        each_lane::<W>(|l| {
             p[l] = power_w[l].max(0.0);
-        }
+        });
         if let Some((t0, p0)) = self.last {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 self.energy_j[l] += 0.5 * (t - t0) * (p0[l] + p[l]);
-            }
+            });
         }
         self.last = Some((t, p));
         if let Some(w) = self.recovery
@@ -197,14 +198,14 @@ impl<D: Dim, const W: usize> MetricsLanes<D, W> {
         };
         let mut worst = [0.0f64; W];
         for (rec, x) in self.rec.as_mut().iter_mut().zip(x_err) {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 worst[l] = worst[l].max(x[l].abs());
                 step(&mut rec[l], x[l].abs());
-            }
+            });
         }
-        for l in 0..W {
+        each_lane::<W>(|l| {
             step(&mut self.worst[l], worst[l]);
-        }
+        });
     }
 
     /// Lane `l` as the accumulator of one run, with its units stored as `to` says (which

@@ -7,9 +7,10 @@
 
 use std::fmt;
 
-use super::batch::{self, Batch};
+use super::batch::Batch;
 use super::closed_loop::{Loop, rk4};
 use super::code::{self, CAUSAL, ORACLE, TDOBC};
+use super::instance::{self, batched, single};
 use super::sampled::{self, lanes as sampled_lanes};
 use super::{Prepared, RunOutcome, RunSpec, StrategyKind, dopri5};
 use crate::base::isa::Isa;
@@ -112,63 +113,10 @@ fn single(p: &Prepared, spec: &RunSpec, rec: Option<&mut TraceRecorder>) -> Opti
     let b = Batch::new(p, std::slice::from_ref(spec), 1);
     macro_rules! call {
         ($n:literal, $s:ident) => {
-            single_go::<$n, { 2 * $n }, { code::state_len($n, $s) }, $s>(&b, rec)
+            single::single_go::<$n, { 2 * $n }, { code::state_len($n, $s) }, $s>(&b, rec)
         };
     }
     unit_counts!(continuous_table!(call, b.n(), code::of(&b.strategy()))).flatten()
-}
-
-/// One compiled single-run instance: with AVX2 when the run's instruction set has it (its
-/// three-operand forms save the register copies that SSE2 needs, and the long trains take the
-/// blocked right-hand side; as no FMA is enabled, every operation rounds as in the SSE2 build).
-/// AVX2 rather than AVX alone: built for AVX, LLVM chose a register form of `vmovq` for the
-/// n = 12 instance that valgrind 3.19, and so the instruction-count gate, cannot decode.
-#[inline(never)]
-fn single_go<const N: usize, const NX: usize, const D: usize, const S: u8>(
-    b: &Batch<'_>,
-    rec: Option<&mut TraceRecorder>,
-) -> Option<RunOutcome> {
-    let k = b.kernel::<N, NX, 1>()?;
-    let y0: [f64; D] = b.initial().try_into().ok()?;
-    #[cfg(target_arch = "x86_64")]
-    if b.p.isa() >= Isa::Avx2 {
-        // SAFETY: a Prepared's instruction set is one the CPU runs.
-        return unsafe { single_avx::<N, NX, D, S>(b, &k, &y0, rec) };
-    }
-    single_plain::<N, NX, D, S>(b, &k, &y0, rec)
-}
-
-/// The kernel is a parameter, a shared reference, so that LLVM knows it unchanged over the
-/// loop (built in the loop's function, behind its Box, its matrix kinds were reloaded at
-/// every stage: +4 % instructions on the paper case).
-#[inline(never)]
-fn single_plain<const N: usize, const NX: usize, const D: usize, const S: u8>(
-    b: &Batch<'_>,
-    k: &batch::Kernel<'_, N, NX, 1>,
-    y0: &[f64; D],
-    rec: Option<&mut TraceRecorder>,
-) -> Option<RunOutcome> {
-    // SAFETY: AVX = false, the portable right-hand side.
-    let mut out = unsafe {
-        batch::rk4::<N, NX, D, S, 1, false>(k, y0, b.steps(), b.dt(), b.recovery(), 1, rec)
-    };
-    out.pop()
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline(never)]
-fn single_avx<const N: usize, const NX: usize, const D: usize, const S: u8>(
-    b: &Batch<'_>,
-    k: &batch::Kernel<'_, N, NX, 1>,
-    y0: &[f64; D],
-    rec: Option<&mut TraceRecorder>,
-) -> Option<RunOutcome> {
-    // SAFETY: this function's contract is AVX2 on the CPU, as AVX = true requires.
-    let mut out = unsafe {
-        batch::rk4::<N, NX, D, S, 1, true>(k, y0, b.steps(), b.dt(), b.recovery(), 1, rec)
-    };
-    out.pop()
 }
 
 impl Prepared {
@@ -438,15 +386,15 @@ macro_rules! batched_table {
     ($b:ident, $W:ident; $($a:literal),*; $($long:literal),*) => {
         if $b.p.scenario.is_sampled() {
             match $b.n() {
-                $($a => Ok(unsafe { sampled_go::<$a, { 2 * $a }, $W>($b.p, $b.specs, &$b.dists) }),)*
+                $($a => Ok(unsafe { instance::sampled::sampled_go::<$a, { 2 * $a }, $W>($b.p, $b.specs, &$b.dists) }),)*
                 n => Err(Unbatched::Units(n)),
             }
         } else {
             match ($b.n(), code::of(&$b.strategy())) {
                 $(
-                    ($a, TDOBC) => unsafe { go::<$a, { 2 * $a }, { code::state_len($a, TDOBC) }, TDOBC, $W>($b) },
-                    ($a, ORACLE) => unsafe { go::<$a, { 2 * $a }, { code::state_len($a, ORACLE) }, ORACLE, $W>($b) },
-                    ($a, CAUSAL) => unsafe { go::<$a, { 2 * $a }, { code::state_len($a, CAUSAL) }, CAUSAL, $W>($b) },
+                    ($a, TDOBC) => unsafe { batched::go::<$a, { 2 * $a }, { code::state_len($a, TDOBC) }, TDOBC, $W>($b) }.ok_or(Unbatched::Observer),
+                    ($a, ORACLE) => unsafe { batched::go::<$a, { 2 * $a }, { code::state_len($a, ORACLE) }, ORACLE, $W>($b) }.ok_or(Unbatched::Observer),
+                    ($a, CAUSAL) => unsafe { batched::go::<$a, { 2 * $a }, { code::state_len($a, CAUSAL) }, CAUSAL, $W>($b) }.ok_or(Unbatched::Observer),
                 )*
                 (n, _) => Err(Unbatched::Units(n)),
             }
@@ -464,62 +412,11 @@ const UNITS: &[usize] = {
     unit_counts!(first!())
 };
 
-/// The AVX2 instances by size and strategy ([`go`], [`sampled_go`]).
+/// The AVX2 instances by size and strategy ([`batched::go`], [`instance::sampled::sampled_go`]).
 ///
 /// # Safety
 /// On x86-64 the CPU must have AVX2 (every instance is compiled for it).
 #[inline(always)]
 unsafe fn by_size<const W: usize>(b: &Batch<'_>) -> Result<Vec<RunOutcome>, Unbatched> {
     unit_counts!(batched_table!(b, W))
-}
-
-/// One batched instance of the sampled loop. Each instance is a function of its own, not
-/// inlined into the dispatch: inlined, the 24 of them made one function that took LLVM twice
-/// as long as the same code in 24 (`docs/performance.md#build-time-instances`). Compiled for
-/// AVX2 (the one batched kernel, [`BatchKernel::Avx2x4`]); no fused multiply-add is enabled
-/// (and rustc contracts none without `mul_add`), so every operation rounds as in the scalar
-/// build.
-///
-/// # Safety
-/// On x86-64 the CPU must have AVX2.
-#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
-#[inline(never)]
-unsafe fn sampled_go<const N: usize, const NX: usize, const W: usize>(
-    p: &Prepared,
-    specs: &[RunSpec],
-    dists: &[crate::blocks::disturbance::Disturbance],
-) -> Vec<RunOutcome> {
-    sampled_lanes::run::<N, NX, W>(p, specs, dists, None)
-}
-
-/// One batched instance of the continuous loop, a function of its own as [`sampled_go`].
-///
-/// # Safety
-/// As [`sampled_go`].
-#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
-#[inline(never)]
-unsafe fn go<const N: usize, const NX: usize, const D: usize, const S: u8, const W: usize>(
-    b: &Batch<'_>,
-) -> Result<Vec<RunOutcome>, Unbatched> {
-    let k = b.kernel::<N, NX, W>().ok_or(Unbatched::Observer)?;
-    let y0: [f64; D] = b.initial().try_into().map_err(|_| Unbatched::Observer)?;
-    // SAFETY: as this function's.
-    Ok(unsafe { go_with::<N, NX, D, S, W>(b, &k, &y0) })
-}
-
-/// [`go`]'s loop, with the kernel a parameter (see [`single_plain`]).
-///
-/// # Safety
-/// As [`sampled_go`].
-#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
-#[inline(never)]
-unsafe fn go_with<const N: usize, const NX: usize, const D: usize, const S: u8, const W: usize>(
-    b: &Batch<'_>,
-    k: &batch::Kernel<'_, N, NX, W>,
-    y0: &[f64; D],
-) -> Vec<RunOutcome> {
-    // SAFETY: AVX = false (the batched lanes do not take the blocked form).
-    unsafe {
-        batch::rk4::<N, NX, D, S, W, false>(k, y0, b.steps(), b.dt(), b.recovery(), b.used(), None)
-    }
 }

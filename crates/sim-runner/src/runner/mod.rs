@@ -17,6 +17,7 @@ mod dopri5;
 mod drive_gain;
 mod error;
 mod gain;
+mod instance;
 mod sampled;
 
 use serde::{Deserialize, Serialize};

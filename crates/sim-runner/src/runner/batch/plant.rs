@@ -14,7 +14,7 @@ use train_model::{Profile, Reference};
 use crate::blocks::disturbance::Disturbance;
 use crate::blocks::disturbance::lanes::DisturbanceLanes;
 use crate::kernel::slice::SlicePlant;
-use crate::kernel::{self, VelocityChain, arr, flat, flat_mut, mul_rows, rows};
+use crate::kernel::{self, VelocityChain, arr, each_lane, flat, flat_mut, mul_rows, rows};
 use crate::runner::Prepared;
 
 /// Per-time inputs: the reference and u_e (shared by the lanes) and O (per lane).
@@ -128,17 +128,17 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
         let r = at.r;
         let (mut x, mut v) = ([[0.0; W]; N], [[0.0; W]; N]);
         for i in 0..N {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 x[i][l] = X[i][l] + r.x - self.offset[i];
                 v[i][l] = X[N + i][l] + r.v;
-            }
+            });
         }
         let dv = self.acceleration(&x, &v, f, &at.o);
         for i in 0..N {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 dX[i][l] = v[i][l] - r.v;
                 dX[N + i][l] = dv[i][l] - r.a;
-            }
+            });
         }
         (v, dv)
     }

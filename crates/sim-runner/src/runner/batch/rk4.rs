@@ -9,7 +9,7 @@
 use super::kernel::{Kernel, Signals};
 use super::plant::AtTime;
 use crate::kernel::dim::Fixed;
-use crate::kernel::flat;
+use crate::kernel::{each_lane, flat};
 use crate::metrics::lanes::MetricsLanes;
 use crate::metrics::trace::{TraceRecorder, TraceSample};
 use crate::metrics::{MetricsAccumulator, RecoveryWindow};
@@ -45,14 +45,14 @@ pub(in crate::runner) fn bad_sample<const N: usize, const W: usize>(
     // start does not matter.
     let (mut es, mut xs) = ([0.0; W], [0.0; W]);
     for row in e {
-        for l in 0..W {
+        each_lane::<W>(|l| {
             es[l] += row[l];
-        }
+        });
     }
     for row in x {
-        for l in 0..W {
+        each_lane::<W>(|l| {
             xs[l] += row[l];
-        }
+        });
     }
     std::array::from_fn(|l| !(power[l] + es[l] + xs[l]).is_finite())
 }
@@ -78,9 +78,9 @@ fn bad_state<const W: usize, const D: usize>(y: &[[f64; W]; D]) -> [bool; W] {
     }
     let mut sum = [0.0; W];
     for row in y {
-        for l in 0..W {
+        each_lane::<W>(|l| {
             sum[l] += row[l];
-        }
+        });
     }
     std::array::from_fn(|l| !sum[l].is_finite())
 }
@@ -200,29 +200,29 @@ pub(in crate::runner) unsafe fn rk4<
         }
         let at_half = k.plant.at(t + h2);
         for j in 0..D {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 tmp[j][l] = y[j][l] + h2 * k1[j][l];
-            }
+            });
         }
         unsafe { k.rhs::<D, S, false, AVX>(&at_half, &tmp, &mut k2, &mut s) };
         for j in 0..D {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 tmp[j][l] = y[j][l] + h2 * k2[j][l];
-            }
+            });
         }
         unsafe { k.rhs::<D, S, false, AVX>(&at_half, &tmp, &mut k3, &mut s) };
         for j in 0..D {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 tmp[j][l] = y[j][l] + dt * k3[j][l];
-            }
+            });
         }
         let t1 = (step + 1) as f64 * dt;
         let at1 = k.plant.at(t1);
         unsafe { k.rhs::<D, S, false, AVX>(&at1, &tmp, &mut k4, &mut s) };
         for j in 0..D {
-            for l in 0..W {
+            each_lane::<W>(|l| {
                 y[j][l] += h6 * (k1[j][l] + 2.0 * (k2[j][l] + k3[j][l]) + k4[j][l]);
-            }
+            });
         }
         if lanes.retire(bad_state(&y), t1, &acc) && lanes.live == 0 {
             break;
