@@ -19,7 +19,7 @@ pub(crate) mod slice;
 /// loops, 19.8 s with this (`docs/performance.md#build-time-units`).
 #[inline(always)]
 pub(crate) fn each_lane<const W: usize>(mut f: impl FnMut(usize)) {
-    if W == 1 {
+    if const { W == 1 } {
         f(0);
     } else {
         for l in 0..W {

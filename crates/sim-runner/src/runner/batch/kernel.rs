@@ -84,7 +84,7 @@ impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
         sig: &mut Signals<N, W>,
     ) {
         #[cfg(target_arch = "x86_64")]
-        if W == 1 && AVX && blocked(N) {
+        if const { W == 1 && AVX && blocked(N) } {
             // SAFETY: with AVX = true the CPU has AVX2 (this function's contract).
             return unsafe { self.rhs_blocked::<D, S, TRUTH>(at, y, dy, sig) };
         }
@@ -95,7 +95,7 @@ impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
         // The signals are kept where they are made, and read through references: a copy of an
         // n = 48 array is a call to memcpy.
         let (d_flat, d_lanes);
-        let d_hat: &[[f64; W]; N] = if W == 1 {
+        let d_hat: &[[f64; W]; N] = if const { W == 1 } {
             // A single run's observer on f64 lanes rather than [f64; 1] ones: LLVM's code for
             // the one-element arrays took 7 % more instructions on the paper case.
             d_flat = self.obs.d_hat(flat(P), flat(X));
@@ -129,7 +129,7 @@ impl<const N: usize, const NX: usize, const W: usize> Kernel<'_, N, NX, W> {
         let (dP, dzeta) = dz.split_at_mut(N);
         let dP: &mut [[f64; W]; N] = dP.try_into().unwrap();
         let zeta = &y[NX + N..];
-        if W == 1 {
+        if const { W == 1 } {
             let (zeta, dzeta) = (flat_rows(zeta), flat_rows_mut(dzeta));
             self.observer::<S, f64>(
                 flat(P),

@@ -152,8 +152,11 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
         f: &[[f64; W]; N],
         o: &[[f64; W]; N],
     ) -> [[f64; W]; N] {
+        // The lane width a constant first: the W = 1 instances then hold no F64x4 path at all.
         #[cfg(target_arch = "x86_64")]
-        if let Some(avx) = self.avx {
+        if const { W == 4 }
+            && let Some(avx) = self.avx
+        {
             let four = |a: &[[f64; W]; N]| -> [F64x4; N] {
                 std::array::from_fn(|i| avx.load(a[i].first_chunk().expect("W = 4")))
             };
@@ -165,7 +168,7 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
                 std::array::from_fn(|l| d[l])
             });
         }
-        if W == 1 {
+        if const { W == 1 } {
             // On f64 lanes rather than [f64; 1] ones, as the observer of a single run; the
             // result written in place (a copy at n = 48 is a call to memcpy).
             let mut dv = [[0.0; W]; N];

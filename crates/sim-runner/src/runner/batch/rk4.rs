@@ -64,7 +64,7 @@ fn bad_sample_of<const N: usize, const W: usize>(
     power: &[f64; W],
     x: &[[f64; W]],
 ) -> [bool; W] {
-    if W == 1 && all_below(&[*power]) & all_below(e) & all_below(x) {
+    if const { W == 1 } && all_below(&[*power]) & all_below(e) & all_below(x) {
         return [false; W];
     }
     bad_sample(e, power, x)
@@ -73,7 +73,7 @@ fn bad_sample_of<const N: usize, const W: usize>(
 /// Per lane: is the state not finite (the scalar `all_finite`: Σy finite)?
 #[inline(always)]
 fn bad_state<const W: usize, const D: usize>(y: &[[f64; W]; D]) -> [bool; W] {
-    if W == 1 && all_below(y) {
+    if const { W == 1 } && all_below(y) {
         return [false; W];
     }
     let mut sum = [0.0; W];
