@@ -110,7 +110,7 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
         f: &[[f64; W]; N],
     ) -> PlantEval<N, NX, W> {
         let mut dX = [[0.0; W]; NX];
-        let (v, dv) = self.eval_into(at, X, f, &mut dX);
+        let (v, dv) = self.eval_with::<false>(at, X, f, &mut dX);
         PlantEval { dX, v, dv }
     }
 
@@ -125,6 +125,20 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
         f: &[[f64; W]; N],
         dX: &mut [[f64; W]; NX],
     ) -> ([[f64; W]; N], [[f64; W]; N]) {
+        self.eval_with::<true>(at, X, f, dX)
+    }
+
+    /// [`Self::eval_into`]; `FLAT`: a single run's acceleration on `f64` lanes rather than
+    /// `[f64; 1]` ones. The continuous kernel runs faster with it and the sampled loop without
+    /// it, at nearly the same instruction counts (docs/performance.md#sampled-plant-lanes).
+    #[inline(always)]
+    fn eval_with<const FLAT: bool>(
+        &self,
+        at: &AtTime<N, W>,
+        X: &[[f64; W]; NX],
+        f: &[[f64; W]; N],
+        dX: &mut [[f64; W]; NX],
+    ) -> ([[f64; W]; N], [[f64; W]; N]) {
         let r = at.r;
         let (mut x, mut v) = ([[0.0; W]; N], [[0.0; W]; N]);
         for i in 0..N {
@@ -133,7 +147,7 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
                 v[i][l] = X[N + i][l] + r.v;
             });
         }
-        let dv = self.acceleration(&x, &v, f, &at.o);
+        let dv = self.acceleration::<FLAT>(&x, &v, f, &at.o);
         for i in 0..N {
             each_lane::<W>(|l| {
                 dX[i][l] = v[i][l] - r.v;
@@ -145,7 +159,7 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
 
     /// v̇ of every lane ([`FixedPlant::acceleration`]; on [`F64x4`] registers for W = 4).
     #[inline(always)]
-    fn acceleration(
+    fn acceleration<const FLAT: bool>(
         &self,
         x: &[[f64; W]; N],
         v: &[[f64; W]; N],
@@ -168,7 +182,7 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
                 std::array::from_fn(|l| d[l])
             });
         }
-        if const { W == 1 } {
+        if const { W == 1 && FLAT } {
             // On f64 lanes rather than [f64; 1] ones, as the observer of a single run; the
             // result written in place (a copy at n = 48 is a call to memcpy).
             let mut dv = [[0.0; W]; N];
