@@ -100,8 +100,8 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
         AtTime { r, u_e, o }
     }
 
-    /// Ẋ of every lane at X under the forces `f` (the commands u of the continuous loop, the
-    /// drive's forces of the sampled one).
+    /// Ẋ of every lane at X under the drive's forces `f`: the sampled loop's evaluation (a
+    /// single run's acceleration on `[f64; 1]` lanes, [`Self::eval_with`]).
     #[inline(always)]
     pub(in crate::runner) fn eval(
         &self,
@@ -114,9 +114,10 @@ impl<'a, const N: usize, const NX: usize, const W: usize> PlantLanes<'a, N, NX, 
         PlantEval { dX, v, dv }
     }
 
-    /// [`Self::eval`] with Ẋ written into `dX` (the continuous loop's stage derivative: a
-    /// `PlantEval` returned by value and copied into it costs a `memcpy` per stage at n = 48);
-    /// the absolute speeds and accelerations returned.
+    /// The continuous kernel's evaluation under the commands `f`, with Ẋ written into `dX`
+    /// (its stage derivative: a `PlantEval` returned by value and copied into it costs a
+    /// `memcpy` per stage at n = 48) and a single run's acceleration on `f64` lanes; the
+    /// absolute speeds and accelerations returned.
     #[inline(always)]
     pub(in crate::runner) fn eval_into(
         &self,
